@@ -1,0 +1,139 @@
+"""Every tunable number of the SAFERad algorithm, with the defaults of SPEC.md.
+
+One frozen dataclass, validated on construction. Nothing else in :mod:`saferad` hard-codes
+an algorithm constant.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
+
+from saferad._validation import finite_float, positive_float, positive_int
+
+#: Filter criteria of the conventional cascade (SPEC 6), by name.
+FILTER_CRITERIA: tuple[str, ...] = ("box", "static", "doppler", "rcs")
+
+
+@dataclass(frozen=True)
+class SaferadParams:
+    """Parameters of criticality, filtering, criticality regions and clustering (SPEC 1-9).
+
+    Parameters
+    ----------
+    ego_width : float, default 1.9
+        Ego width ``W``, m.
+    d_front, d_rear : float, default 3.8, 1.0
+        Rear axle to front / rear bumper, m (vehicle frame origin is the rear-axle centre).
+    tube_safety_margin : float, default 0.1
+        Safety zone added to ``W/2`` for the drive tube half width ``w``, m.
+    insecurity_zone : float, default 2.0
+        Width ``z`` of the zone beyond ``w`` where tube criticality falls to 0, m.
+    v_max : float, default 30 km/h
+        Domain speed at which velocity criticality saturates, m/s.
+    t_react : float, default 1.0
+        Reaction time of the distance criticality, s.
+    a_brake : float, default 5.0
+        Braking ability of the distance criticality, m/s^2.
+    crit_thresh : float, default 0.1
+        A point is critical when ``crit >= crit_thresh`` (the paper's F1-optimum is 0.35).
+    box_x, box_y : (float, float), default (-20, 20), (-10, 10)
+        Inclusive box filter in the vehicle frame, m.
+    static_vr_min : float, default 0.5
+        A point passes the static criterion when ``|vr_comp| >= static_vr_min``, m/s.
+    doppler_vr_max : float, default 20.0
+        A point passes the doppler criterion when ``|vr| <= doppler_vr_max``, m/s.
+    rcs_thresh : float, default -10.0
+        A point passes the RCS criterion when ``rcs >= rcs_thresh``, dBsm.
+    region_radii : tuple of float, default (0.2, 0.4, 0.6, 0.8, 1.0)
+        Radius of a criticality region at ages 1..t_life, m; ``t_life = len(region_radii)``.
+    region_lifts : frozenset of str, default {"rcs"}
+        Filter criteria waived for points inside an active region (subset of
+        ``FILTER_CRITERIA``).
+    eps : float, default 1.0
+        DBSCAN neighbourhood radius, m (inclusive).
+    min_pts : int, default 4
+        DBSCAN core-point threshold, the point itself included (scikit-learn's ``min_samples``).
+    vel_crit_offset, vel_crit_span : float, default 0.4, 1.1
+        Velocity metric (SPEC 5): ``clip((|vr_comp| - offset) / span, 0, 1)``, m/s.
+    """
+
+    ego_width: float = 1.9
+    d_front: float = 3.8
+    d_rear: float = 1.0
+    tube_safety_margin: float = 0.1
+    insecurity_zone: float = 2.0
+    v_max: float = 30.0 / 3.6
+    t_react: float = 1.0
+    a_brake: float = 5.0
+    crit_thresh: float = 0.1
+    box_x: tuple[float, float] = (-20.0, 20.0)
+    box_y: tuple[float, float] = (-10.0, 10.0)
+    static_vr_min: float = 0.5
+    doppler_vr_max: float = 20.0
+    rcs_thresh: float = -10.0
+    region_radii: tuple[float, ...] = (0.2, 0.4, 0.6, 0.8, 1.0)
+    region_lifts: frozenset[str] = field(default_factory=lambda: frozenset({"rcs"}))
+    eps: float = 1.0
+    min_pts: int = 4
+    vel_crit_offset: float = 0.4
+    vel_crit_span: float = 1.1
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__  # frozen: normalise values once, here
+        for name in ("ego_width", "d_front", "v_max", "eps", "insecurity_zone", "a_brake",
+                     "vel_crit_span"):
+            set_(self, name, positive_float(name, getattr(self, name)))
+        for name in ("d_rear", "tube_safety_margin", "t_react", "static_vr_min",
+                     "doppler_vr_max", "vel_crit_offset"):
+            set_(self, name, positive_float(name, getattr(self, name), allow_zero=True))
+        set_(self, "rcs_thresh", finite_float("rcs_thresh", self.rcs_thresh))
+        crit = finite_float("crit_thresh", self.crit_thresh)
+        if not 0.0 < crit <= 1.0:
+            raise ValueError(f"crit_thresh must be in (0, 1], got {crit}")
+        set_(self, "crit_thresh", crit)
+        for name in ("box_x", "box_y"):
+            set_(self, name, _interval(name, getattr(self, name)))
+        radii = self.region_radii
+        if isinstance(radii, (str, bytes)) or not hasattr(radii, "__len__") or len(radii) == 0:
+            raise ValueError(f"region_radii must be a non-empty sequence, got {radii!r}")
+        set_(self, "region_radii",
+             tuple(positive_float(f"region_radii[{i}]", r) for i, r in enumerate(radii)))
+        lifts = self.region_lifts
+        if isinstance(lifts, str):
+            lifts = {lifts}
+        unknown = sorted(set(lifts) - set(FILTER_CRITERIA))
+        if unknown:
+            raise ValueError(
+                f"region_lifts has unknown criteria {unknown}; valid: {list(FILTER_CRITERIA)}")
+        set_(self, "region_lifts", frozenset(lifts))
+        set_(self, "min_pts", positive_int("min_pts", self.min_pts))
+
+    @property
+    def tube_half_width(self) -> float:
+        """Drive tube half width ``w = W/2 + safety margin``, m."""
+        return 0.5 * self.ego_width + self.tube_safety_margin
+
+    @property
+    def region_lifetime(self) -> int:
+        """``t_life``: the number of cycles a region stays active."""
+        return len(self.region_radii)
+
+    def replace(self, **changes: Any) -> SaferadParams:
+        """A copy with ``changes`` applied (and validated)."""
+        valid = {f.name for f in fields(self)}
+        unknown = sorted(set(changes) - valid)
+        if unknown:
+            raise TypeError(f"unknown SaferadParams field(s) {unknown}; valid: {sorted(valid)}")
+        return replace(self, **changes)
+
+
+def _interval(name: str, value: Any) -> tuple[float, float]:
+    try:
+        lo, hi = value
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a pair (low, high), got {value!r}") from None
+    lo, hi = finite_float(f"{name}[0]", lo), finite_float(f"{name}[1]", hi)
+    if not lo < hi:
+        raise ValueError(f"{name} must have low < high, got ({lo}, {hi})")
+    return (lo, hi)

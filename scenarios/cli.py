@@ -1,0 +1,57 @@
+"""The ``saferad`` command line: one sub-command per module in :mod:`scenarios.commands`.
+
+Each command module defines ``HELP`` (one line), ``add_arguments(parser)`` and
+``run(args) -> int``; it is imported only when its command runs, so ``saferad --help``
+stays fast. Errors a user can fix (ValueError, missing files) become one line on stderr
+and exit code 2; set ``SAFERAD_DEBUG=1`` for the traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+
+#: command name -> module under scenarios.commands
+COMMANDS: dict[str, str] = {
+    "demo": "demo",
+}
+
+#: one-line help per command, kept here so --help needs no imports
+HELP: dict[str, str] = {
+    "demo": "run the main job on embedded defaults and write a report with plots",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="saferad", description="SAFERad closed-loop testbed for radar perception in parking")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name in COMMANDS:
+        sub.add_parser(name, help=HELP.get(name, ""), add_help=False)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    if not argv or argv[0] in ("-h", "--help") or argv[0] not in COMMANDS:
+        parser.parse_args(argv)  # prints help or the error, exits
+        return 2
+    name = argv[0]
+    module = importlib.import_module(f"scenarios.commands.{COMMANDS[name]}")
+    cmd_parser = argparse.ArgumentParser(prog=f"saferad {name}", description=HELP.get(name))
+    module.add_arguments(cmd_parser)
+    args = cmd_parser.parse_args(argv[1:])
+    try:
+        return int(module.run(args) or 0)
+    except (ValueError, FileNotFoundError, NotADirectoryError) as exc:
+        if os.environ.get("SAFERAD_DEBUG"):
+            raise
+        print(f"saferad {name}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Sub-commands of the ``saferad`` command line (see scenarios.cli)."""
