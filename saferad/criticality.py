@@ -149,11 +149,12 @@ def _criticality_numpy(x, y, poly, state_lead, speeds, direction, w, z, v_max, t
     v = speeds[k] if n else np.zeros(0)
     vel = np.minimum(1.0, v * v / (v_max * v_max))
     tube = _smoothstep_down((d_tube - w) / z)
+    v2 = v * v
     d_react = v * t_react
-    v_imp2 = np.where(d_dist <= d_react, v * v,
-                      np.maximum(0.0, v * v - 2.0 * a_brake * (d_dist - d_react)))
     with np.errstate(invalid="ignore", divide="ignore"):
-        ttc = np.where(v > 0.0, v_imp2 / (v * v), 0.0)
+        residual = np.maximum(0.0, v2 - 2.0 * a_brake * (d_dist - d_react)) / v2
+    # v2 == 0 (standing, or a speed so small its square underflows) -> no energy: 0
+    ttc = np.where(v2 > 0.0, np.where(d_dist <= d_react, 1.0, residual), 0.0)
     total = np.where(in_scope, vel * tube * ttc, 0.0)
     return total, vel, tube, ttc, d_tube, d_dist, v, in_scope
 
@@ -228,7 +229,7 @@ def _criticality_kernel(x, y, poly, state_lead, speeds, direction, w, z, v_max, 
         cv = min(1.0, v * v / (v_max * v_max))
         s = min(max((dt_ - w) / z, 0.0), 1.0)
         ct = 1.0 - 3.0 * s * s + 2.0 * s * s * s
-        if v > 0.0:
+        if v * v > 0.0:  # a speed whose square underflows counts as standing
             d_react = v * t_react
             if dd <= d_react:
                 cd = 1.0

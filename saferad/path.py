@@ -7,8 +7,13 @@ from typing import Any
 
 import numpy as np
 
-from saferad._validation import finite_float, float_array, positive_float, positive_int, \
-    require_finite
+from saferad._validation import (
+    finite_float,
+    float_array,
+    positive_float,
+    positive_int,
+    require_finite,
+)
 
 #: Column order of ``Path.states``.
 STATE_COLUMNS: tuple[str, ...] = ("x", "y", "v", "a", "steer", "yaw")

@@ -8,8 +8,12 @@ import numpy as np
 
 from saferad._validation import one_of
 from saferad.clustering import ClusterSummaries, _dbscan_unchecked, summarize_clusters
-from saferad.criticality import Criticality, _check_params, _criticality_unchecked, \
-    velocity_criticality
+from saferad.criticality import (
+    Criticality,
+    _check_params,
+    _criticality_unchecked,
+    velocity_criticality,
+)
 from saferad.filters import filter_mask
 from saferad.frames import as_pose, vehicle_to_world, world_to_vehicle
 from saferad.params import SaferadParams

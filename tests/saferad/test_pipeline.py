@@ -1,0 +1,167 @@
+"""The per-cycle pipeline: filter bounds, region life, ego-motion compensation, SPEC 9 order."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from saferad import Path, Pipeline, PointCloud, SaferadParams
+from saferad.frames import world_to_vehicle
+
+MOVING = Path.constant_motion(20 / 3.6, 0.0)
+STANDING = Path.constant_motion(0.0, 0.0)  # no point is critical under a standing plan
+ORIGIN = (0.0, 0.0, 0.0)
+
+
+def cloud(x, y, vr=None, vr_comp=None, rcs=None):
+    n = len(x)
+    return PointCloud(x, y, vr if vr is not None else [-2.0] * n,
+                      vr_comp if vr_comp is not None else [1.0] * n,
+                      rcs if rcs is not None else [0.0] * n)
+
+
+def test_filter_bounds_are_inclusive():
+    pipe = Pipeline(SaferadParams(rcs_thresh=-10.0), treatment="none")
+    x = [20.0, 20.001, -20.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
+    y = [0.0, 0.0, 10.0, 10.001, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    vr_comp = [1, 1, 1, 1, 0.5, -0.5, 0.499, 1, 1, 1, 1]
+    vr = [0, 0, 0, 0, 0, 0, 0, 20.0, -20.001, 0, 0]
+    rcs = [0, 0, 0, 0, 0, 0, 0, 0, 0, -10.0, -10.001]
+    r = pipe.step(cloud(x, y, vr, vr_comp, rcs), ORIGIN, STANDING)
+    assert list(r.kept) == [True, False, True, False, True, True, False, True, False, True, False]
+
+
+def test_region_born_at_t_lives_five_cycles_with_growing_radius():
+    params = SaferadParams()
+    pipe = Pipeline(params)
+    r0 = pipe.step(cloud([8.0], [0.0], rcs=[5.0]), ORIGIN, MOVING)
+    assert r0.critical[0] and r0.n_active_regions == 0  # created at t=0, not used at t=0
+    for age, radius in enumerate(params.region_radii, start=1):
+        # weak points (rcs -30) just inside the radius and just beyond it
+        probe = cloud([8.0 + radius - 1e-9, 8.0 + radius + 1e-6, 8.0], [0.0, 0.0, -radius - 1e-6],
+                      rcs=[-30.0] * 3)
+        r = pipe.step(probe, ORIGIN, STANDING)
+        assert r.cycle == age and r.n_active_regions == 1
+        assert list(r.in_region) == [True, False, False]
+        assert list(r.kept) == [True, False, False]  # RCS lifted inside the region only
+        assert r.region_radius == pytest.approx([radius])
+    r6 = pipe.step(cloud([8.0], [0.0], rcs=[-30.0]), ORIGIN, STANDING)
+    assert r6.n_active_regions == 0 and not r6.in_region[0] and not r6.kept[0]
+
+
+def test_region_radius_is_inclusive():
+    # radii exactly representable in binary, so the probe sits exactly on the circle
+    pipe = Pipeline(SaferadParams(region_radii=(0.5, 0.75)))
+    pipe.step(cloud([8.0], [0.0], rcs=[5.0]), ORIGIN, MOVING)
+    assert pipe.step(cloud([8.5], [0.0], rcs=[-30.0]), ORIGIN, STANDING).in_region[0]
+    assert pipe.step(cloud([8.0], [-0.75], rcs=[-30.0]), ORIGIN, STANDING).in_region[0]
+    assert pipe.step(cloud([8.0], [0.0], rcs=[-30.0]), ORIGIN, STANDING).n_active_regions == 0
+
+
+def test_static_world_point_stays_covered_while_ego_moves_and_turns():
+    pipe = Pipeline()
+    pipe.step(cloud([8.0], [0.0], rcs=[5.0]), ORIGIN, MOVING)  # region at world (8, 0)
+    pose = (2.0, 1.0, 0.3)
+    # world (8, 0) seen from pose (2, 1, 0.3): rotate (6, -1) by -0.3 rad
+    c, s = math.cos(0.3), math.sin(0.3)
+    vx, vy = c * 6 + s * -1, -s * 6 + c * -1
+    assert (vx, vy) == pytest.approx((5.4365, -2.7285), abs=1e-4)
+    r = pipe.step(cloud([vx + 0.1, 8.0], [vy, 0.0], rcs=[-30.0, -30.0]), pose, STANDING)
+    assert list(r.in_region) == [True, False]  # the uncompensated VF position is not covered
+    assert list(r.kept) == [True, False]
+    assert (r.region_x[0], r.region_y[0]) == pytest.approx((vx, vy))
+
+
+def test_only_the_rcs_criterion_is_lifted_by_default():
+    pipe = Pipeline()
+    pipe.step(cloud([8.0], [0.0], rcs=[5.0]), ORIGIN, MOVING)
+    # in the region: weak and moving (kept), weak and static (dropped), implausible doppler
+    r = pipe.step(cloud([8.0, 8.05, 7.95], [0.0, 0.05, 0.0], vr=[-2.0, -2.0, 25.0],
+                        vr_comp=[1.0, 0.1, 1.0], rcs=[-30.0, -30.0, -30.0]), ORIGIN, STANDING)
+    assert list(r.in_region) == [True, True, True]
+    assert list(r.kept) == [True, False, False]
+
+
+def test_lifting_the_static_criterion_too_is_a_parameter():
+    pipe = Pipeline(SaferadParams(region_lifts={"rcs", "static"}))
+    pipe.step(cloud([8.0], [0.0], rcs=[5.0]), ORIGIN, MOVING)
+    r = pipe.step(cloud([8.05], [0.05], vr_comp=[0.1], rcs=[-30.0]), ORIGIN, STANDING)
+    assert r.kept[0]
+
+
+def test_no_treatment_has_no_regions():
+    pipe = Pipeline(treatment="none")
+    pipe.step(cloud([8.0], [0.0], rcs=[5.0]), ORIGIN, MOVING)
+    r = pipe.step(cloud([8.0], [0.0], rcs=[-30.0]), ORIGIN, STANDING)
+    assert r.n_active_regions == 0 and not r.kept[0]
+
+
+def test_reset_forgets_regions():
+    pipe = Pipeline()
+    pipe.step(cloud([8.0], [0.0], rcs=[5.0]), ORIGIN, MOVING)
+    pipe.reset()
+    r = pipe.step(cloud([8.0], [0.0], rcs=[-30.0]), ORIGIN, STANDING)
+    assert r.cycle == 0 and r.n_active_regions == 0 and not r.kept[0]
+
+
+def test_regions_rescue_a_weak_pedestrian_into_a_cluster():
+    # 4 returns of a pedestrian 8 m ahead; only one is above -10 dBsm
+    xs, ys = [8.0, 8.3, 8.1, 8.4], [0.2, 0.1, -0.2, 0.3]
+    weak = cloud(xs, ys, rcs=[-5.0, -14.0, -16.0, -12.0])
+    conventional, saferad = Pipeline(treatment="none"), Pipeline()
+    for pipe in (conventional, saferad):
+        first = pipe.step(weak, ORIGIN, MOVING)
+        assert list(first.kept) == [True, False, False, False]
+        assert first.critical.all() and len(first.clusters) == 0
+    # next cycle, same world positions (ego standing still here)
+    assert len(conventional.step(weak, ORIGIN, MOVING).clusters) == 0
+    r = saferad.step(weak, ORIGIN, MOVING)
+    assert r.kept.all() and list(r.labels) == [0, 0, 0, 0]
+    assert r.clusters.size[0] == 4
+    assert r.clusters.centroid_x[0] == pytest.approx(np.mean(xs))
+    assert r.clusters.max_crit[0] == pytest.approx(r.crit.max())
+
+
+def test_velocity_metric_uses_compensated_doppler_and_needs_no_path():
+    pipe = Pipeline(metric="velocity")
+    r = pipe.step(cloud([30.0, 5.0], [9.0, 0.0], vr_comp=[1.5, 0.0]), ORIGIN, None)
+    assert r.crit == pytest.approx([1.0, 0.0]) and list(r.critical) == [True, False]
+    assert r.criticality is None
+
+
+def test_empty_cloud_passes_through():
+    pipe = Pipeline()
+    r = pipe.step(PointCloud.empty(), ORIGIN, MOVING)
+    assert r.crit.shape == (0,) and len(r.clusters) == 0
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="treatment must be one of"):
+        Pipeline(treatment="priori")
+    with pytest.raises(ValueError, match="metric must be one of"):
+        Pipeline(metric="ttc")
+    with pytest.raises(TypeError, match="SaferadParams"):
+        Pipeline(params={"rcs_thresh": -10})
+    pipe = Pipeline()
+    c = cloud([1.0], [0.0])
+    with pytest.raises(TypeError, match="PointCloud"):
+        pipe.step({"x": [1.0]}, ORIGIN, MOVING)
+    with pytest.raises(ValueError, match="ego_pose must be"):
+        pipe.step(c, (0.0, 0.0), MOVING)
+    with pytest.raises(ValueError, match="ego_pose yaw must be finite"):
+        pipe.step(c, (0.0, 0.0, float("nan")), MOVING)
+    with pytest.raises(ValueError, match="needs a planned path"):
+        pipe.step(c, ORIGIN, None)
+    with pytest.raises(TypeError, match="saferad.Path"):
+        pipe.step(c, ORIGIN, np.zeros((15, 6)))
+
+
+def test_world_to_vehicle_inverts_vehicle_to_world():
+    from saferad.frames import vehicle_to_world
+    rng = np.random.default_rng(0)
+    x, y = rng.normal(size=10), rng.normal(size=10)
+    pose = (3.0, -2.0, 2.5)
+    bx, by = world_to_vehicle(*vehicle_to_world(x, y, pose), pose)
+    assert bx == pytest.approx(x) and by == pytest.approx(y)
