@@ -1,0 +1,495 @@
+"""RadarScenes-format data: read sequences with plain h5py + json, and group scans into frames.
+
+A data folder (``.../data``) holds ``sequence_<N>/radar_data.h5`` (compound datasets
+``radar_data``, one row per detection, and ``odometry``) and ``sequence_<N>/scenes.json``
+(one entry per scan of one radar). See ``research/radarscenes-format.md`` for the format.
+
+This module is the boundary: every problem with a file is raised here as a
+:class:`RadarScenesFormatError` naming the sequence, the file and the field. It reads each
+dataset once per sequence and works on whole-sequence columns afterwards (no per-scan h5
+access). It does not run the pipeline; :mod:`saferad.replay` does.
+
+Scan order is the ``next_timestamp`` chain from ``first_timestamp`` (the official reader's
+order); it must visit every scan, with strictly increasing timestamps and row ranges that
+do not go back in the file. Points keep file order within a frame (scans by time, rows as
+stored): the reachability tie-break depends on it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path as FsPath
+from typing import Any
+
+import h5py
+import numpy as np
+
+#: Fields of ``radar_data`` the replay needs, with the numpy kinds accepted ("i"/"u" ints,
+#: "f" floats, "S"/"O" byte or string ids).
+RADAR_FIELDS: dict[str, str] = {
+    "timestamp": "iu", "sensor_id": "iu", "rcs": "f", "vr": "f", "vr_compensated": "f",
+    "x_seq": "f", "y_seq": "f", "track_id": "SOU", "label_id": "iu",
+}
+#: Fields of ``odometry`` the replay needs.
+ODOMETRY_FIELDS: dict[str, str] = {
+    "timestamp": "iu", "x_seq": "f", "y_seq": "f", "yaw_seq": "f", "vx": "f", "yaw_rate": "f",
+}
+#: A row with NaN (or inf) in any of these is dropped before framing, and counted.
+PIPELINE_FIELDS: tuple[str, ...] = ("x_seq", "y_seq", "vr", "vr_compensated", "rcs")
+#: The 14 ``radar_data`` fields in the official order, as :func:`write_sequence` writes them.
+RADAR_DTYPE = np.dtype([
+    ("timestamp", "<i8"), ("sensor_id", "u1"), ("range_sc", "<f4"), ("azimuth_sc", "<f4"),
+    ("rcs", "<f4"), ("vr", "<f4"), ("vr_compensated", "<f4"), ("x_cc", "<f4"), ("y_cc", "<f4"),
+    ("x_seq", "<f4"), ("y_seq", "<f4"), ("uuid", "S36"), ("track_id", "S36"), ("label_id", "u1"),
+])
+ODOMETRY_DTYPE = np.dtype([
+    ("timestamp", "<i8"), ("x_seq", "<f8"), ("y_seq", "<f8"), ("yaw_seq", "<f8"),
+    ("vx", "<f8"), ("yaw_rate", "<f8"),
+])
+FRAME_MODES: tuple[str, ...] = ("merged", "per-scan")
+
+_SEQ_RE = re.compile(r"^sequence_(\d+)$")
+
+
+class RadarScenesFormatError(ValueError):
+    """Malformed RadarScenes data; the message names sequence, file and field."""
+
+    def __init__(self, sequence: str, file: str, field: str, problem: str) -> None:
+        super().__init__(f"{sequence}: {file}: {field}: {problem}")
+        self.sequence, self.file, self.field, self.problem = sequence, file, field, problem
+
+
+# --------------------------------------------------------------------------------- data set
+def list_sequences(data_dir: str | os.PathLike[str]) -> list[str]:
+    """Names of the ``sequence_<N>`` folders in ``data_dir``, by ascending N.
+
+    ``data_dir`` is the ``data`` folder; a folder holding ``data/`` (the unpacked ZIP's
+    ``RadarScenes/``) is accepted too.
+    """
+    root = resolve_data_dir(data_dir)
+    found = []
+    for entry in os.scandir(root):
+        m = _SEQ_RE.match(entry.name)
+        if m and entry.is_dir():
+            found.append((int(m.group(1)), entry.name))
+    return [name for _, name in sorted(found)]
+
+
+def resolve_data_dir(data_dir: str | os.PathLike[str]) -> FsPath:
+    """The folder that holds the ``sequence_<N>`` folders, or a clear error."""
+    root = FsPath(data_dir)
+    if not root.is_dir():
+        raise FileNotFoundError(f"RadarScenes data folder {str(root)!r} does not exist")
+    if not any(_SEQ_RE.match(p.name) for p in root.iterdir()) and (root / "data").is_dir():
+        root = root / "data"
+    if not any(_SEQ_RE.match(p.name) and p.is_dir() for p in root.iterdir()):
+        raise FileNotFoundError(f"no sequence_<N> folders in {str(root)!r}")
+    return root
+
+
+# --------------------------------------------------------------------------------- sequence
+@dataclass(frozen=True)
+class ScanTable:
+    """The scans of one sequence in time order; every array has shape (n_scans,).
+
+    ``timestamp`` (µs), ``sensor_id``, ``start``/``end`` (rows ``start:end`` of
+    ``radar_data``), ``odometry_index`` (row of ``odometry`` for the scan's pose).
+    """
+
+    timestamp: np.ndarray
+    sensor_id: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
+    odometry_index: np.ndarray
+
+    def __len__(self) -> int:
+        return self.timestamp.shape[0]
+
+
+@dataclass(frozen=True)
+class RadarSequence:
+    """One sequence read into memory: scan table and whole-sequence columns.
+
+    ``radar`` maps each of :data:`RADAR_FIELDS` (and ``uuid`` when present) to a column of
+    all rows (floats as float64, ints as int64, ids as stored). ``track_code`` is an int64
+    code per row, equal codes = equal ``track_id``, ``-1`` for the empty id (no object).
+    ``valid`` marks the rows inside a scan with no NaN in :data:`PIPELINE_FIELDS`;
+    ``rows_dropped_nan`` counts the in-scan rows that failed that test.
+    """
+
+    name: str
+    folder: FsPath
+    scans: ScanTable
+    radar: Mapping[str, np.ndarray]
+    track_code: np.ndarray
+    odometry: Mapping[str, np.ndarray]
+    valid: np.ndarray
+    rows_dropped_nan: int
+
+    @property
+    def n_rows(self) -> int:
+        return self.valid.shape[0]
+
+
+def read_sequence(folder: str | os.PathLike[str]) -> RadarSequence:
+    """Read ``folder/scenes.json`` and ``folder/radar_data.h5`` and validate them."""
+    folder = FsPath(folder)
+    name = folder.name
+    scenes_path = folder / "scenes.json"
+    h5_path = folder / "radar_data.h5"
+    for path in (scenes_path, h5_path):
+        if not path.is_file():
+            raise RadarScenesFormatError(name, path.name, "-", f"file missing in {str(folder)!r}")
+    try:
+        with open(scenes_path, encoding="utf-8") as fh:
+            meta = json.load(fh)
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise RadarScenesFormatError(name, "scenes.json", "-", f"not valid JSON: {exc}") from None
+    radar_rec, odo_rec = _read_h5(name, h5_path)
+    radar = _columns(name, "radar_data", radar_rec, RADAR_FIELDS)
+    if "uuid" in (radar_rec.dtype.names or ()):
+        radar["uuid"] = radar_rec["uuid"]
+    odometry = _columns(name, "odometry", odo_rec, ODOMETRY_FIELDS)
+    n_rows = radar_rec.shape[0]
+    scans = _scan_table(name, meta, n_rows, odo_rec.shape[0])
+    _check_rows_match_scans(name, scans, radar)
+    _check_odometry(name, scans, odometry)
+
+    in_scan = np.zeros(n_rows, dtype=bool)
+    _mark_ranges(in_scan, scans.start, scans.end)
+    finite = np.ones(n_rows, dtype=bool)
+    for f in PIPELINE_FIELDS:
+        finite &= np.isfinite(radar[f])
+    valid = in_scan & finite
+    dropped = int(np.count_nonzero(in_scan & ~finite))
+    return RadarSequence(name, folder, scans, radar, _track_codes(radar["track_id"]), odometry,
+                         valid, dropped)
+
+
+def iter_sequences(data_dir: str | os.PathLike[str], names: Sequence[str] | None = None
+                   ) -> Iterator[RadarSequence]:
+    """Read the sequences of ``data_dir`` one after the other (all, or ``names``)."""
+    root = resolve_data_dir(data_dir)
+    for name in list_sequences(root) if names is None else names:
+        yield read_sequence(root / name)
+
+
+def _read_h5(name: str, path: FsPath) -> tuple[np.ndarray, np.ndarray]:
+    try:
+        fh = h5py.File(path, "r")
+    except OSError as exc:
+        raise RadarScenesFormatError(name, "radar_data.h5", "-", f"cannot open: {exc}") from None
+    out = []
+    with fh:
+        for key in ("radar_data", "odometry"):
+            if key not in fh:
+                raise RadarScenesFormatError(name, "radar_data.h5", key, "dataset missing")
+            ds = fh[key]
+            if not isinstance(ds, h5py.Dataset) or ds.dtype.names is None or ds.ndim != 1:
+                raise RadarScenesFormatError(name, "radar_data.h5", key,
+                                             "expected a 1-D compound dataset")
+            out.append(ds[()])  # one read per dataset; everything else slices memory
+    return out[0], out[1]
+
+
+def _columns(name: str, dataset: str, rec: np.ndarray, spec: Mapping[str, str]
+             ) -> dict[str, np.ndarray]:
+    cols: dict[str, np.ndarray] = {}
+    names = rec.dtype.names or ()
+    for field, kinds in spec.items():
+        if field not in names:
+            raise RadarScenesFormatError(name, f"radar_data.h5/{dataset}", field,
+                                         f"column missing (have {list(names)})")
+        col = rec[field]
+        if col.dtype.kind not in kinds:
+            want = {"iu": "integer", "f": "floating point", "SOU": "bytes or string"}[kinds]
+            raise RadarScenesFormatError(name, f"radar_data.h5/{dataset}", field,
+                                         f"dtype {col.dtype} is not {want}")
+        if kinds == "f":
+            col = col.astype(np.float64)
+        elif kinds == "iu":
+            col = col.astype(np.int64)
+        cols[field] = col
+    return cols
+
+
+def _scan_table(name: str, meta: Any, n_rows: int, n_odo: int) -> ScanTable:
+    file = "scenes.json"
+    if not isinstance(meta, dict):
+        raise RadarScenesFormatError(name, file, "-", "top level must be an object")
+    for key in ("first_timestamp", "last_timestamp", "scenes"):
+        if key not in meta:
+            raise RadarScenesFormatError(name, file, key, "key missing")
+    scenes = meta["scenes"]
+    if not isinstance(scenes, dict) or not scenes:
+        raise RadarScenesFormatError(name, file, "scenes", "must be a non-empty object")
+    first = _as_int(name, "first_timestamp", meta["first_timestamp"])
+    last = _as_int(name, "last_timestamp", meta["last_timestamp"])
+    n = len(scenes)
+    ts = np.empty(n, dtype=np.int64)
+    cols = {k: np.empty(n, dtype=np.int64) for k in ("sensor_id", "start", "end", "odo")}
+    cur: int | None = first
+    i = 0
+    while cur is not None:
+        scene = scenes.get(str(cur))
+        if scene is None:
+            where = "first_timestamp" if i == 0 else f"scenes[{ts[i - 1]}].next_timestamp"
+            raise RadarScenesFormatError(name, file, where, f"timestamp {cur} is not a scene key")
+        if i == n:
+            raise RadarScenesFormatError(name, file, f"scenes[{cur}].next_timestamp",
+                                         "the next_timestamp chain loops")
+        if i and cur <= ts[i - 1]:
+            raise RadarScenesFormatError(
+                name, file, f"scenes[{ts[i - 1]}].next_timestamp",
+                f"scans out of order: next scan {cur} is not after {ts[i - 1]}")
+        where = f"scenes[{cur}]"
+        for key in ("sensor_id", "radar_indices", "odometry_index", "next_timestamp"):
+            if key not in scene:
+                raise RadarScenesFormatError(name, file, f"{where}.{key}", "key missing")
+        idx = scene["radar_indices"]
+        if not isinstance(idx, list) or len(idx) != 2:
+            raise RadarScenesFormatError(name, file, f"{where}.radar_indices",
+                                         f"must be [start, end], got {idx!r}")
+        start = _as_int(name, f"{where}.radar_indices[0]", idx[0])
+        end = _as_int(name, f"{where}.radar_indices[1]", idx[1])
+        if not 0 <= start <= end <= n_rows:
+            raise RadarScenesFormatError(
+                name, file, f"{where}.radar_indices",
+                f"[{start}, {end}] is not a row range of radar_data ({n_rows} rows)")
+        if i and start < cols["end"][i - 1]:
+            raise RadarScenesFormatError(
+                name, file, f"{where}.radar_indices",
+                f"scans out of order: rows [{start}, {end}] start before the end "
+                f"({cols['end'][i - 1]}) of the previous scan {ts[i - 1]}")
+        odo = _as_int(name, f"{where}.odometry_index", scene["odometry_index"])
+        if not 0 <= odo < n_odo:
+            raise RadarScenesFormatError(name, file, f"{where}.odometry_index",
+                                         f"{odo} is not a row of odometry ({n_odo} rows)")
+        ts[i] = cur
+        cols["sensor_id"][i] = _as_int(name, f"{where}.sensor_id", scene["sensor_id"])
+        cols["start"][i], cols["end"][i], cols["odo"][i] = start, end, odo
+        nxt = scene["next_timestamp"]
+        cur = None if nxt is None else _as_int(name, f"{where}.next_timestamp", nxt)
+        i += 1
+    if i != n:
+        raise RadarScenesFormatError(name, file, "scenes",
+                                     f"the next_timestamp chain from first_timestamp visits "
+                                     f"{i} of {n} scans")
+    if ts[-1] != last:
+        raise RadarScenesFormatError(name, file, "last_timestamp",
+                                     f"{last} is not the last scan of the chain ({ts[-1]})")
+    return ScanTable(ts, cols["sensor_id"], cols["start"], cols["end"], cols["odo"])
+
+
+def _as_int(name: str, where: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise RadarScenesFormatError(name, "scenes.json", where,
+                                     f"must be an integer, got {value!r}")
+    return value
+
+
+def _check_rows_match_scans(name: str, scans: ScanTable, radar: Mapping[str, np.ndarray]
+                            ) -> None:
+    lengths = scans.end - scans.start
+    rows = _range_rows(scans.start, scans.end)
+    scan_of_row = np.repeat(np.arange(len(scans)), lengths)
+    for field, expected in (("timestamp", scans.timestamp), ("sensor_id", scans.sensor_id)):
+        bad = np.flatnonzero(radar[field][rows] != expected[scan_of_row])
+        if bad.shape[0]:
+            k = scan_of_row[bad[0]]
+            raise RadarScenesFormatError(
+                name, "radar_data.h5/radar_data", field,
+                f"row {rows[bad[0]]} has {field} {radar[field][rows[bad[0]]]} but lies in scan "
+                f"{scans.timestamp[k]} (scenes.json {field} {expected[k]}); "
+                f"{bad.shape[0]} such rows")
+
+
+def _check_odometry(name: str, scans: ScanTable, odometry: Mapping[str, np.ndarray]) -> None:
+    used = np.unique(scans.odometry_index)
+    for field in ("x_seq", "y_seq", "yaw_seq", "vx", "yaw_rate"):
+        bad = used[~np.isfinite(odometry[field][used])]
+        if bad.shape[0]:
+            raise RadarScenesFormatError(
+                name, "radar_data.h5/odometry", field,
+                f"row {bad[0]} (used by a scan) is not finite; {bad.shape[0]} such rows")
+
+
+def _range_rows(start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """Concatenation of ``arange(start[i], end[i])`` without a Python loop."""
+    lengths = end - start
+    total = int(lengths.sum())
+    if total == 0:
+        return np.empty(0, dtype=np.int64)
+    offsets = np.cumsum(lengths) - lengths
+    return np.repeat(start - offsets, lengths) + np.arange(total)
+
+
+def _mark_ranges(mask: np.ndarray, start: np.ndarray, end: np.ndarray) -> None:
+    mask[_range_rows(start, end)] = True
+
+
+def _track_codes(track_id: np.ndarray) -> np.ndarray:
+    """int64 code per row: equal ids share a code, the empty id (no object) is -1."""
+    if track_id.dtype.kind == "O":
+        track_id = np.array([t.encode() if isinstance(t, str) else bytes(t) for t in track_id],
+                            dtype=bytes)
+    elif track_id.dtype.kind == "U":
+        track_id = np.char.encode(track_id)
+    uniq, inv = np.unique(track_id, return_inverse=True)
+    codes = inv.astype(np.int64).ravel()
+    empty = np.flatnonzero(uniq == b"")  # numpy ignores trailing NULs in S comparisons
+    if empty.shape[0]:
+        codes[codes == empty[0]] = -1
+    return codes
+
+
+# ----------------------------------------------------------------------------------- frames
+@dataclass(frozen=True)
+class Frames:
+    """One cloud per cycle for a whole sequence, as flat struct-of-arrays.
+
+    Points of frame ``i`` are ``offsets[i]:offsets[i+1]`` of the point arrays, in file order.
+    Point arrays, shape (n_points,): ``x, y`` (m, car frame of the frame's reference scan),
+    ``vr, vr_comp`` (m/s), ``rcs`` (dBsm), ``label`` (RadarScenes label id), ``track``
+    (track code, -1 = none), ``row`` (row of ``radar_data``), ``frame`` (frame index).
+    Frame arrays, shape (n_frames,): ``timestamp`` (µs, reference scan), ``n_scans``,
+    ``pose_x, pose_y, pose_yaw`` (world = sequence frame, m, rad), ``vx`` (m/s),
+    ``yaw_rate`` (rad/s), all from the reference scan's odometry row.
+    """
+
+    mode: str
+    offsets: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    vr: np.ndarray
+    vr_comp: np.ndarray
+    rcs: np.ndarray
+    label: np.ndarray
+    track: np.ndarray
+    row: np.ndarray
+    frame: np.ndarray
+    timestamp: np.ndarray
+    n_scans: np.ndarray
+    pose_x: np.ndarray
+    pose_y: np.ndarray
+    pose_yaw: np.ndarray
+    vx: np.ndarray
+    yaw_rate: np.ndarray
+
+    def __len__(self) -> int:
+        return self.timestamp.shape[0]
+
+    @property
+    def n_points(self) -> int:
+        return self.x.shape[0]
+
+
+def frame_of_scans(sensor_id: np.ndarray, mode: str = "merged") -> np.ndarray:
+    """Frame index of every scan (time order).
+
+    ``"merged"``: consecutive scans share a frame while no sensor repeats; a new frame
+    starts when a sensor id recurs. ``"per-scan"``: one frame per scan.
+    """
+    if mode not in FRAME_MODES:
+        raise ValueError(f"frames must be one of {list(FRAME_MODES)}, got {mode!r}")
+    n = sensor_id.shape[0]
+    if mode == "per-scan":
+        return np.arange(n, dtype=np.int64)
+    out = np.empty(n, dtype=np.int64)
+    seen: set[int] = set()
+    frame = -1
+    for i, s in enumerate(sensor_id.tolist()):  # per scan, not per point
+        if frame < 0 or s in seen:
+            frame += 1
+            seen = set()
+        seen.add(s)
+        out[i] = frame
+    return out
+
+
+def build_frames(seq: RadarSequence, mode: str = "merged") -> Frames:
+    """Group the scans of ``seq`` into frames and express each frame's points in its car frame.
+
+    The reference of a frame is its last scan: its odometry row gives the pose (the points'
+    ``x_seq, y_seq`` are transformed into that car frame), ``vx`` and ``yaw_rate``. Rows
+    dropped for NaN are absent; a frame may be empty.
+    """
+    scans = seq.scans
+    fid_scan = frame_of_scans(scans.sensor_id, mode)
+    n_frames = int(fid_scan[-1]) + 1 if len(scans) else 0
+    last_scan = np.empty(n_frames, dtype=np.int64)
+    last_scan[fid_scan] = np.arange(len(scans))  # later scans overwrite: the last one stays
+    odo = scans.odometry_index[last_scan]
+    o = seq.odometry
+    pose_x, pose_y, pose_yaw = o["x_seq"][odo], o["y_seq"][odo], o["yaw_seq"][odo]
+
+    rows = _range_rows(scans.start, scans.end)
+    fid_row = np.repeat(fid_scan, scans.end - scans.start)
+    keep = seq.valid[rows]
+    rows, fid_row = rows[keep], fid_row[keep]
+    r = seq.radar
+    c, s = np.cos(pose_yaw)[fid_row], np.sin(pose_yaw)[fid_row]
+    dx = r["x_seq"][rows] - pose_x[fid_row]
+    dy = r["y_seq"][rows] - pose_y[fid_row]
+    offsets = np.zeros(n_frames + 1, dtype=np.int64)
+    np.cumsum(np.bincount(fid_row, minlength=n_frames), out=offsets[1:])
+    return Frames(
+        mode=mode, offsets=offsets, x=c * dx + s * dy, y=-s * dx + c * dy,
+        vr=r["vr"][rows], vr_comp=r["vr_compensated"][rows], rcs=r["rcs"][rows],
+        label=r["label_id"][rows], track=seq.track_code[rows], row=rows, frame=fid_row,
+        timestamp=scans.timestamp[last_scan], n_scans=np.bincount(fid_scan, minlength=n_frames),
+        pose_x=pose_x, pose_y=pose_y, pose_yaw=pose_yaw,
+        vx=o["vx"][odo], yaw_rate=o["yaw_rate"][odo])
+
+
+# ----------------------------------------------------------------------------------- writer
+def write_sequence(folder: str | os.PathLike[str], radar: np.ndarray, odometry: np.ndarray,
+                   scans: Sequence[tuple[int, int, int, int, int]], *,
+                   sequence_name: str | None = None) -> None:
+    """Write one sequence in the RadarScenes format (for tests, benchmarks and exporters).
+
+    ``radar`` and ``odometry`` are structured arrays (:data:`RADAR_DTYPE`,
+    :data:`ODOMETRY_DTYPE` or any dtype h5py stores); ``scans`` lists
+    ``(timestamp, sensor_id, start, end, odometry_index)`` in time order. ``scenes.json``
+    gets all nine scene keys; ``odometry_timestamp`` comes from the odometry row.
+    """
+    folder = FsPath(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    with h5py.File(folder / "radar_data.h5", "w") as fh:
+        fh.create_dataset("radar_data", data=radar)
+        fh.create_dataset("odometry", data=odometry)
+    ts = [int(s[0]) for s in scans]
+    sensors = [int(s[1]) for s in scans]
+    last_of: dict[int, int] = {}
+    prev_same: list[int | None] = []
+    for t, sid in zip(ts, sensors, strict=True):
+        prev_same.append(last_of.get(sid))
+        last_of[sid] = t
+    next_same: list[int | None] = [None] * len(ts)
+    first_of: dict[int, int] = {}
+    for i in range(len(ts) - 1, -1, -1):
+        next_same[i] = first_of.get(sensors[i])
+        first_of[sensors[i]] = ts[i]
+    odo_ts = odometry["timestamp"]
+    scenes = {}
+    for i, (t, sid, start, end, oi) in enumerate(scans):
+        scenes[str(int(t))] = {
+            "sensor_id": int(sid),
+            "prev_timestamp": ts[i - 1] if i else None,
+            "next_timestamp": ts[i + 1] if i + 1 < len(ts) else None,
+            "prev_timestamp_same_sensor": prev_same[i],
+            "next_timestamp_same_sensor": next_same[i],
+            "odometry_timestamp": int(odo_ts[oi]),
+            "odometry_index": int(oi),
+            "image_name": f"{int(t)}.jpg",
+            "radar_indices": [int(start), int(end)],
+        }
+    meta = {"sequence_name": sequence_name or folder.name, "category": "train",
+            "first_timestamp": ts[0] if ts else None, "last_timestamp": ts[-1] if ts else None,
+            "scenes": scenes}
+    with open(folder / "scenes.json", "w", encoding="utf-8") as fh:
+        json.dump(meta, fh)
