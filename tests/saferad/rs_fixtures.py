@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from saferad.radarscenes import ODOMETRY_DTYPE, RADAR_DTYPE, write_sequence
+from saferad.radarscenes import ODOMETRY_DTYPE, RADAR_DTYPE, Frames, write_sequence
 
 STATIC = 11
 PEDESTRIAN = 7
@@ -69,3 +69,26 @@ def write(folder: Path, scans: list[Scan]) -> Path:
     radar, odo, table = records(scans)
     write_sequence(folder, radar, odo, table)
     return folder
+
+
+def frames_of(clouds: list[list[Pt]], vx: list[float] | None = None,
+              yaw_rate: list[float] | None = None) -> Frames:
+    """:class:`Frames` straight from per-frame point lists (car frame), poses at the origin."""
+    n = len(clouds)
+    pts = [p for c in clouds for p in c]
+    tracks = sorted({p.track for p in pts if p.track})
+    code = {t: i for i, t in enumerate(tracks)}
+    arr = lambda vals, dt=np.float64: np.array(vals, dtype=dt)  # noqa: E731
+    return Frames(
+        mode="per-scan",
+        offsets=np.concatenate(([0], np.cumsum([len(c) for c in clouds]))).astype(np.int64),
+        x=arr([p.x for p in pts]), y=arr([p.y for p in pts]), vr=arr([p.vr for p in pts]),
+        vr_comp=arr([p.vr_comp for p in pts]), rcs=arr([p.rcs for p in pts]),
+        label=arr([p.label for p in pts], np.int64),
+        track=arr([code[p.track] if p.track else -1 for p in pts], np.int64),
+        row=np.arange(len(pts), dtype=np.int64),
+        frame=np.repeat(np.arange(n), [len(c) for c in clouds]).astype(np.int64),
+        timestamp=np.arange(n, dtype=np.int64) * 70000, n_scans=np.ones(n, dtype=np.int64),
+        pose_x=np.zeros(n), pose_y=np.zeros(n), pose_yaw=np.zeros(n),
+        vx=arr(vx if vx is not None else [0.0] * n),
+        yaw_rate=arr(yaw_rate if yaw_rate is not None else [0.0] * n))
