@@ -36,13 +36,14 @@ def dbscan(x: np.ndarray, y: np.ndarray, eps: float = 1.0, min_pts: int = 4) -> 
 
 
 def _dbscan_unchecked(x: np.ndarray, y: np.ndarray, eps: float, min_pts: int) -> np.ndarray:
-    n = x.shape[0]
-    if n == 0:
-        return np.empty(0, dtype=np.int64)
-    span = max(np.ptp(x), np.ptp(y)) / eps
-    if span > 1e8:  # cell keys would overflow int64; a km-wide frame at mm eps
-        raise ValueError(f"points span {span:.3g} eps; use a larger eps or split the cloud")
-    return _dbscan_grid(x, y, eps, min_pts)
+    if x.shape[0] and max(np.ptp(x), np.ptp(y)) / eps > MAX_SPAN_CELLS:
+        raise ValueError(f"points span more than {MAX_SPAN_CELLS:.0e} eps; use a larger eps "
+                         "or split the cloud")
+    return dbscan_kernel(x, y, eps, min_pts)
+
+
+#: Largest extent of a cloud in cells of eps: beyond it grid keys could overflow int64.
+MAX_SPAN_CELLS = 1e8
 
 
 @numba.njit(cache=True, nogil=True)
@@ -58,8 +59,11 @@ def _find(parent, i):
 
 
 @numba.njit(cache=True, nogil=True)
-def _dbscan_grid(x, y, eps, min_pts):
+def dbscan_kernel(x, y, eps, min_pts):
+    """Compiled grid DBSCAN (see the module docstring); labels, int64."""
     n = x.shape[0]
+    if n == 0:
+        return np.empty(0, dtype=np.int64)
     eps2 = eps * eps
     x0 = x.min()
     y0 = y.min()
@@ -184,14 +188,14 @@ class ClusterSummaries:
 def summarize_clusters(labels: np.ndarray, x: np.ndarray, y: np.ndarray, crit: np.ndarray,
                        vr_comp: np.ndarray) -> ClusterSummaries:
     """Per-cluster summaries of points labelled ``0..k-1`` (``-1`` ignored)."""
-    k = int(labels.max()) + 1 if labels.shape[0] else 0
-    if k <= 0:
-        return ClusterSummaries.empty()
-    return ClusterSummaries(*_summaries_kernel(labels, x, y, crit, vr_comp, k))
+    return ClusterSummaries(*summaries_kernel(labels, x, y, crit, vr_comp))
 
 
 @numba.njit(cache=True, nogil=True)
-def _summaries_kernel(labels, x, y, crit, vr_comp, k):
+def summaries_kernel(labels, x, y, crit, vr_comp):
+    """Compiled per-cluster summaries; the fields of :class:`ClusterSummaries` in order."""
+    k = labels.max() + 1 if labels.shape[0] else 0
+    k = max(k, 0)
     sx = np.zeros(k)
     sy = np.zeros(k)
     svr = np.zeros(k)

@@ -16,7 +16,7 @@ import numpy as np
 
 from saferad._validation import float_array, one_of, require_finite
 from saferad.params import SaferadParams
-from saferad.path import Path
+from saferad.path import Path, leading_points
 
 BACKENDS = ("numba", "numpy")
 
@@ -75,16 +75,16 @@ def point_criticality(x: np.ndarray, y: np.ndarray, path: Path,
 
 def _criticality_unchecked(x: np.ndarray, y: np.ndarray, path: Path, params: SaferadParams,
                            backend: str = "numba") -> Criticality:
-    lead = path.leading_polyline(params.d_front, params.d_rear)
-    poly = _dedup_polyline(lead)
-    direction = -1.0 if path.reversing else 1.0
-    speeds = np.abs(path.v)
-    args = (params.tube_half_width, params.insecurity_zone, params.v_max, params.t_react,
-            params.a_brake)
+    p = params
     if backend == "numba":
-        out = _criticality_kernel(x, y, poly, lead[1:], speeds, direction, *args)
+        out = criticality_kernel(x, y, path.states, p.d_front, p.d_rear, p.tube_half_width,
+                                 p.insecurity_zone, p.v_max, p.t_react, p.a_brake)
     else:
-        out = _criticality_numpy(x, y, poly, lead[1:], speeds, direction, *args)
+        lead = path.leading_polyline(p.d_front, p.d_rear)
+        direction = -1.0 if path.reversing else 1.0
+        out = _criticality_numpy(x, y, _dedup_polyline(lead), lead[1:], np.abs(path.v),
+                                 direction, p.tube_half_width, p.insecurity_zone, p.v_max,
+                                 p.t_react, p.a_brake)
     return Criticality(*out)
 
 
@@ -97,7 +97,16 @@ def velocity_criticality(vr_comp: np.ndarray, params: SaferadParams | None = Non
     params = _check_params(params)
     v = float_array("vr_comp", vr_comp)
     require_finite("vr_comp", v)
-    return np.clip((np.abs(v) - params.vel_crit_offset) / params.vel_crit_span, 0.0, 1.0)
+    return velocity_kernel(v, params.vel_crit_offset, params.vel_crit_span)
+
+
+@numba.njit(cache=True, nogil=True)
+def velocity_kernel(vr_comp, offset, span):
+    """Compiled SPEC 5 metric: ``clip((|vr_comp| - offset) / span, 0, 1)``."""
+    out = np.empty(vr_comp.shape[0])
+    for i in range(vr_comp.shape[0]):
+        out[i] = min(1.0, max(0.0, (abs(vr_comp[i]) - offset) / span))
+    return out
 
 
 def _check_params(params: SaferadParams | None) -> SaferadParams:
@@ -160,8 +169,18 @@ def _criticality_numpy(x, y, poly, state_lead, speeds, direction, w, z, v_max, t
 
 
 @numba.njit(cache=True, nogil=True)
-def _criticality_kernel(x, y, poly, state_lead, speeds, direction, w, z, v_max, t_react,
-                        a_brake):
+def criticality_kernel(x, y, states, d_front, d_rear, w, z, v_max, t_react, a_brake):
+    """Compiled drive-tube criticality; returns the fields of :class:`Criticality` in order."""
+    lead = leading_points(states, d_front, d_rear)
+    direction = -1.0 if states[:, 2].sum() < 0.0 else 1.0
+    state_lead = lead[1:]
+    speeds = np.abs(states[:, 2])
+    keep = np.ones(lead.shape[0], dtype=np.bool_)
+    for j in range(1, lead.shape[0]):
+        ex = lead[j, 0] - lead[j - 1, 0]
+        ey = lead[j, 1] - lead[j - 1, 1]
+        keep[j] = np.sqrt(ex * ex + ey * ey) > 1e-12
+    poly = lead[keep]
     n = x.shape[0]
     nseg = poly.shape[0] - 1
     total = np.empty(n)

@@ -6,9 +6,10 @@ is exempt from the criteria its parameters lift (SPEC 7; the RCS criterion by de
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
-from saferad.params import SaferadParams
+from saferad.params import FILTER_CRITERIA, SaferadParams
 from saferad.pointcloud import PointCloud
 
 
@@ -27,10 +28,36 @@ def criteria_masks(cloud: PointCloud, params: SaferadParams) -> dict[str, np.nda
 def filter_mask(cloud: PointCloud, params: SaferadParams,
                 in_region: np.ndarray | None = None) -> np.ndarray:
     """Set F: points passing every criterion, region points exempt from the lifted ones."""
-    masks = criteria_masks(cloud, params)
-    kept = np.ones(len(cloud), dtype=bool)
-    for name, mask in masks.items():
-        if in_region is not None and name in params.region_lifts:
-            mask = mask | in_region
-        kept &= mask
+    if in_region is None:
+        in_region = np.zeros(len(cloud), dtype=bool)
+    elif in_region.shape != (len(cloud),) or in_region.dtype != bool:
+        raise ValueError(f"in_region must be a boolean mask of shape ({len(cloud)},)")
+    return filter_kernel(cloud.x, cloud.y, cloud.vr, cloud.vr_comp, cloud.rcs, in_region,
+                         filter_config(params))
+
+
+def filter_config(params: SaferadParams) -> np.ndarray:
+    """The cascade's bounds and lifted criteria packed for :func:`filter_kernel`."""
+    (x0, x1), (y0, y1) = params.box_x, params.box_y
+    lifts = [float(c in params.region_lifts) for c in FILTER_CRITERIA]
+    return np.array([x0, x1, y0, y1, params.static_vr_min, params.doppler_vr_max,
+                     params.rcs_thresh, *lifts])
+
+
+@numba.njit(cache=True, nogil=True)
+def filter_kernel(x, y, vr, vr_comp, rcs, in_region, cfg):
+    """Compiled cascade: the same inclusive tests as :func:`criteria_masks`."""
+    n = x.shape[0]
+    kept = np.empty(n, dtype=np.bool_)
+    x0, x1, y0, y1, static_min, doppler_max, rcs_min = cfg[0], cfg[1], cfg[2], cfg[3], \
+        cfg[4], cfg[5], cfg[6]
+    lift_box, lift_static, lift_doppler, lift_rcs = cfg[7] > 0, cfg[8] > 0, cfg[9] > 0, \
+        cfg[10] > 0
+    for i in range(n):
+        r = in_region[i]
+        ok = (x0 <= x[i] <= x1 and y0 <= y[i] <= y1) or (r and lift_box)
+        ok = ok and (abs(vr_comp[i]) >= static_min or (r and lift_static))
+        ok = ok and (abs(vr[i]) <= doppler_max or (r and lift_doppler))
+        ok = ok and (rcs[i] >= rcs_min or (r and lift_rcs))
+        kept[i] = ok
     return kept

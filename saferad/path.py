@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numba
 import numpy as np
 
 from saferad._validation import (
@@ -64,16 +65,7 @@ class Path:
         Vertex 0 is the ego's current leading point, vertex k the leading point of state k:
         the front-bumper centre when driving forward, the rear-bumper centre when reversing.
         """
-        if self.reversing:
-            offset, ego_lead = -d_rear, (-d_rear, 0.0)
-        else:
-            offset, ego_lead = d_front, (d_front, 0.0)
-        s = self.states
-        out = np.empty((len(self) + 1, 2))
-        out[0] = ego_lead
-        out[1:, 0] = s[:, 0] + offset * np.cos(s[:, 5])
-        out[1:, 1] = s[:, 1] + offset * np.sin(s[:, 5])
-        return out
+        return leading_points(self.states, float(d_front), float(d_rear))
 
     @classmethod
     def constant_motion(cls, v0: float, yaw_rate: float, n: int = 15, dt: float = 0.2,
@@ -100,3 +92,17 @@ class Path:
         states[:, 2] = v0
         states[:, 4] = math.atan(wheelbase * w / v0) if v0 != 0.0 else 0.0
         return cls(states, dt=dt)
+
+
+@numba.njit(cache=True, nogil=True)
+def leading_points(states: np.ndarray, d_front: float, d_rear: float) -> np.ndarray:
+    """Leading polyline of a plan's ``states`` (see :meth:`Path.leading_polyline`)."""
+    n = states.shape[0]
+    offset = -d_rear if states[:, 2].sum() < 0.0 else d_front  # reversing: rear bumper
+    out = np.empty((n + 1, 2))
+    out[0, 0] = offset
+    out[0, 1] = 0.0
+    for k in range(n):
+        out[k + 1, 0] = states[k, 0] + offset * np.cos(states[k, 5])
+        out[k + 1, 1] = states[k, 1] + offset * np.sin(states[k, 5])
+    return out

@@ -1,28 +1,35 @@
-"""One SAFERad perception cycle, in the order of SPEC 9, with the region state between cycles."""
+"""One SAFERad perception cycle, in the order of SPEC 9, with the region state between cycles.
+
+The cycle runs as one compiled function (:func:`cycle_kernel`) composed of the kernels of
+the concept modules (criticality, regions, filters, clustering), so the per-cycle cost is
+the arithmetic, not interpreter overhead.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from saferad._validation import one_of
-from saferad.clustering import ClusterSummaries, _dbscan_unchecked, summarize_clusters
-from saferad.criticality import (
-    Criticality,
-    _check_params,
-    _criticality_unchecked,
-    velocity_criticality,
+from saferad.clustering import (
+    MAX_SPAN_CELLS,
+    ClusterSummaries,
+    dbscan_kernel,
+    summaries_kernel,
 )
-from saferad.filters import filter_mask
-from saferad.frames import as_pose, vehicle_to_world, world_to_vehicle
+from saferad.criticality import Criticality, _check_params, criticality_kernel, velocity_kernel
+from saferad.filters import filter_config, filter_kernel
+from saferad.frames import as_pose
 from saferad.params import SaferadParams
 from saferad.path import Path
 from saferad.pointcloud import PointCloud
-from saferad.regions import RegionMemory
+from saferad.regions import RegionMemory, active_regions, inside_any, next_regions
 
 TREATMENTS = ("posteriori", "none")
 METRICS = ("drive_tube", "velocity")
+_NO_PATH = np.zeros((0, 6))
 
 
 @dataclass(frozen=True)
@@ -93,6 +100,11 @@ class Pipeline:
         self.metric = one_of("metric", metric, METRICS)
         self._regions = RegionMemory(self.params.region_radii)
         self._cycle = 0
+        p = self.params
+        self._crit_cfg = np.array([p.d_front, p.d_rear, p.tube_half_width, p.insecurity_zone,
+                                   p.v_max, p.t_react, p.a_brake, p.crit_thresh,
+                                   p.vel_crit_offset, p.vel_crit_span])
+        self._filter_cfg = filter_config(p)
 
     def __repr__(self) -> str:
         return (f"Pipeline(treatment={self.treatment!r}, metric={self.metric!r}, "
@@ -116,47 +128,76 @@ class Pipeline:
         """
         if not isinstance(cloud, PointCloud):
             raise TypeError(f"cloud must be a saferad.PointCloud, got {type(cloud).__name__}")
-        pose = as_pose(ego_pose)
+        px, py, yaw = as_pose(ego_pose)
+        drive_tube = self.metric == "drive_tube"
         if path is None:
-            if self.metric == "drive_tube":
+            if drive_tube:
                 raise ValueError("the drive_tube metric needs a planned path, got None")
+            states = _NO_PATH
         elif not isinstance(path, Path):
             raise TypeError(f"path must be a saferad.Path, got {type(path).__name__}")
-        p = self.params
+        else:
+            states = path.states
         t = self._cycle
-
-        # 1. criticality of every raw point
-        if self.metric == "drive_tube":
-            criticality = _criticality_unchecked(cloud.x, cloud.y, path, p)
-            crit = criticality.total
-        else:
-            criticality = None
-            crit = velocity_criticality(cloud.vr_comp, p)
-        critical = crit >= p.crit_thresh
-
-        # 2. region membership, regions born before t
         posteriori = self.treatment == "posteriori"
+        cx, cy, birth = self._regions.state
+        out = cycle_kernel(cloud.x, cloud.y, cloud.vr, cloud.vr_comp, cloud.rcs, states,
+                           drive_tube, posteriori, px, py, yaw, cx, cy, birth,
+                           self._regions.radii, t, self._crit_cfg, self._filter_cfg,
+                           self.params.eps, self.params.min_pts)
+        (crit_parts, critical, in_region, kept, labels, summaries, region_x, region_y,
+         region_r, new_state) = out
         if posteriori:
-            wx, wy = vehicle_to_world(cloud.x, cloud.y, pose)
-            in_region = self._regions.membership(wx, wy, t)
-            cx, cy, radius = self._regions.active(t)
-            region_x, region_y = world_to_vehicle(cx, cy, pose)
-        else:
-            in_region = np.zeros(len(cloud), dtype=bool)
-            region_x = region_y = radius = np.empty(0)
-
-        # 3. filter, 4. DBSCAN on F
-        kept = filter_mask(cloud, p, in_region if posteriori else None)
-        labels = np.full(len(cloud), -1, dtype=np.int64)
-        idx = np.flatnonzero(kept)
-        if idx.shape[0]:
-            labels[idx] = _dbscan_unchecked(cloud.x[idx], cloud.y[idx], p.eps, p.min_pts)
-        clusters = summarize_clusters(labels, cloud.x, cloud.y, crit, cloud.vr_comp)
-
-        # 5. regions from this cycle's critical points, 6. drop the expired
-        if posteriori:
-            self._regions.add(wx[critical], wy[critical], t)
-            self._regions.expire(t)
+            self._regions.set_state(*new_state)
         self._cycle = t + 1
-        return CycleResult(t, crit, critical, in_region, kept, labels, clusters,
-                           int(radius.shape[0]), region_x, region_y, radius, criticality)
+        return CycleResult(t, crit_parts[0], critical, in_region, kept, labels,
+                           ClusterSummaries(*summaries), int(region_r.shape[0]), region_x,
+                           region_y, region_r,
+                           Criticality(*crit_parts) if drive_tube else None)
+
+
+@numba.njit(cache=True, nogil=True)
+def cycle_kernel(x, y, vr, vr_comp, rcs, states, drive_tube, posteriori, px, py, yaw,
+                 reg_cx, reg_cy, reg_birth, radii, cycle, crit_cfg, filter_cfg, eps, min_pts):
+    """SPEC 9 steps 1-6 on one raw cloud; the regions' next state is returned, not stored."""
+    n = x.shape[0]
+    # 1. criticality of every raw point
+    if drive_tube:
+        crit_parts = criticality_kernel(x, y, states, crit_cfg[0], crit_cfg[1], crit_cfg[2],
+                                        crit_cfg[3], crit_cfg[4], crit_cfg[5], crit_cfg[6])
+    else:
+        v = velocity_kernel(vr_comp, crit_cfg[8], crit_cfg[9])
+        z = np.zeros(n)
+        crit_parts = (v, z, z, z, z, z, z, np.ones(n, dtype=np.bool_))
+    crit = crit_parts[0]
+    critical = crit >= crit_cfg[7]
+    # 2. region membership (regions born before this cycle), in the world frame
+    c, s = np.cos(yaw), np.sin(yaw)
+    wx = px + c * x - s * y
+    wy = py + s * x + c * y
+    if posteriori:
+        acx, acy, ar = active_regions(reg_cx, reg_cy, reg_birth, radii, cycle)
+        in_region = inside_any(wx, wy, acx, acy, ar)
+    else:
+        acx, acy, ar = reg_cx[:0], reg_cy[:0], radii[:0]
+        in_region = np.zeros(n, dtype=np.bool_)
+    dx, dy = acx - px, acy - py
+    region_x, region_y = c * dx + s * dy, -s * dx + c * dy
+    # 3. filter, 4. DBSCAN on F and cluster summaries
+    kept = filter_kernel(x, y, vr, vr_comp, rcs, in_region, filter_cfg)
+    idx = np.flatnonzero(kept)
+    labels = np.full(n, -1, dtype=np.int64)
+    if idx.shape[0]:
+        kx, ky = x[idx], y[idx]
+        if max(kx.max() - kx.min(), ky.max() - ky.min()) / eps > MAX_SPAN_CELLS:
+            raise ValueError("kept points span more than 1e8 eps; use a larger eps")
+        labels[idx] = dbscan_kernel(kx, ky, eps, min_pts)
+    summaries = summaries_kernel(labels, x, y, crit, vr_comp)
+    # 5. regions born from this cycle's critical points, 6. the expired dropped
+    if posteriori:
+        new_state = next_regions(reg_cx, reg_cy, reg_birth, wx[critical], wy[critical], cycle,
+                                 radii.shape[0])
+    else:
+        new_state = (reg_cx, reg_cy, reg_birth)
+    return (crit_parts, critical, in_region, kept, labels, summaries, region_x, region_y, ar,
+            new_state)

@@ -35,37 +35,40 @@ class RegionMemory:
 
     def active(self, cycle: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Centres (world, m) and radii (m) of the regions active in ``cycle``."""
-        age = cycle - self._birth
-        live = (age >= 1) & (age <= self.lifetime)
-        return self._cx[live], self._cy[live], self.radii[age[live] - 1]
+        return active_regions(self._cx, self._cy, self._birth, self.radii, cycle)
 
     def membership(self, wx: np.ndarray, wy: np.ndarray, cycle: int) -> np.ndarray:
         """Boolean mask: which world points lie inside a region active in ``cycle``."""
         cx, cy, r = self.active(cycle)
-        if cx.shape[0] == 0 or wx.shape[0] == 0:
-            return np.zeros(wx.shape[0], dtype=bool)
-        order = np.argsort(cx, kind="stable")
-        return _inside_any(wx, wy, cx[order], cy[order], r[order], float(r.max()))
+        return inside_any(wx, wy, cx, cy, r)
 
-    def add(self, wx: np.ndarray, wy: np.ndarray, cycle: int) -> None:
-        """Regions born in ``cycle`` at world positions ``(wx, wy)``."""
-        if wx.shape[0]:
-            self._cx = np.concatenate((self._cx, wx))
-            self._cy = np.concatenate((self._cy, wy))
-            self._birth = np.concatenate((self._birth, np.full(wx.shape[0], cycle)))
+    @property
+    def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Centres (world, m) and birth cycles of all remembered regions."""
+        return self._cx, self._cy, self._birth
 
-    def expire(self, cycle: int) -> None:
-        """Drop regions whose age has reached t_life at the end of ``cycle``."""
-        keep = cycle - self._birth < self.lifetime
-        if not keep.all():
-            self._cx, self._cy, self._birth = self._cx[keep], self._cy[keep], self._birth[keep]
+    def set_state(self, cx: np.ndarray, cy: np.ndarray, birth: np.ndarray) -> None:
+        """Replace all regions (as computed by a compiled pipeline cycle)."""
+        self._cx, self._cy, self._birth = cx, cy, birth
+
+    def advance(self, new_x: np.ndarray, new_y: np.ndarray, cycle: int) -> None:
+        """End of ``cycle``: add regions born at world ``(new_x, new_y)``, drop the expired."""
+        self.set_state(*next_regions(self._cx, self._cy, self._birth, new_x, new_y, cycle,
+                                     self.lifetime))
 
 
 @numba.njit(cache=True, nogil=True)
-def _inside_any(px, py, cx, cy, r, r_max):
-    """Points within ``r`` of a centre; centres sorted by x, searched in [x - r_max, x + r_max]."""
+def inside_any(px, py, cx, cy, r):
+    """Points within ``r`` (inclusive) of any centre ``(cx, cy)``; all world frame, m."""
     n = px.shape[0]
     out = np.zeros(n, dtype=np.bool_)
+    if cx.shape[0] == 0 or n == 0:
+        return out
+    order = np.argsort(cx, kind="mergesort")  # sorted by x: search [x - r_max, x + r_max]
+    cx = cx[order]
+    cy = cy[order]
+    r = r[order]
+    r_max = r.max()
     for i in range(n):
         lo = np.searchsorted(cx, px[i] - r_max)
         hi = np.searchsorted(cx, px[i] + r_max, side="right")
@@ -76,3 +79,20 @@ def _inside_any(px, py, cx, cy, r, r_max):
                 out[i] = True
                 break
     return out
+
+
+@numba.njit(cache=True, nogil=True)
+def active_regions(cx, cy, birth, radii, cycle):
+    """Centres and radii of the regions of age 1..t_life in ``cycle``."""
+    age = cycle - birth
+    live = (age >= 1) & (age <= radii.shape[0])
+    return cx[live], cy[live], radii[age[live] - 1]
+
+
+@numba.njit(cache=True, nogil=True)
+def next_regions(cx, cy, birth, new_x, new_y, cycle, lifetime):
+    """Regions after ``cycle``: the survivors (age < t_life) and those born now."""
+    keep = cycle - birth < lifetime
+    m = new_x.shape[0]
+    return (np.concatenate((cx[keep], new_x)), np.concatenate((cy[keep], new_y)),
+            np.concatenate((birth[keep], np.full(m, cycle, dtype=birth.dtype))))

@@ -165,3 +165,54 @@ def test_world_to_vehicle_inverts_vehicle_to_world():
     pose = (3.0, -2.0, 2.5)
     bx, by = world_to_vehicle(*vehicle_to_world(x, y, pose), pose)
     assert bx == pytest.approx(x) and by == pytest.approx(y)
+
+
+def _reference_cycle(cloud, pose, path, params, centres, t):
+    """SPEC 9 written plainly: numpy criticality, numpy regions, masks, sklearn DBSCAN."""
+    from sklearn.cluster import DBSCAN
+
+    from saferad.criticality import point_criticality
+    from saferad.filters import criteria_masks
+    from saferad.frames import vehicle_to_world
+
+    crit = point_criticality(cloud.x, cloud.y, path, params, backend="numpy").total
+    critical = crit >= params.crit_thresh
+    wx, wy = vehicle_to_world(cloud.x, cloud.y, pose)
+    in_region = np.zeros(len(cloud), dtype=bool)
+    for cx, cy, born in centres:
+        age = t - born
+        if 1 <= age <= params.region_lifetime:
+            r = params.region_radii[age - 1]
+            in_region |= (wx - cx) ** 2 + (wy - cy) ** 2 <= r * r
+    masks = criteria_masks(cloud, params)
+    kept = np.ones(len(cloud), dtype=bool)
+    for name, m in masks.items():
+        kept &= m | (in_region if name in params.region_lifts else False)
+    labels = np.full(len(cloud), -1)
+    if kept.any():
+        labels[kept] = DBSCAN(eps=params.eps, min_samples=params.min_pts).fit(
+            cloud.xy[kept]).labels_
+    centres += [(a, b, t) for a, b in zip(wx[critical], wy[critical], strict=True)]
+    return crit, critical, in_region, kept, labels
+
+
+@pytest.mark.parametrize("treatment_lifts", [("rcs",), ("rcs", "static", "box")])
+def test_pipeline_equals_a_plain_reference_over_a_moving_turning_sequence(treatment_lifts):
+    from saferad.synthetic import random_frame
+
+    params = SaferadParams(region_lifts=set(treatment_lifts), rcs_thresh=-5.0)
+    rng = np.random.default_rng(7)
+    pipe, centres = Pipeline(params), []
+    for t in range(25):
+        pose = (0.3 * t, 0.05 * t, 0.02 * t)
+        path = Path.constant_motion(4.0 + 0.1 * t, 0.1 - 0.01 * t)
+        cloud_t = random_frame(150, rng)
+        r = pipe.step(cloud_t, pose, path)
+        crit, critical, in_region, kept, labels = _reference_cycle(
+            cloud_t, pose, path, params, centres, t)
+        np.testing.assert_allclose(r.crit, crit, atol=1e-12)
+        np.testing.assert_array_equal(r.critical, critical)
+        np.testing.assert_array_equal(r.in_region, in_region)
+        np.testing.assert_array_equal(r.kept, kept)
+        np.testing.assert_array_equal(r.labels, labels)
+    assert r.n_active_regions > 0  # regions were exercised

@@ -1,0 +1,41 @@
+"""The ``saferad`` command line: dispatch, errors as one line with exit code 2, the demo."""
+
+from __future__ import annotations
+
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
+
+from scenarios.cli import COMMANDS, HELP, main
+
+
+def test_every_command_has_help_and_a_module():
+    import importlib
+
+    for name, module in COMMANDS.items():
+        assert HELP.get(name), f"command {name} has no help line"
+        mod = importlib.import_module(f"scenarios.commands.{module}")
+        assert callable(mod.add_arguments) and callable(mod.run)
+
+
+def test_unknown_command_exits_2(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["frobnicate"])
+    assert exc.value.code == 2
+    assert "invalid choice" in capsys.readouterr().err
+
+
+def test_user_error_is_one_line_exit_2(tmp_path, capsys):
+    assert main(["demo", "--out", str(tmp_path), "--cycles", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "saferad demo: error: --cycles must be >= 1, got 0"
+
+
+def test_demo_writes_a_birdseye_png_and_a_summary(tmp_path):
+    assert main(["demo", "--out", str(tmp_path), "--cycles", "60"]) == 0
+    img = mpimg.imread(tmp_path / "birdseye.png")
+    assert img.shape[0] > 300 and img.shape[1] > 600
+    assert np.std(img[..., :3]) > 0.05  # a real drawing, not a blank canvas
+    summary = (tmp_path / "summary.txt").read_text()
+    assert "conventional (no regions)" in summary and "SAFERad (posteriori regions)" in summary
+    assert "B not clustered:" in summary and "recall" in summary
