@@ -1,0 +1,404 @@
+"""Open-loop replay of RadarScenes-format sequences: the paper's evaluation grid (SPEC 10-11).
+
+For every sequence: read, frame and compute the reachability ground truth once, then run
+the pipeline of every configuration over the same frames and accumulate SPEC 10's sets over
+the evaluated frames (``|vx| <= 30 km/h``). Sequences run in parallel through any
+``concurrent.futures.Executor``; each finished sequence is cached as JSON in ``out/cache``
+so an interrupted run resumes. The aggregate goes to ``out/results.json``; the Markdown
+report and plots are :mod:`saferad.replay_report`.
+
+Sharing across configurations [decided, exact]: without treatment, the filter and DBSCAN do
+not depend on the metric or ``crit_thresh``, so one pipeline pass per RCS threshold serves
+every (metric, crit_thresh) of that threshold; ``A`` is then ``crit >= crit_thresh`` with
+the drive-tube ``crit`` of that pass or the velocity metric of SPEC 5, exactly what each
+pipeline would compute. With the posteriori treatment every configuration gets its own
+pass (its regions depend on its ``A``). ``share=False`` runs one pass per configuration;
+the tests hold both to the same counts.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import multiprocessing
+import os
+import time
+from collections.abc import Iterable, Sequence
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field
+from pathlib import Path as FsPath
+from typing import Any
+
+import numpy as np
+
+from saferad import Pipeline, PointCloud, SaferadParams, SetCounts, velocity_criticality
+from saferad.evaluation import COUNT_KEYS
+from saferad.pipeline import METRICS, TREATMENTS
+from saferad.radarscenes import (
+    FRAME_MODES,
+    build_frames,
+    list_sequences,
+    read_sequence,
+    resolve_data_dir,
+)
+from saferad.reachability import ReachabilityParams, reachability
+
+DEFAULT_RCS: tuple[float, ...] = (0.0, -5.0, -10.0, -15.0)
+DEFAULT_CRIT: tuple[float, ...] = (0.1, 0.35)
+#: Thresholds of the recall / precision / F1 curves: ``crit >= t``.
+CURVE_THRESHOLDS: tuple[float, ...] = tuple(round(0.01 * k, 2) for k in range(1, 101))
+CACHE_VERSION = 1
+
+
+@dataclass(frozen=True)
+class ReplayConfig:
+    """One cell of the evaluation grid."""
+
+    metric: str
+    treatment: str
+    rcs_thresh: float
+    crit_thresh: float
+
+    def __post_init__(self) -> None:
+        if self.metric not in METRICS:
+            raise ValueError(f"metric must be one of {list(METRICS)}, got {self.metric!r}")
+        if self.treatment not in TREATMENTS:
+            raise ValueError(f"treatment must be one of {list(TREATMENTS)}, "
+                             f"got {self.treatment!r}")
+        object.__setattr__(self, "rcs_thresh", float(self.rcs_thresh))
+        object.__setattr__(self, "crit_thresh", float(self.crit_thresh))
+        SaferadParams(rcs_thresh=self.rcs_thresh, crit_thresh=self.crit_thresh)  # validates
+
+    @property
+    def key(self) -> str:
+        return f"{self.metric}/{self.treatment}/rcs{self.rcs_thresh:g}/crit{self.crit_thresh:g}"
+
+    def params(self, base: SaferadParams) -> SaferadParams:
+        return base.replace(rcs_thresh=self.rcs_thresh, crit_thresh=self.crit_thresh)
+
+
+def config_grid(rcs: Iterable[float] = DEFAULT_RCS, crit: Iterable[float] = DEFAULT_CRIT,
+                metrics: Iterable[str] = METRICS, treatments: Iterable[str] = TREATMENTS
+                ) -> tuple[ReplayConfig, ...]:
+    """Every combination, in a fixed order (metric, treatment, rcs, crit)."""
+    grid = tuple(ReplayConfig(m, t, r, c) for m in metrics for t in treatments for r in rcs
+                 for c in crit)
+    if not grid:
+        raise ValueError("the configuration grid is empty")
+    if len({c.key for c in grid}) != len(grid):
+        raise ValueError("the configuration grid has duplicate entries")
+    return grid
+
+
+# ------------------------------------------------------------------------ one sequence
+@dataclass
+class SequenceResult:
+    """What one sequence contributes; every figure is an integer count."""
+
+    name: str
+    frames_total: int = 0
+    frames_evaluated: int = 0
+    frames_with_B: int = 0
+    frames_excluded_speed: int = 0
+    rows_dropped_nan: int = 0
+    detections: int = 0
+    points_B: int = 0
+    counts: dict[str, SetCounts] = field(default_factory=dict)
+    #: per metric: points with crit >= t and B points with crit >= t, t in CURVE_THRESHOLDS
+    curves: dict[str, dict[str, list[int]]] = field(default_factory=dict)
+    seconds: float = 0.0
+
+    def to_json(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["counts"] = {k: _counts_dict(v) for k, v in self.counts.items()}
+        return d
+
+    @classmethod
+    def from_json(cls, d: dict[str, Any]) -> SequenceResult:
+        d = dict(d)
+        d["counts"] = {k: SetCounts(**v) for k, v in d["counts"].items()}
+        return cls(**d)
+
+
+def _counts_dict(c: SetCounts) -> dict[str, int]:
+    return {k: int(getattr(c, k)) for k in (*COUNT_KEYS, "cycles")}
+
+
+def evaluate_sequence(folder: str | os.PathLike[str], configs: Sequence[ReplayConfig],
+                      frames_mode: str = "merged", params: SaferadParams | None = None,
+                      reach_params: ReachabilityParams | None = None, *, share: bool = True
+                      ) -> SequenceResult:
+    """Read one sequence, frame it, find its ground truth, run every configuration."""
+    t0 = time.perf_counter()
+    base = SaferadParams() if params is None else params
+    seq = read_sequence(folder)
+    frames = build_frames(seq, frames_mode)
+    rc = reachability(frames, reach_params)
+    n, npts = len(frames), frames.n_points
+    ev_frame = rc.evaluated
+    ev = ev_frame[frames.frame]
+    out = SequenceResult(
+        seq.name, frames_total=n, frames_evaluated=int(ev_frame.sum()),
+        frames_with_B=int(np.count_nonzero(ev_frame & rc.has_B)),
+        frames_excluded_speed=int(np.count_nonzero(~ev_frame)),
+        rows_dropped_nan=seq.rows_dropped_nan, detections=int(npts),
+        points_B=int(np.count_nonzero(rc.B & ev)))
+
+    off = frames.offsets.tolist()
+    clouds = [PointCloud(frames.x[a:b], frames.y[a:b], frames.vr[a:b], frames.vr_comp[a:b],
+                         frames.rcs[a:b]) for a, b in zip(off[:-1], off[1:], strict=True)]
+    poses = list(zip(frames.pose_x.tolist(), frames.pose_y.tolist(), frames.pose_yaw.tolist(),
+                     strict=True))
+    paths = [rc.path(i) for i in range(n)]
+    B_ev = rc.B[ev]
+    cycles = out.frames_evaluated
+
+    def run(pipe: Pipeline, want_crit: bool) -> tuple[np.ndarray, ...]:
+        A = np.empty(npts, dtype=bool)
+        F = np.empty(npts, dtype=bool)
+        C = np.empty(npts, dtype=bool)
+        crit = np.empty(npts) if want_crit else None
+        step = pipe.step
+        for i in range(n):  # per frame: the pipeline's state carries across frames
+            res = step(clouds[i], poses[i], paths[i])
+            a, b = off[i], off[i + 1]
+            A[a:b] = res.critical
+            F[a:b] = res.kept
+            C[a:b] = res.labels >= 0
+            if crit is not None:
+                crit[a:b] = res.crit
+        return A, F, C, crit
+
+    def count(A: np.ndarray, F: np.ndarray, C: np.ndarray) -> SetCounts:
+        sc = SetCounts()
+        sc.update(A=A[ev], B=B_ev, F=F[ev], C=C[ev])
+        sc.cycles = cycles
+        return sc
+
+    crits: dict[str, np.ndarray] = {}
+    if "velocity" in {c.metric for c in configs}:
+        crits["velocity"] = velocity_criticality(frames.vr_comp, base) if npts else np.empty(0)
+    todo = list(configs)
+    if share:
+        none_by_rcs: dict[float, list[ReplayConfig]] = {}
+        for c in configs:
+            if c.treatment == "none":
+                none_by_rcs.setdefault(c.rcs_thresh, []).append(c)
+        for rcs, group in none_by_rcs.items():
+            _, F, C, crit = run(Pipeline(base.replace(rcs_thresh=rcs), "none", "drive_tube"),
+                                True)
+            crits.setdefault("drive_tube", crit)
+            for c in group:
+                out.counts[c.key] = count(crits[c.metric] >= c.crit_thresh, F, C)
+        todo = [c for c in configs if c.treatment != "none"]
+    for c in todo:
+        want = c.metric == "drive_tube" and "drive_tube" not in crits
+        A, F, C, crit = run(Pipeline(c.params(base), c.treatment, c.metric), want)
+        if want:
+            crits["drive_tube"] = crit
+        out.counts[c.key] = count(A, F, C)
+    for metric, crit in crits.items():
+        ce, cb = crit[ev], crit[ev & rc.B]
+        out.curves[metric] = {"all": _count_ge(ce), "B": _count_ge(cb)}
+    out.seconds = time.perf_counter() - t0
+    return out
+
+
+def _count_ge(values: np.ndarray) -> list[int]:
+    """How many ``values`` are ``>= t`` for every t of CURVE_THRESHOLDS."""
+    srt = np.sort(values)
+    thr = np.asarray(CURVE_THRESHOLDS)
+    return (srt.shape[0] - np.searchsorted(srt, thr, side="left")).astype(int).tolist()
+
+
+# ------------------------------------------------------------------------- a whole run
+@dataclass
+class ReplayRun:
+    """Aggregate of a replay: the per-sequence results and their sum per configuration."""
+
+    frames_mode: str
+    configs: tuple[ReplayConfig, ...]
+    sequences: list[SequenceResult]
+    params: SaferadParams
+    reach_params: ReachabilityParams
+
+    def totals(self) -> dict[str, SetCounts]:
+        out = {c.key: SetCounts() for c in self.configs}
+        for s in self.sequences:
+            for k in out:
+                out[k] = out[k] + s.counts[k]
+        return out
+
+    def curves(self) -> dict[str, dict[str, list[int]]]:
+        out: dict[str, dict[str, list[int]]] = {}
+        for s in self.sequences:
+            for metric, cur in s.curves.items():
+                acc = out.setdefault(metric, {"all": [0] * len(CURVE_THRESHOLDS),
+                                              "B": [0] * len(CURVE_THRESHOLDS)})
+                for k in ("all", "B"):
+                    acc[k] = [a + b for a, b in zip(acc[k], cur[k], strict=True)]
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``results.json`` document (NaN ratios are written as null)."""
+        seqs = self.sequences
+        totals = self.totals()
+        configs = []
+        for c in self.configs:
+            d = totals[c.key].as_dict()
+            entry: dict[str, Any] = {"metric": c.metric, "treatment": c.treatment,
+                                     "rcs_thresh": c.rcs_thresh, "crit_thresh": c.crit_thresh}
+            entry.update({k: int(d[k]) for k in COUNT_KEYS})
+            entry.update({k: _finite_or_none(d[k])
+                          for k in ("recall", "precision", "f1", "filter_rate")})
+            configs.append(entry)
+        return {
+            "frames": self.frames_mode,
+            "sequences_total": len(seqs),
+            "sequences_used": sum(1 for s in seqs if s.frames_with_B > 0),
+            "frames_total": sum(s.frames_total for s in seqs),
+            "frames_evaluated": sum(s.frames_evaluated for s in seqs),
+            "frames_with_B": sum(s.frames_with_B for s in seqs),
+            "frames_excluded_speed": sum(s.frames_excluded_speed for s in seqs),
+            "rows_dropped_nan": sum(s.rows_dropped_nan for s in seqs),
+            "detections": sum(s.detections for s in seqs),
+            "points_B": sum(s.points_B for s in seqs),
+            "configs": configs,
+            "curves": {"thresholds": list(CURVE_THRESHOLDS), **self.curves()},
+            "sequences": [{"name": s.name, "frames_total": s.frames_total,
+                           "frames_with_B": s.frames_with_B, "points_B": s.points_B,
+                           "detections": s.detections, "rows_dropped_nan": s.rows_dropped_nan,
+                           "frames_excluded_speed": s.frames_excluded_speed}
+                          for s in seqs],
+            "params": _params_json(self.params),
+            "reachability": _params_json(self.reach_params),
+        }
+
+
+def _finite_or_none(v: float) -> float | None:
+    return None if v != v else float(v)
+
+
+def _params_json(p: Any) -> dict[str, Any]:
+    return {k: (sorted(v) if isinstance(v, frozenset) else v) for k, v in asdict(p).items()}
+
+
+def _fingerprint(folder: FsPath, configs: Sequence[ReplayConfig], frames_mode: str,
+                 params: SaferadParams, reach_params: ReachabilityParams, share: bool) -> str:
+    """Changes when anything that decides a sequence's result changes (inputs or settings)."""
+    stats = []
+    for name in ("radar_data.h5", "scenes.json"):
+        st = (folder / name).stat()
+        stats.append((name, st.st_size, st.st_mtime_ns))
+    doc = {"v": CACHE_VERSION, "files": stats, "frames": frames_mode, "share": share,
+           "configs": [c.key for c in configs], "params": _params_json(params),
+           "reach": _params_json(reach_params)}
+    return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def _worker_init() -> None:
+    """One BLAS/OpenMP thread per worker process: the parallelism is across sequences."""
+    from threadpoolctl import threadpool_limits
+    threadpool_limits(1)
+
+
+def _evaluate_and_cache(folder: str, cache_file: str, key: str,
+                        configs: tuple[ReplayConfig, ...], frames_mode: str,
+                        params: SaferadParams, reach_params: ReachabilityParams, share: bool
+                        ) -> dict[str, Any]:
+    res = evaluate_sequence(folder, configs, frames_mode, params, reach_params, share=share)
+    doc = res.to_json()
+    tmp = f"{cache_file}.{os.getpid()}.tmp"
+    with open(tmp, "w", encoding="utf-8") as fh:
+        json.dump({"key": key, "result": doc}, fh)
+    os.replace(tmp, cache_file)  # atomic: a killed run never leaves half a cache file
+    return doc
+
+
+def default_executor(workers: int) -> Executor:
+    """A spawn-context process pool, one BLAS thread per worker."""
+    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_worker_init)
+
+
+def run_replay(data_dir: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
+               sequences: Sequence[str] | None = None,
+               configs: Sequence[ReplayConfig] | None = None, frames_mode: str = "merged",
+               workers: int = 1, executor: Executor | None = None,
+               params: SaferadParams | None = None,
+               reach_params: ReachabilityParams | None = None, share: bool = True,
+               progress: bool = True) -> ReplayRun:
+    """Evaluate every sequence (cached in ``out_dir/cache``) and write ``results.json``.
+
+    ``executor`` (any ``concurrent.futures.Executor``) wins over ``workers``; with neither
+    (``workers=1``) the sequences run in this process. Results do not depend on the number
+    of workers: per-sequence counts are integers summed in sequence order.
+    """
+    from tqdm import tqdm
+
+    if frames_mode not in FRAME_MODES:
+        raise ValueError(f"frames must be one of {list(FRAME_MODES)}, got {frames_mode!r}")
+    configs = tuple(config_grid() if configs is None else configs)
+    params = SaferadParams() if params is None else params
+    reach_params = ReachabilityParams() if reach_params is None else reach_params
+    root = resolve_data_dir(data_dir)
+    available = list_sequences(root)
+    names = available if sequences is None else [_sequence_name(s, available) for s in sequences]
+    out = FsPath(out_dir)
+    cache = out / "cache"
+    cache.mkdir(parents=True, exist_ok=True)
+
+    results: dict[str, dict[str, Any]] = {}
+    pending: list[tuple[str, str, str, str]] = []
+    for name in names:
+        folder = root / name
+        key = _fingerprint(folder, configs, frames_mode, params, reach_params, share)
+        cache_file = cache / f"{name}.json"
+        if cache_file.is_file():
+            try:
+                doc = json.loads(cache_file.read_text(encoding="utf-8"))
+                if doc.get("key") == key:
+                    results[name] = doc["result"]
+                    continue
+            except (json.JSONDecodeError, KeyError, AttributeError):
+                pass  # a damaged cache file is recomputed
+        pending.append((name, str(folder), str(cache_file), key))
+        results[name] = {}
+
+    bar = tqdm(total=len(names), initial=len(names) - len(pending), unit="seq",
+               desc="replay", disable=not progress)
+    args = (configs, frames_mode, params, reach_params, share)
+    own = executor is None and workers > 1
+    pool = default_executor(workers) if own else executor
+    try:
+        if pool is None:
+            for name, folder, cache_file, key in pending:
+                results[name] = _evaluate_and_cache(folder, cache_file, key, *args)
+                bar.update()
+        else:
+            futures: dict[Future, str] = {}
+            for name, folder, cache_file, key in pending:
+                futures[pool.submit(_evaluate_and_cache, folder, cache_file, key, *args)] = name
+            for fut in as_completed(futures):
+                results[futures[fut]] = fut.result()
+                bar.update()
+    finally:
+        bar.close()
+        if own and pool is not None:
+            pool.shutdown(cancel_futures=True)
+
+    run = ReplayRun(frames_mode, configs, [SequenceResult.from_json(results[n]) for n in names],
+                    params, reach_params)
+    doc = run.to_json()
+    tmp = out / "results.json.tmp"
+    tmp.write_text(json.dumps(doc, indent=1), encoding="utf-8")
+    os.replace(tmp, out / "results.json")
+    return run
+
+
+def _sequence_name(spec: str, available: Sequence[str]) -> str:
+    name = f"sequence_{spec}" if str(spec).isdigit() else str(spec)
+    if name not in available:
+        raise ValueError(f"sequence {name!r} is not in the data folder "
+                         f"({len(available)} sequences, e.g. {list(available[:3])})")
+    return name
