@@ -3,7 +3,10 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-export MPLBACKEND ?= Agg
+# numba's on-disk cache does not notice edits to a kernel's callees in other modules:
+# key the cache folder by the library's source so an edit always recompiles.
+export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache/$(shell cat saferad/*.py | sha1sum | cut -c1-12)
+export MPLBACKEND := Agg
 
 .PHONY: venv test lint demo bench clean
 
@@ -11,8 +14,11 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
+# radar-scenes: the official RadarScenes reader, for interoperability tests; its declared
+# GUI dependencies (PySide6, ~1 GB) are not needed by the reader, hence --no-deps.
 $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet --no-deps 'radar-scenes>=1.0'
 	touch $(STAMP)
 
 venv: $(STAMP)
@@ -31,3 +37,4 @@ bench: venv
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis .numba_cache demo_out
+	find . -name __pycache__ -prune -exec rm -rf {} +
