@@ -16,11 +16,13 @@ import sys
 #: command name -> module under scenarios.commands
 COMMANDS: dict[str, str] = {
     "demo": "demo",
+    "replay": "replay",
 }
 
 #: one-line help per command, kept here so --help needs no imports
 HELP: dict[str, str] = {
     "demo": "run the main job on embedded defaults and write a report with plots",
+    "replay": "replay RadarScenes-format sequences: reachability ground truth, the paper's tables",
 }
 
 

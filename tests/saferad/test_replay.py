@@ -200,3 +200,25 @@ def test_config_grid_and_validation():
 def test_unknown_sequence_is_an_error(data_dir, tmp_path):
     with pytest.raises(ValueError, match="sequence_9"):
         run_replay(data_dir, tmp_path / "out", sequences=["9"], progress=False)
+
+
+def test_cli_replay_writes_results_and_report(data_dir, tmp_path, capsys):
+    from scenarios.cli import main
+
+    out = tmp_path / "cli"
+    rc = main(["replay", str(data_dir), "--out", str(out), "--rcs=-10,0", "--crit", "0.1",
+               "--frames", "per-scan", "--no-progress"])
+    assert rc == 0
+    doc = json.loads((out / "results.json").read_text())
+    assert len(doc["configs"]) == 2 * 2 * 2 * 1 and doc["frames"] == "per-scan"
+    report = (out / "report.md").read_text()
+    # filter rate without treatment at -10 dBsm: F = 11 of R = 42 -> 26.19 %
+    assert "| -10 dBsm | 11 | 26.19 % |" in report
+    # with vs without at -10: B n C 0 (0.00 %) -> 8 (66.67 %), B n not F 6 -> 2 (-66.7 %)
+    assert "| 0 (0.00 %) | 8 (66.67 %) | 2 (-66.7 %) |" in report
+    assert "| usable sequences / total | 109 / 158 (69.0 %) | 1 / 3 (33.33 %) |" in report
+    for png in ("criticality_thresholds.png", "b_per_sequence.png", "treatment.png"):
+        assert (out / png).stat().st_size > 1000
+    capsys.readouterr()
+    assert main(["replay", str(tmp_path / "nowhere"), "--out", str(out)]) == 2
+    assert "does not exist" in capsys.readouterr().err
