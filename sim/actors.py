@@ -1,0 +1,302 @@
+"""Target classes and scripted vulnerable road users (VRUs).
+
+A VRU walks or rides a polyline of waypoints with a speed profile of piecewise-linear speed
+in time, so its state at any time is closed-form and scenarios can time it exactly (start,
+walk, stop, wait, go). :class:`ActorSet` packs many VRUs into padded arrays and evaluates
+all of them at many times in one vectorised call; the world and the radar use it to query
+states at physics sub-steps, radar scan times and plan times alike.
+
+Not here: the ego (``sim.world``) and radar physics (``sim.radar``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: RadarScenes raw label ids (radarscenes-format notes section 6).
+LABEL_CAR, LABEL_BICYCLE, LABEL_PEDESTRIAN, LABEL_GROUP, LABEL_STATIC = 0, 5, 7, 8, 11
+
+
+@dataclass(frozen=True)
+class TargetClass:
+    """Physical and radar properties of one kind of target.
+
+    Sizes in m (``length`` along the heading, ``width`` across, ``height`` for the elevation
+    beam), RCS in dBsm, speeds in m/s. Sources: radar-model notes section 1 unless noted;
+    [K] marks an engineering assumption.
+
+    - ``rcs_mean, rcs_std, rcs_clip``: per-target log-normal RCS, drawn once per target.
+    - ``swerling``: per-cycle fluctuation of every scattering centre, 0, 1 or 3.
+    - ``n_points``: mean number of scattering centres per scan (at least 1 is drawn).
+    - ``aspect_db``: loss when the ray grazes a face, ``aspect_db * sin^2(incidence)`` [K].
+    - ``micro_doppler``: std of extra radial velocity from limbs/pedals, m/s.
+    """
+
+    name: str
+    label: int
+    length: float
+    width: float
+    height: float
+    rcs_mean: float
+    rcs_std: float
+    rcs_clip: tuple[float, float]
+    swerling: int
+    n_points: float
+    aspect_db: float = 0.0
+    micro_doppler: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("length", "width", "height"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.swerling not in (0, 1, 3):
+            raise ValueError(f"swerling must be 0, 1 or 3, got {self.swerling}")
+        if not self.n_points >= 1:
+            raise ValueError(f"n_points must be >= 1, got {self.n_points}")
+        if self.rcs_std < 0 or self.micro_doppler < 0 or self.aspect_db < 0:
+            raise ValueError("rcs_std, micro_doppler and aspect_db must be >= 0")
+        lo, hi = self.rcs_clip
+        if not lo <= hi:
+            raise ValueError(f"rcs_clip must be (low, high) with low <= high, got {self.rcs_clip}")
+
+
+#: Adult pedestrian: 0.5 x 0.6 m (issue #3); RCS -8 +- 4 dBsm clipped [-17, -2], Swerling I,
+#: 2 points per scan, micro-Doppler 0.4 m/s (radar-model notes section 1, 7).
+PEDESTRIAN = TargetClass("pedestrian", LABEL_PEDESTRIAN, 0.5, 0.6, 1.75, -8.0, 4.0, (-17.0, -2.0),
+                         1, 2.0, aspect_db=1.0, micro_doppler=0.4)
+#: Child: 0.3 x 0.7 m (issue #3), 1.2 m tall [K]; RCS -11 +- 4 dBsm (notes: -3 dB offset), Sw I.
+CHILD = TargetClass("child", LABEL_PEDESTRIAN, 0.3, 0.7, 1.2, -11.0, 4.0, (-20.0, -5.0),
+                    1, 2.0, aspect_db=1.0, micro_doppler=0.4)
+#: Pedestrian group (members not separable): 1.2 x 1.6 m [K]; RCS -3 +- 4 dBsm [K, three
+#: adults]; RadarScenes shows about 2-6 points per scan (notes section 4) -> 4.
+GROUP = TargetClass("pedestrian_group", LABEL_GROUP, 1.2, 1.6, 1.75, -3.0, 4.0, (-12.0, 3.0),
+                    1, 4.0, aspect_db=1.0, micro_doppler=0.4)
+#: Cyclist: 1.9 x 0.5 m (issue #3); RCS -2 +- 5 dBsm clipped [-7, 8], Swerling III, 3 points,
+#: larger side-on (aspect 5 dB [K]), pedal/wheel micro-Doppler 0.3 m/s [K].
+CYCLIST = TargetClass("cyclist", LABEL_BICYCLE, 1.9, 0.5, 1.7, -2.0, 5.0, (-7.0, 8.0),
+                      3, 3.0, aspect_db=5.0, micro_doppler=0.3)
+#: Parked car: 4.5 x 1.8 m (issue #3); RCS +10 +- 6 dBsm, Swerling III; labelled STATIC as in
+#: RadarScenes (only moving objects are annotated). Points per scan: range-dependent, see
+#: ``RadarParams.car_points_*``; ``n_points`` is the value at 1 m.
+PARKED_CAR = TargetClass("parked_car", LABEL_STATIC, 4.5, 1.8, 1.5, 10.0, 6.0, (-5.0, 25.0),
+                         3, 12.0, aspect_db=6.0)
+#: Wall segment (10 m, 0.3 m thick) [K]: strong specular reflector, +5 +- 3 dBsm per centre.
+WALL = TargetClass("wall", LABEL_STATIC, 10.0, 0.3, 2.5, 5.0, 3.0, (-5.0, 15.0), 3, 4.0,
+                   aspect_db=10.0)
+#: Concrete pillar 0.6 x 0.6 m [K]: +8 +- 3 dBsm.
+PILLAR = TargetClass("pillar", LABEL_STATIC, 0.6, 0.6, 2.5, 8.0, 3.0, (0.0, 15.0), 3, 2.0,
+                     aspect_db=3.0)
+
+VRU_CLASSES: dict[str, TargetClass] = {c.name: c for c in (PEDESTRIAN, CHILD, GROUP, CYCLIST)}
+
+
+@dataclass(frozen=True)
+class SpeedProfile:
+    """Speed as a piecewise-linear function of time: knots ``times`` (s, increasing) and
+    ``speeds`` (m/s, >= 0). Speed is 0 before the first knot and holds the last value after
+    the last; travelled distance is the exact integral (piecewise quadratic)."""
+
+    times: tuple[float, ...]
+    speeds: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.times, dtype=float)
+        v = np.asarray(self.speeds, dtype=float)
+        if t.ndim != 1 or t.shape != v.shape or t.size < 1:
+            raise ValueError(f"times and speeds must be 1-D of equal length >= 1, got "
+                             f"{t.shape} and {v.shape}")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
+            raise ValueError("times and speeds must be finite")
+        if np.any(np.diff(t) <= 0):
+            raise ValueError(f"times must be strictly increasing, got {self.times}")
+        if np.any(v < 0):
+            raise ValueError(f"speeds must be >= 0, got {self.speeds}")
+
+    @classmethod
+    def walk(cls, speed: float, path_length: float, *, t_start: float = 0.0, accel: float = 1.0,
+             stops: Sequence[tuple[float, float]] = ()) -> SpeedProfile:
+        """Start at ``t_start``, accelerate at ``accel`` to ``speed``, walk, stop (decelerating
+        at ``accel``) exactly at each arc length ``s`` of ``stops = [(s, wait_s), ...]``, wait,
+        go again, and stop at the end of the path (``path_length``, m).
+        """
+        if not speed > 0 or not accel > 0:
+            raise ValueError(f"speed and accel must be > 0, got {speed}, {accel}")
+        if not path_length > 0:
+            raise ValueError(f"path_length must be > 0, got {path_length}")
+        marks = [(float(s), float(w)) for s, w in stops]
+        for s, w in marks:
+            if not 0 < s < path_length or w < 0:
+                raise ValueError(f"stop ({s}, {w}) must have 0 < s < path_length and wait >= 0")
+        if any(b[0] <= a[0] for a, b in zip(marks, marks[1:], strict=False)):
+            raise ValueError("stops must be in increasing arc length")
+        ends = [s for s, _ in marks] + [float(path_length)]
+        waits = [w for _, w in marks] + [0.0]
+        times, speeds = [], []
+        t, s0 = float(t_start), 0.0
+        for s_end, wait in zip(ends, waits, strict=True):
+            d = s_end - s0
+            ramp = speed * speed / accel  # distance to accelerate and brake at full speed
+            if d >= ramp:
+                v_peak, t_ramp, t_cruise = speed, speed / accel, (d - ramp) / speed
+            else:  # never reaches full speed: a triangle
+                v_peak = math.sqrt(d * accel)
+                t_ramp, t_cruise = v_peak / accel, 0.0
+            times += [t, t + t_ramp]
+            speeds += [0.0, v_peak]
+            if t_cruise > 0:
+                times.append(t + t_ramp + t_cruise)
+                speeds.append(v_peak)
+            t = t + 2 * t_ramp + t_cruise
+            times.append(t)
+            speeds.append(0.0)
+            t += wait
+            s0 = s_end
+        # merge knots at equal times (a zero wait): keep the later
+        out_t, out_v = [], []
+        for ti, vi in zip(times, speeds, strict=True):
+            if out_t and ti <= out_t[-1] + 1e-12:
+                out_v[-1] = vi
+            else:
+                out_t.append(ti)
+                out_v.append(vi)
+        return cls(tuple(out_t), tuple(out_v))
+
+
+@dataclass(frozen=True)
+class VRU:
+    """A scripted vulnerable road user: class, waypoints (world frame, m) and speed profile.
+
+    The actor stands at the first waypoint until its profile starts and at the last once the
+    path is used up. ``track_id`` is stable for the episode (RadarScenes-style 36-char id is
+    derived from it by the world when not given).
+    """
+
+    kind: TargetClass
+    waypoints: tuple[tuple[float, float], ...]
+    profile: SpeedProfile
+    track_id: str = ""
+
+    def __post_init__(self) -> None:
+        w = np.asarray(self.waypoints, dtype=float)
+        if w.ndim != 2 or w.shape[1] != 2 or w.shape[0] < 2:
+            raise ValueError(f"waypoints must have shape (K >= 2, 2), got {w.shape}")
+        if not np.all(np.isfinite(w)):
+            raise ValueError("waypoints must be finite")
+        if np.any(np.hypot(*np.diff(w, axis=0).T) <= 0):
+            raise ValueError("consecutive waypoints must differ")
+
+    @property
+    def path_length(self) -> float:
+        w = np.asarray(self.waypoints, dtype=float)
+        return float(np.hypot(*np.diff(w, axis=0).T).sum())
+
+    @classmethod
+    def walking(cls, kind: TargetClass, waypoints: Sequence[Sequence[float]], speed: float, *,
+                t_start: float = 0.0, accel: float = 1.0,
+                stops: Sequence[tuple[float, float]] = (), track_id: str = "") -> VRU:
+        """A VRU walking ``waypoints`` at ``speed`` with :meth:`SpeedProfile.walk`."""
+        wp = tuple((float(x), float(y)) for x, y in waypoints)
+        length = float(np.hypot(*np.diff(np.asarray(wp), axis=0).T).sum())
+        return cls(kind, wp, SpeedProfile.walk(speed, length, t_start=t_start, accel=accel,
+                                               stops=stops), track_id)
+
+
+@dataclass
+class ActorStates:
+    """States of ``A`` actors at times of shape ``T`` (arrays of shape ``T + (A,)``).
+
+    ``x, y`` centre (world, m), ``heading`` (rad), ``vx, vy`` (world, m/s), ``speed`` (m/s),
+    ``s`` arc length travelled (m).
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    speed: np.ndarray
+    s: np.ndarray
+
+
+@dataclass
+class ActorSet:
+    """Many VRUs packed into padded arrays for vectorised evaluation."""
+
+    vrus: tuple[VRU, ...]
+    _knot_t: np.ndarray = field(init=False, repr=False)
+    _knot_v: np.ndarray = field(init=False, repr=False)
+    _knot_s: np.ndarray = field(init=False, repr=False)
+    _wp: np.ndarray = field(init=False, repr=False)
+    _cum: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.vrus = tuple(self.vrus)
+        n = len(self.vrus)
+        kmax = max((len(v.profile.times) for v in self.vrus), default=1)
+        wmax = max((len(v.waypoints) for v in self.vrus), default=2)
+        kt = np.full((n, kmax), np.inf)
+        kv = np.zeros((n, kmax))
+        ks = np.zeros((n, kmax))
+        wp = np.zeros((n, wmax, 2))
+        cum = np.full((n, wmax), np.inf)
+        for i, v in enumerate(self.vrus):
+            t = np.asarray(v.profile.times)
+            sp = np.asarray(v.profile.speeds)
+            k = t.size
+            kt[i, :k], kv[i, :k] = t, sp
+            kv[i, k:] = sp[-1]
+            seg = 0.5 * (sp[1:] + sp[:-1]) * np.diff(t)
+            ks[i, :k] = np.concatenate(([0.0], np.cumsum(seg)))
+            ks[i, k:] = ks[i, k - 1]
+            w = np.asarray(v.waypoints)
+            m = w.shape[0]
+            wp[i, :m], wp[i, m:] = w, w[-1]
+            cum[i, :m] = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(w, axis=0).T))))
+        self._knot_t, self._knot_v, self._knot_s, self._wp, self._cum = kt, kv, ks, wp, cum
+        self.length = np.array([v.kind.length for v in self.vrus])
+        self.width = np.array([v.kind.width for v in self.vrus])
+        self.path_length = np.array([v.path_length for v in self.vrus])
+        self._last_seg = np.array([len(v.waypoints) - 2 for v in self.vrus], dtype=int)
+
+    def __len__(self) -> int:
+        return len(self.vrus)
+
+    def states(self, t) -> ActorStates:
+        """All actors at times ``t`` (any shape ``T``, s); arrays of shape ``T + (A,)``."""
+        t = np.asarray(t, dtype=float)
+        n = len(self.vrus)
+        tt = t[..., None, None]  # T + (1, 1)
+        kt, kv, ks = self._knot_t, self._knot_v, self._knot_s
+        # index of the last knot at or before t, per actor (-1 before the first)
+        j = (kt <= tt).sum(axis=-1) - 1  # T + (A,)
+        jc = np.clip(j, 0, kt.shape[1] - 1)
+        rows = np.arange(n)
+        t0, v0, s0 = kt[rows, jc], kv[rows, jc], ks[rows, jc]
+        jn = np.minimum(jc + 1, kt.shape[1] - 1)
+        t1, v1 = kt[rows, jn], kv[rows, jn]
+        dt = t[..., None] - t0
+        with np.errstate(invalid="ignore"):
+            slope = np.where(np.isfinite(t1) & (jn > jc), (v1 - v0) / (t1 - t0), 0.0)
+        speed = v0 + slope * dt
+        s = s0 + v0 * dt + 0.5 * slope * dt * dt
+        before = j < 0
+        speed = np.where(before, 0.0, speed)
+        s = np.clip(np.where(before, 0.0, s), 0.0, self.path_length)
+        speed = np.where(s >= self.path_length, 0.0, speed)
+        # position on the polyline at arc length s
+        cum = self._cum
+        seg = np.clip((cum <= s[..., None]).sum(axis=-1) - 1, 0, self._last_seg)
+        p0 = self._wp[rows, seg]
+        p1 = self._wp[rows, seg + 1]
+        c0, c1 = cum[rows, seg], cum[rows, seg + 1]
+        seglen = np.where(np.isfinite(c1), c1 - c0, 1.0)
+        f = np.clip((s - c0) / seglen, 0.0, 1.0)
+        x = p0[..., 0] + f * (p1[..., 0] - p0[..., 0])
+        y = p0[..., 1] + f * (p1[..., 1] - p0[..., 1])
+        heading = np.arctan2(p1[..., 1] - p0[..., 1], p1[..., 0] - p0[..., 0])
+        ch, sh = np.cos(heading), np.sin(heading)
+        return ActorStates(x, y, heading, speed * ch, speed * sh, speed, s)

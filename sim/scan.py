@@ -1,0 +1,142 @@
+"""Radar scans as a struct of arrays with every RadarScenes detection field.
+
+:class:`RadarScan` holds the detections of one or more scans: the 14 RadarScenes fields
+(radarscenes-format notes section 2) plus ``actor`` (index of the world target a detection
+came from: VRUs ``0..A-1``; ``-1`` for parked cars, walls, ground and noise), which is
+ground truth for the simulator and is never exported. ``to_pointcloud()`` gives the
+``saferad.PointCloud`` of the car-frame fields.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from saferad import PointCloud
+
+#: Fields in RadarScenes order, with the dtype used here and on export.
+FIELDS: tuple[tuple[str, str], ...] = (
+    ("timestamp", "int64"),        # µs, the scan's time on every row
+    ("sensor_id", "uint8"),        # radar id
+    ("range_sc", "float64"),       # m, sensor frame
+    ("azimuth_sc", "float64"),     # rad, sensor frame, CCW, 0 = boresight
+    ("rcs", "float64"),            # dBsm
+    ("vr", "float64"),             # m/s, measured range rate, negative = approaching
+    ("vr_compensated", "float64"),  # m/s, ego motion removed
+    ("x_cc", "float64"),           # m, car frame at the scan's time
+    ("y_cc", "float64"),
+    ("x_seq", "float64"),          # m, world (sequence) frame
+    ("y_seq", "float64"),
+    ("uuid", "int64"),             # detection counter; exported as a 36-char id
+    ("track_id", "S36"),           # b"" when no moving object
+    ("label_id", "uint8"),         # RadarScenes raw label id
+)
+FIELD_NAMES: tuple[str, ...] = tuple(n for n, _ in FIELDS) + ("actor",)
+
+
+class RadarScan:
+    """Detections (struct of arrays, length ``n``); see :data:`FIELDS` for units.
+
+    A single scan carries the scan's ``timestamp`` and ``sensor_id`` on every row plus
+    ``ego_pose`` (world x, y, yaw of the rear-axle centre at the scan time), ``ego_speed``
+    (m/s) and ``ego_yaw_rate`` (rad/s) as scalars; a merged cloud may mix scans.
+    """
+
+    __slots__ = (*FIELD_NAMES, "ego_pose", "ego_speed", "ego_yaw_rate", "sensor",
+                 "timestamp_us", "time_s")
+
+    def __init__(self, ego_pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                 ego_speed: float = 0.0, ego_yaw_rate: float = 0.0, *,
+                 sensor: int | None = None, timestamp_us: int | None = None,
+                 time_s: float | None = None, **fields: np.ndarray) -> None:
+        n = None
+        for name, dtype in (*FIELDS, ("actor", "int32")):
+            if name not in fields:
+                raise ValueError(f"RadarScan is missing field {name!r}")
+            arr = np.asarray(fields.pop(name), dtype=dtype)
+            if arr.ndim != 1 or (n is not None and arr.shape[0] != n):
+                raise ValueError(f"RadarScan field {name!r} has shape {arr.shape}, expected "
+                                 f"({n if n is not None else 'n'},)")
+            n = arr.shape[0]
+            setattr(self, name, arr)
+        if fields:
+            raise ValueError(f"unknown RadarScan field(s) {sorted(fields)}")
+        self.ego_pose = tuple(float(v) for v in ego_pose)
+        self.ego_speed = float(ego_speed)
+        self.ego_yaw_rate = float(ego_yaw_rate)
+        self.sensor = sensor
+        self.timestamp_us = timestamp_us
+        self.time_s = time_s
+
+    timestamp: np.ndarray
+    sensor_id: np.ndarray
+    range_sc: np.ndarray
+    azimuth_sc: np.ndarray
+    rcs: np.ndarray
+    vr: np.ndarray
+    vr_compensated: np.ndarray
+    x_cc: np.ndarray
+    y_cc: np.ndarray
+    x_seq: np.ndarray
+    y_seq: np.ndarray
+    uuid: np.ndarray
+    track_id: np.ndarray
+    label_id: np.ndarray
+    actor: np.ndarray
+
+    def __len__(self) -> int:
+        return self.range_sc.shape[0]
+
+    def __repr__(self) -> str:
+        sid = sorted(set(self.sensor_id.tolist()))
+        return f"RadarScan(n={len(self)}, sensors={sid})"
+
+    @classmethod
+    def empty(cls) -> RadarScan:
+        return cls(**{n: np.empty(0, dtype=d) for n, d in (*FIELDS, ("actor", "int32"))})
+
+    def fields(self) -> dict[str, np.ndarray]:
+        return {n: getattr(self, n) for n in FIELD_NAMES}
+
+    def select(self, index) -> RadarScan:
+        """The detections picked by a boolean mask or an index array."""
+        index = np.asarray(index)
+        if index.dtype == bool and index.shape != (len(self),):
+            raise ValueError(f"mask has shape {index.shape}, expected ({len(self)},)")
+        return RadarScan(self.ego_pose, self.ego_speed, self.ego_yaw_rate, sensor=self.sensor,
+                         timestamp_us=self.timestamp_us, time_s=self.time_s,
+                         **{n: getattr(self, n)[index] for n in FIELD_NAMES})
+
+    @classmethod
+    def concatenate(cls, scans: Iterable[RadarScan]) -> RadarScan:
+        """All detections in order; the ego scalars are taken from the last scan."""
+        scans = list(scans)
+        if not scans:
+            return cls.empty()
+        last = scans[-1]
+        one = len(scans) == 1
+        return cls(last.ego_pose, last.ego_speed, last.ego_yaw_rate,
+                   sensor=last.sensor if one else None,
+                   timestamp_us=last.timestamp_us if one else None, time_s=last.time_s,
+                   **{n: np.concatenate([getattr(s, n) for s in scans]) for n in FIELD_NAMES})
+
+    def in_frame_of(self, pose: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+        """Positions re-projected from the world frame into the car frame at ``pose``, m.
+
+        Use this, not ``x_cc``, to merge scans taken at different poses (notes section 10).
+        """
+        px, py, yaw = pose
+        c, s = np.cos(yaw), np.sin(yaw)
+        dx, dy = self.x_seq - px, self.y_seq - py
+        return c * dx + s * dy, -s * dx + c * dy
+
+    def to_pointcloud(self, pose: tuple[float, float, float] | None = None) -> PointCloud:
+        """A ``saferad.PointCloud`` in the car frame (the scan's own, or ``pose``'s)."""
+        if pose is None:
+            x, y = self.x_cc, self.y_cc
+        else:
+            x, y = self.in_frame_of(pose)
+        return PointCloud(x, y, self.vr, self.vr_compensated, self.rcs,
+                          timestamp=self.timestamp, sensor_id=self.sensor_id,
+                          label=self.label_id, track_id=self.track_id, uuid=self.uuid)
