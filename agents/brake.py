@@ -1,0 +1,176 @@
+"""A planner that brakes for clusters in its drive tube, and the never-braking baseline.
+
+Each perception cycle :class:`ClusterBrakePlanner` takes the cluster summaries (vehicle
+frame) and the plan it published for that cycle. A cluster is an obstacle when any of nine
+samples of its extent box (corners, edge midpoints, centre) lies ahead of the leading edge
+and within ``ego_width / 2 + tube_margin`` of the plan's leading polyline (the same geometry
+as SAFERad's criticality, SPEC 3). The planner needs ``a_req = v^2 / (2 (d - gap))`` to stop
+``gap`` before the nearest obstacle at path distance ``d``; it brakes when ``a_req`` reaches
+``a_trigger``, at up to ``a_max``, with the deceleration ramped at ``jerk`` and an exact stop
+(no creeping backwards), and releases after the tube has been clear for ``release_time``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from agents.follower import Command, EgoLike, PathFollower
+from saferad import ClusterSummaries, Path, SaferadParams, point_criticality
+from saferad._validation import positive_float, positive_int
+
+
+@dataclass(frozen=True)
+class BrakeParams:
+    """Parameters of :class:`ClusterBrakePlanner`.
+
+    Parameters
+    ----------
+    tube_margin : float, default 0.3
+        Added to half the ego width for the obstacle tube, m.
+    stop_gap : float, default 1.0
+        Distance to keep before the obstacle when stopped, m.
+    a_trigger : float, default 0.5
+        Braking starts once stopping needs at least this deceleration, m/s^2.
+    a_max : float, default 6.0
+        Largest deceleration, m/s^2 (the simulator's ego brakes at up to 6).
+    jerk : float, default 15.0
+        Rate at which the deceleration may change, m/s^3.
+    release_time : float, default 0.5
+        The tube must be clear this long before braking is released, s.
+    confirm_k, confirm_n : int, default 1, 1
+        An obstacle triggers braking when one was seen in k of the last n cycles.
+    geometry : SaferadParams
+        Ego width and bumper offsets (the same as the perception's).
+    """
+
+    tube_margin: float = 0.3
+    stop_gap: float = 1.0
+    a_trigger: float = 0.5
+    a_max: float = 6.0
+    jerk: float = 15.0
+    release_time: float = 0.5
+    confirm_k: int = 1
+    confirm_n: int = 1
+    geometry: SaferadParams = field(default_factory=SaferadParams)
+
+    def __post_init__(self) -> None:
+        for name in ("tube_margin", "stop_gap", "a_trigger", "release_time"):
+            positive_float(name, getattr(self, name), allow_zero=True)
+        for name in ("a_max", "jerk"):
+            positive_float(name, getattr(self, name))
+        k, n = positive_int("confirm_k", self.confirm_k), positive_int("confirm_n", self.confirm_n)
+        if k > n:
+            raise ValueError(f"confirm_k must be <= confirm_n, got {k} of {n}")
+        if not isinstance(self.geometry, SaferadParams):
+            raise TypeError("geometry must be SaferadParams")
+
+
+def obstacle_distance(clusters: ClusterSummaries, plan: Path, params: BrakeParams
+                      ) -> np.ndarray:
+    """Per cluster, the path distance (m) from the leading edge to the cluster where it is in
+    the obstacle tube ahead, else ``inf``. Shape (k,)."""
+    k = len(clusters)
+    if k == 0:
+        return np.empty(0)
+    xs = np.stack([clusters.x_min, (clusters.x_min + clusters.x_max) / 2, clusters.x_max])
+    ys = np.stack([clusters.y_min, (clusters.y_min + clusters.y_max) / 2, clusters.y_max])
+    sx = np.repeat(xs, 3, axis=0).ravel()  # 9 samples per cluster, cluster-minor order
+    sy = np.tile(ys, (3, 1)).ravel()
+    geo = point_criticality(sx, sy, plan, params.geometry)
+    half = params.geometry.ego_width / 2 + params.tube_margin
+    inside = geo.in_scope & (geo.d_tube <= half)
+    d = np.where(inside, geo.d_dist, np.inf).reshape(9, k)
+    return d.min(axis=0)
+
+
+@dataclass
+class BrakeState:
+    """What the planner remembers between cycles."""
+
+    braking: bool = False
+    decel: float = 0.0  # current commanded deceleration, m/s^2
+    target: float = 0.0  # deceleration it ramps towards, m/s^2
+    clear_for: float = 0.0  # s the tube has been clear while braking
+    seen: deque = field(default_factory=deque)
+    events: int = 0  # brake events started
+
+
+class ClusterBrakePlanner:
+    """Wraps a :class:`PathFollower`; brakes for clusters in the drive tube (module doc)."""
+
+    def __init__(self, follower: PathFollower, params: BrakeParams | None = None) -> None:
+        self.follower = follower
+        self.params = params or BrakeParams()
+        self.state = BrakeState()
+
+    def reset(self) -> None:
+        self.state = BrakeState()
+
+    @property
+    def braking(self) -> bool:
+        return self.state.braking
+
+    def plan(self, ego: EgoLike) -> Path:
+        """The plan to publish this cycle: the follower's, braking at the target rate when
+        the planner brakes."""
+        st = self.state
+        if st.braking:
+            return self.follower.plan(ego, decel=max(st.target, st.decel, 1e-3))
+        return self.follower.plan(ego)
+
+    def act(self, ego: EgoLike, clusters: ClusterSummaries, plan: Path, dt: float) -> Command:
+        """The command for the next ``dt`` s after perceiving ``clusters`` with ``plan``."""
+        p, st = self.params, self.state
+        dt = positive_float("dt", dt)
+        d = obstacle_distance(clusters, plan, p)
+        nearest = float(d.min()) if d.size else math.inf
+        st.seen.append(math.isfinite(nearest))
+        while len(st.seen) > p.confirm_n:
+            st.seen.popleft()
+        confirmed = math.isfinite(nearest) and sum(st.seen) >= p.confirm_k
+        speed = abs(ego.v)
+        if confirmed:
+            free = nearest - p.stop_gap
+            a_req = p.a_max if free <= 0 else min(p.a_max, speed * speed / (2 * free))
+            if st.braking or a_req >= p.a_trigger:
+                if not st.braking:
+                    st.events += 1
+                st.braking, st.clear_for = True, 0.0
+                st.target = max(a_req, p.a_trigger) if speed > 0 else st.target
+        elif st.braking:
+            st.clear_for += dt
+            if st.clear_for >= p.release_time:
+                st.braking, st.decel, st.target, st.clear_for = False, 0.0, 0.0, 0.0
+        steer = self.follower.steer(ego.x, ego.y, ego.yaw, ego.v)
+        if not st.braking:
+            return Command(self.follower.nominal_accel(ego.x, ego.y, ego.v), steer)
+        step = p.jerk * dt
+        st.decel = min(max(st.target, st.decel - step), st.decel + step)
+        if speed <= st.decel * dt:  # stop exactly at the end of this step, never reverse
+            return Command(-ego.v / dt, steer)
+        return Command(-math.copysign(st.decel, ego.v), steer)
+
+
+class BlindPlanner:
+    """The lower bound: follows its route and never brakes for anything it perceives."""
+
+    def __init__(self, follower: PathFollower) -> None:
+        self.follower = follower
+        self.state = BrakeState()
+
+    def reset(self) -> None:
+        self.state = BrakeState()
+
+    @property
+    def braking(self) -> bool:
+        return False
+
+    def plan(self, ego: EgoLike) -> Path:
+        return self.follower.plan(ego)
+
+    def act(self, ego: EgoLike, clusters: ClusterSummaries, plan: Path, dt: float) -> Command:
+        return self.follower.command(ego)

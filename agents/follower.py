@@ -1,0 +1,179 @@
+"""Route following by pure pursuit, and the 15-state plan the follower intends to drive.
+
+The ego model is the kinematic bicycle about the rear axle: ``x' = v cos(yaw)``,
+``y' = v sin(yaw)``, ``yaw' = v tan(steer) / L``, the same as the simulator's. The plan is
+that model rolled out with the follower's own controller for ``n_states`` steps of ``dt``,
+expressed in the ego's current vehicle frame (``saferad.Path``); when the follower is told to
+brake, the plan carries that deceleration down to a standstill.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from agents.route import Route
+from saferad import Path
+from saferad._validation import finite_float, positive_float, positive_int
+
+
+class EgoLike(Protocol):
+    """What planners read of the ego: rear-axle pose (world, m, rad) and signed speed (m/s)."""
+
+    x: float
+    y: float
+    yaw: float
+    v: float
+
+
+@dataclass(frozen=True)
+class Command:
+    """One control command: longitudinal acceleration (m/s^2, on the signed speed) and
+    steering angle (rad, positive turns left)."""
+
+    accel: float
+    steer: float
+
+
+@dataclass(frozen=True)
+class FollowerParams:
+    """Parameters of :class:`PathFollower`.
+
+    Parameters
+    ----------
+    wheelbase : float, default 2.9
+        m (SPEC 11's wheelbase).
+    max_steer : float, default 0.6
+        Steering limit, rad (the simulator's ego).
+    lookahead_min, lookahead_time : float, default 2.5, 0.6
+        Pure-pursuit lookahead ``max(lookahead_min, lookahead_time * |v|)``, m and s.
+    accel : float, default 1.0
+        Comfortable acceleration towards the target speed, m/s^2.
+    decel : float, default 1.5
+        Comfortable deceleration used to stop at the end of the route, m/s^2.
+    speed_time_constant : float, default 0.5
+        Time constant of the speed controller, s.
+    n_states, dt : int, float, default 15, 0.2
+        The published plan: states and their spacing (SPEC 3), s.
+    """
+
+    wheelbase: float = 2.9
+    max_steer: float = 0.6
+    lookahead_min: float = 2.5
+    lookahead_time: float = 0.6
+    accel: float = 1.0
+    decel: float = 1.5
+    speed_time_constant: float = 0.5
+    n_states: int = 15
+    dt: float = 0.2
+
+    def __post_init__(self) -> None:
+        for name in ("wheelbase", "max_steer", "lookahead_min", "accel", "decel",
+                     "speed_time_constant", "dt"):
+            positive_float(name, getattr(self, name))
+        positive_float("lookahead_time", self.lookahead_time, allow_zero=True)
+        positive_int("n_states", self.n_states)
+        if self.max_steer >= math.pi / 2:
+            raise ValueError(f"max_steer must be < pi/2, got {self.max_steer}")
+
+
+class PathFollower:
+    """Drives ``route`` at ``target_speed`` (m/s, > 0, whatever the direction) and stops at
+    its end."""
+
+    def __init__(self, route: Route, target_speed: float,
+                 params: FollowerParams | None = None) -> None:
+        if not isinstance(route, Route):
+            raise TypeError(f"route must be an agents.Route, got {type(route).__name__}")
+        self.route = route
+        self.target_speed = positive_float("target_speed", target_speed)
+        self.params = params or FollowerParams()
+
+    # -- the two controllers ----------------------------------------------------------------
+    def steer(self, x: float, y: float, yaw: float, v: float) -> float:
+        """Pure-pursuit steering angle (rad) from the rear axle to the lookahead point."""
+        p = self.params
+        ld = max(p.lookahead_min, p.lookahead_time * abs(v))
+        s = self.route.project(x, y) + ld
+        gx, gy = self.route.point_at(s)
+        heading = yaw + (math.pi if self.route.reverse else 0.0)  # direction of motion
+        alpha = math.atan2(gy - y, gx - x) - heading
+        dist = max(math.hypot(gx - x, gy - y), 1e-6)
+        delta = math.atan2(2.0 * p.wheelbase * math.sin(alpha), dist)
+        if self.route.reverse:  # curvature of the motion is minus the body's when reversing
+            delta = -delta
+        return min(max(delta, -p.max_steer), p.max_steer)
+
+    def nominal_accel(self, x: float, y: float, v: float) -> float:
+        """Acceleration (m/s^2, signed like the speed) towards the target speed, limited so
+        the ego can still stop at the route's end with the comfortable deceleration."""
+        p = self.params
+        direction = self.route.direction
+        remaining = max(0.0, self.route.length - self.route.project(x, y))
+        u = v * direction  # speed along the direction of travel
+        u_des = min(self.target_speed, math.sqrt(2.0 * p.decel * remaining))
+        a_u = (u_des - u) / p.speed_time_constant
+        a_u = min(max(a_u, -2.0 * p.decel), p.accel)
+        return a_u * direction
+
+    def command(self, ego: EgoLike) -> Command:
+        """The follower's own command for the current ego state."""
+        return Command(self.nominal_accel(ego.x, ego.y, ego.v),
+                       self.steer(ego.x, ego.y, ego.yaw, ego.v))
+
+    def goal_reached(self, ego: EgoLike, tolerance: float = 0.5) -> bool:
+        """Within ``tolerance`` m of the route's end, or past it."""
+        return self.route.length - self.route.project(ego.x, ego.y) <= tolerance
+
+    # -- the plan ---------------------------------------------------------------------------
+    def plan(self, ego: EgoLike, decel: float | None = None) -> Path:
+        """The plan from the current state (VF of the ego now, see :class:`saferad.Path`).
+
+        With ``decel`` (m/s^2, > 0) the plan brakes at that rate to a standstill and stays
+        there; otherwise it follows the nominal speed controller.
+        """
+        p = self.params
+        if decel is not None:
+            decel = positive_float("decel", decel)
+        x, y, yaw, v = (finite_float("ego.x", ego.x), finite_float("ego.y", ego.y),
+                        finite_float("ego.yaw", ego.yaw), finite_float("ego.v", ego.v))
+        x0, y0, yaw0 = x, y, yaw
+        states = np.empty((p.n_states, 6))
+        for k in range(p.n_states):
+            delta = self.steer(x, y, yaw, v)
+            if decel is None:
+                a = self.nominal_accel(x, y, v)
+            else:
+                a = -math.copysign(decel, v) if v != 0.0 else 0.0
+            x, y, yaw, v, a_eff = advance(x, y, yaw, v, a, math.tan(delta) / p.wheelbase, p.dt)
+            states[k] = (x, y, v, a_eff, delta, yaw)
+        # into the vehicle frame of the ego now
+        c, s = math.cos(yaw0), math.sin(yaw0)
+        dx, dy = states[:, 0] - x0, states[:, 1] - y0
+        states[:, 0], states[:, 1] = c * dx + s * dy, -s * dx + c * dy
+        states[:, 5] = np.unwrap(states[:, 5] - yaw0)
+        return Path(states, dt=p.dt)
+
+
+def advance(x: float, y: float, yaw: float, v: float, a: float, kappa: float, h: float
+            ) -> tuple[float, float, float, float, float]:
+    """Kinematic bicycle over ``h`` s at constant acceleration ``a`` and curvature ``kappa``,
+    exact on the circle; a speed reaching zero stops there (no reversing through zero).
+    Returns the new pose, speed and the mean acceleration actually applied."""
+    v1 = v + a * h
+    if v * v1 < 0.0:  # stops inside the step
+        ds = -v * v / (2.0 * a)
+        v1 = 0.0
+    else:
+        ds = 0.5 * (v + v1) * h
+    dpsi = kappa * ds
+    if abs(dpsi) < 1e-9:
+        x += ds * math.cos(yaw)
+        y += ds * math.sin(yaw)
+    else:
+        x += (math.sin(yaw + dpsi) - math.sin(yaw)) / kappa
+        y += (math.cos(yaw) - math.cos(yaw + dpsi)) / kappa
+    return x, y, yaw + dpsi, v1, (v1 - v) / h
