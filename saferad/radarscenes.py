@@ -339,11 +339,12 @@ def _track_codes(track_id: np.ndarray) -> np.ndarray:
                             dtype=bytes)
     elif track_id.dtype.kind == "U":
         track_id = np.char.encode(track_id)
-    uniq, inv = np.unique(track_id, return_inverse=True)
-    codes = inv.astype(np.int64).ravel()
-    empty = np.flatnonzero(uniq == b"")  # numpy ignores trailing NULs in S comparisons
-    if empty.shape[0]:
-        codes[codes == empty[0]] = -1
+    # only moving objects carry an id (a few % of rows): sort those, not every row
+    tracked = np.flatnonzero(track_id != b"")  # numpy ignores trailing NULs in S comparisons
+    codes = np.full(track_id.shape[0], -1, dtype=np.int64)
+    if tracked.shape[0]:
+        _, inv = np.unique(track_id[tracked], return_inverse=True)
+        codes[tracked] = inv.ravel()
     return codes
 
 
