@@ -411,7 +411,7 @@ def simulate_scans(params: RadarParams, targets: Targets, req: ScanRequests,
     if idx.shape[0] > 1 and p.masking_neighbours > 0:
         order = np.lexsort((r_d, s_i))
         masked = np.zeros(idx.shape[0], dtype=bool)
-        ratio = 10.0 ** (p.masking_db / 10.0)
+        ratio = 10.0 ** min(p.masking_db / 10.0, 300.0)
         for sh in range(1, min(p.masking_neighbours, idx.shape[0] - 1) + 1):
             i, j = order[:-sh], order[sh:]
             near = ((s_i[i] == s_i[j]) & (np.abs(r_d[i] - r_d[j]) < p.range_res)

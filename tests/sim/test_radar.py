@@ -1,0 +1,204 @@
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from sim_fixtures import bare_world, standing
+
+from sim import CHILD, PEDESTRIAN, VRU, RadarParams, Scenario, World, detection_probability
+from sim.radar import monte_carlo_pd
+
+# -- detection statistics ----------------------------------------------------------------
+
+@pytest.mark.parametrize(("swerling", "snr_db", "pfa"), [
+    # required SNR for Pd = 0.9 from the radar-model notes' table (section 2)
+    (0, 11.8, 1e-4), (1, 19.4, 1e-4), (3, 15.6, 1e-4),
+    (0, 13.2, 1e-6), (1, 21.1, 1e-6), (3, 17.3, 1e-6),
+])
+def test_closed_form_reproduces_the_published_table(swerling, snr_db, pfa):
+    assert detection_probability(snr_db, pfa, swerling) == pytest.approx(0.9, abs=0.01)
+
+
+def test_closed_form_limits():
+    # no signal: Pd -> Pfa; huge signal: Pd -> 1; Pd increases with SNR
+    for sw in (0, 1, 3):
+        assert detection_probability(-60.0, 1e-3, sw) == pytest.approx(1e-3, rel=1e-3)
+        assert detection_probability(60.0, 1e-3, sw) == pytest.approx(1.0, abs=1e-5)
+        pd = detection_probability(np.linspace(-5, 30, 50), 1e-4, sw)
+        assert np.all(np.diff(pd) >= 0) and pd[-1] > 0.99 > 0.01 > pd[0]
+    # Swerling I is Pfa ** (1 / (1 + SNR)): 10 dB -> 1e-4 ** (1/11)
+    assert detection_probability(10.0, 1e-4, 1) == pytest.approx(1e-4 ** (1 / 11))
+
+
+@pytest.mark.parametrize("swerling", [0, 1, 3])
+def test_monte_carlo_receiver_matches_closed_form(swerling):
+    rng = np.random.default_rng(11)
+    grid = np.arange(0.0, 27.0, 3.0)
+    for snr_db in grid:
+        mc = monte_carlo_pd(float(snr_db), 1e-4, swerling, 20000, rng)
+        assert mc == pytest.approx(float(detection_probability(snr_db, 1e-4, swerling)),
+                                   abs=0.02), snr_db
+
+
+def test_detection_probability_rejects_bad_arguments():
+    with pytest.raises(ValueError, match=r"pfa must be in \(0, 1\), got 2.0"):
+        detection_probability(10.0, 2.0, 1)
+    with pytest.raises(ValueError, match="swerling must be 0, 1 or 3"):
+        detection_probability(10.0, 1e-4, 2)
+
+
+def test_radar_params_validation():
+    with pytest.raises(ValueError, match=r"pfa must be in \(0, 1\), got 2.0"):
+        RadarParams(pfa=2.0)
+    with pytest.raises(ValueError, match="fov_deg"):
+        RadarParams(fov_deg=120.0)
+    with pytest.raises(ValueError, match="cycle_time must be > 0"):
+        RadarParams(cycle_time=0.0)
+
+
+# -- calibration on whole scans -----------------------------------------------------------
+
+def _front_scans(world, steps):
+    out = []
+    for _ in range(steps):
+        out += [s for s in world.step(0.0, 0.0).scans if s.sensor in (2, 3)]
+    return out
+
+
+@pytest.mark.parametrize("dist", [5.0, 10.0, 20.0])
+def test_adult_pedestrian_gives_one_to_three_detections_per_scan(dist, quiet_radar):
+    counts, rcs = [], []
+    for seed in range(4):  # a new target RCS draw per world
+        w = bare_world([standing(PEDESTRIAN, 3.8 + dist, 0.0)], radar=quiet_radar, seed=seed)
+        for s in _front_scans(w, 8):
+            m = s.actor == 0
+            counts.append(int(m.sum()))
+            rcs += s.rcs[m].tolist()
+    assert 1 <= np.median(counts) <= 3
+    lo, hi = np.percentile(rcs, [10, 90])
+    assert -25.0 <= lo <= -12.0 and -8.0 <= hi <= 2.0, (lo, hi)
+
+
+def test_child_hidden_behind_parked_car_is_seen_once_it_emerges(quiet_radar):
+    # parked car centred (10, -3.5) along x: x in [7.75, 12.25], y in [-4.4, -2.6]. The
+    # child (0.7 wide along x) at (10, -5) is behind it: the ray from the right side sensor
+    # (3.663, -0.873) to its nearest corner (9.65, -5) crosses x = 7.75 at y = -3.69, and
+    # from the front-right one (3.86, -0.7) at y = -3.59, both inside the car; the left
+    # sensors do not cover it. At (10, -1.6) it is in the open.
+    from sim import LotLayout
+
+    def world(child_y, with_car, seed):
+        kids = [standing(CHILD, 10.0, child_y)]
+        sc = Scenario(layout=LotLayout(walls=False), ego_start=(0.0, 0.0, 0.0, 0.0),
+                      vrus=tuple(kids), parked_spots=(), radar=quiet_radar)
+        w = World(sc, seed=seed)
+        if with_car:
+            _add_car(w, 10.0, -3.5, 0.0)
+        return w
+
+    hidden = sum(int((s.actor == 0).sum()) for seed in range(3)
+                 for s in _all_scans(world(-5.0, True, seed), 10))
+    control = [int((s.actor == 0).sum()) for seed in range(3)
+               for s in _all_scans(world(-5.0, False, seed), 10)]
+    emerged = [int((s.actor == 0).sum()) for seed in range(3)
+               for s in _front_scans(world(-1.6, True, seed), 10)]
+    assert hidden == 0
+    assert np.mean(np.array(control) > 0) > 0.5  # visible without the car
+    assert np.mean(np.array(emerged) > 0) > 0.5
+
+
+def _all_scans(world, steps):
+    out = []
+    for _ in range(steps):
+        out += world.step(0.0, 0.0).scans
+    return out
+
+
+def _add_car(world, x, y, heading):
+    """Add a parked car to a built world (tests only): statics and radar targets."""
+    from sim.actors import PARKED_CAR
+    box = world.statics.box
+    new = (x, y, heading, PARKED_CAR.length / 2, PARKED_CAR.width / 2)
+    world.statics.box = tuple(np.append(b, v) for b, v in zip(box, new, strict=True))
+    world.statics.kinds.append(PARKED_CAR)
+    world._build_targets()
+
+
+def test_clutter_rate_matches_pfa_times_cells():
+    # empty lot, no ground: every detection is a noise false alarm
+    for pfa, cells in ((1e-4, (256, 128)), (1e-3, (64, 64))):
+        rp = RadarParams(ground_rate=0.0, pfa=pfa, n_range_cells=cells[0],
+                         n_doppler_cells=cells[1])
+        w = bare_world(radar=rp, seed=2)
+        n = [len(s) for s in _all_scans(w, 80)]
+        expected = pfa * cells[0] * cells[1]  # 3.2768 and 4.096 per scan
+        assert np.mean(n) == pytest.approx(expected, abs=4 * math.sqrt(expected / len(n)))
+        s = w.merged_scan()
+        assert np.all(s.label_id == 11) and np.all(s.actor == -1)
+        assert np.all(s.track_id == b"")
+
+
+def test_static_world_has_zero_compensated_doppler_and_consistent_frames():
+    # ego drives at 3 m/s while turning past parked cars: static points have vr_comp ≈ 0
+    # while vr is the ego's own motion seen along the ray
+    rp = RadarParams(ground_rate=4.0, n_range_cells=1, n_doppler_cells=1)
+    sc = Scenario(ego_start=(-15.0, -1.5, 0.0, 3.0), n_parked=30, radar=rp)
+    w = World(sc, seed=3)
+    scans = []
+    for _ in range(10):
+        scans += w.step(0.0, 0.1).scans
+    allpts = [s for s in scans if len(s)]
+    vr_comp = np.concatenate([s.vr_compensated for s in allpts])
+    vr = np.concatenate([s.vr for s in allpts])
+    assert vr_comp.size > 200
+    assert np.median(np.abs(vr_comp)) < 0.1
+    assert np.median(np.abs(vr)) > 1.0
+    for s in allpts:
+        mnt = {m.sensor_id: m for m in rp.mountings}[s.sensor]
+        th = s.azimuth_sc + mnt.yaw
+        np.testing.assert_allclose(s.x_cc, mnt.x + s.range_sc * np.cos(th), atol=1e-9)
+        np.testing.assert_allclose(s.y_cc, mnt.y + s.range_sc * np.sin(th), atol=1e-9)
+        # RadarScenes compensation formula (format notes section 5)
+        v, om = s.ego_speed, s.ego_yaw_rate
+        comp = s.vr + (v - om * mnt.y) * np.cos(th) + om * mnt.x * np.sin(th)
+        np.testing.assert_allclose(s.vr_compensated, comp, atol=1e-9)
+        ex, ey, eyaw = s.ego_pose
+        xs = ex + np.cos(eyaw) * s.x_cc - np.sin(eyaw) * s.y_cc
+        np.testing.assert_allclose(s.x_seq, xs, atol=1e-9)
+        assert np.all(np.abs(s.azimuth_sc) <= math.radians(60) + 0.05)
+        assert np.all(s.range_sc <= 100.5)
+
+
+def test_walking_pedestrian_doppler_and_micro_doppler(quiet_radar):
+    # ego at rest; pedestrian walks straight at the front sensors at 1.4 m/s: vr ≈ -1.4
+    # (approaching), spread by micro-Doppler sqrt(0.05^2 + 0.4^2) ≈ 0.40 m/s
+    ped = VRU.walking(PEDESTRIAN, [(25.0, 0.0), (6.0, 0.0)], 1.4, accel=50.0)
+    w = bare_world([ped], radar=quiet_radar, seed=4)
+    vr = []
+    for _ in range(60):
+        for s in w.step(0.0, 0.0).scans:
+            m = (s.actor == 0) & np.isin(s.sensor_id, (2, 3))
+            vr += s.vr_compensated[m].tolist()
+    vr = np.array(vr)
+    assert vr.size > 100
+    # the ray from a front corner sensor is a few degrees off the walking line
+    assert np.median(vr) == pytest.approx(-1.4, abs=0.08)
+    assert np.std(vr) == pytest.approx(0.40, abs=0.08)
+
+
+def test_stronger_neighbour_masks_weak_point():
+    # two standing pedestrians at the same range and (nearly) azimuth: with masking off
+    # both are detected; the masking rule drops the much weaker one in the same cell
+    a = standing(PEDESTRIAN, 12.0, 0.70, facing=(1.0, 0.0))
+    b = standing(PEDESTRIAN, 12.0, 0.70 + 1e-3, facing=(1.0, 0.0))
+    base = dict(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1, range_noise_floor=0.0)
+    found = {}
+    for mask_db in (300.0, 0.0):
+        rp = RadarParams(masking_db=mask_db, **base)
+        w = bare_world([a, b], radar=rp, seed=6)
+        n = 0
+        for s in _front_scans(w, 20):
+            n += int(np.isin(s.actor, (0, 1)).sum())
+        found[mask_db] = n
+    assert found[0.0] < found[300.0]
