@@ -17,12 +17,14 @@ import sys
 COMMANDS: dict[str, str] = {
     "demo": "demo",
     "replay": "replay",
+    "compare": "compare",
 }
 
 #: one-line help per command, kept here so --help needs no imports
 HELP: dict[str, str] = {
     "demo": "run the main job on embedded defaults and write a report with plots",
     "replay": "replay RadarScenes-format sequences: reachability ground truth, the paper's tables",
+    "compare": "compare two RadarScenes-format data sets: detection statistics side by side",
 }
 
 
