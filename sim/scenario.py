@@ -194,7 +194,7 @@ def lively_lot(rng: np.random.Generator, *, n_pedestrians: int = 5, n_groups: in
     for _ in range(n_cyclists):  # oncoming, in the left half of the aisle
         speed = float(rng.uniform(10, 20)) / 3.6
         y = float(rng.uniform(1.2, 2.2))
-        vrus.append(VRU.walking(CYCLIST, [(half_l + 5, y), (-half_l - 5, y)], speed, accel=1.5,
+        vrus.append(VRU.walking(CYCLIST, [(half_l - 1, y), (-half_l + 1, y)], speed, accel=1.5,
                                 t_start=float(rng.uniform(0, horizon * 0.7))))
     kw = {"n_parked": n_parked} if n_parked is not None else {}
     return Scenario(layout=layout, vrus=tuple(vrus), free_spots=tuple(free),
