@@ -191,7 +191,7 @@ def comparison_rows(a: DatasetStats, b: DatasetStats) -> list[dict[str, Any]]:
                      "mean_b": hist_mean(kind, hb), "n_a": int(0 if ha is None else ha.sum()),
                      "n_b": int(0 if hb is None else hb.sum()),
                      "distance": wasserstein(kind, ha, hb), "unit": units[kind]})
-    for label, va, vb in (("clutter share (static, |vr_comp| >= 0.5 m/s)", a.clutter_share,
+    for label, va, vb in (("clutter share (static, abs(vr_comp) >= 0.5 m/s)", a.clutter_share,
                            b.clutter_share),
                           ("static share", a.static_share, b.static_share)):
         rows.append({"statistic": label, "key": label, "mean_a": va, "mean_b": vb,
@@ -297,15 +297,21 @@ def _plots(a: DatasetStats, b: DatasetStats, out: FsPath) -> list[str]:
         for j, cls in enumerate(classes):
             overlay(axes[0, j], f"rcs/{cls}", f"RCS, {cls} (dBsm)")
             ax = axes[1, j]
+            ax2 = ax.twinx() if cls != "static" else None
             for st, color in ((a, "tab:blue"), (b, "tab:orange")):
                 rcs_m = [hist_mean("rcs", st.hists.get(f"rcs/{cls}/{k}")) for k in range(nb)]
-                ppo = [hist_mean("pts_per_object", st.hists.get(f"pts_per_object/{cls}/{k}"))
-                       for k in range(nb)]
                 ax.plot(centres, rcs_m, "o-", color=color, label=f"{st.name} mean RCS")
-                if cls != "static":
-                    ax.plot(centres, ppo, "s--", color=color, label=f"{st.name} det/object/scan")
-            ax.set(title=f"{cls} against range", xlabel="range (m)")
-            ax.legend(fontsize=6)
+                if ax2 is not None:
+                    ppo = [hist_mean("pts_per_object",
+                                     st.hists.get(f"pts_per_object/{cls}/{k}"))
+                           for k in range(nb)]
+                    ax2.plot(centres, ppo, "s--", color=color,
+                             label=f"{st.name} det/object/scan")
+            ax.set(title=f"{cls} against range", xlabel="range (m)", ylabel="mean RCS (dBsm)")
+            ax.legend(fontsize=6, loc="upper left")
+            if ax2 is not None:
+                ax2.set_ylabel("detections per object per scan (dashed)")
+                ax2.legend(fontsize=6, loc="upper right")
         fig.tight_layout()
         fig.savefig(out / "classes_vs_range.png", dpi=100)
         plt.close(fig)

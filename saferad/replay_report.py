@@ -85,7 +85,7 @@ def tables(doc: Mapping[str, Any]) -> str:
     else:
         out.append(_missing("drive_tube metric"))
 
-    out.append("\n## Filter thresholds and filter rate (no treatment)")
+    out.append("## Filter thresholds and filter rate (no treatment)")
     rows = []
     for r in g.rcs:
         c = g.get("drive_tube", "none", r, crit0) or g.get("velocity", "none", r, crit0)
@@ -94,7 +94,7 @@ def tables(doc: Mapping[str, Any]) -> str:
     out.append(_table(["Threshold", "Σ p_remaining", "Filter rate"], rows) if rows
                else _missing("treatment none"))
 
-    out.append("\n## Clustering without safety-aware treatment")
+    out.append("## Clustering without safety-aware treatment")
     rows = []
     for r in g.rcs:
         c = g.get("drive_tube", "none", r, crit0)
@@ -104,7 +104,7 @@ def tables(doc: Mapping[str, Any]) -> str:
     out.append(_table(["Threshold", "Σ C", "B ∩ C", "B ∩ F̄", "B ∩ F ∩ C̄"], rows) if rows
                else _missing("drive_tube / none"))
 
-    out.append("\n## Clustering without vs with safety-aware processing (posteriori)")
+    out.append("## Clustering without vs with safety-aware processing (posteriori)")
     rows = []
     for r in g.rcs:
         a, b = g.get("drive_tube", "none", r, crit0), g.get("drive_tube", "posteriori", r, crit0)
@@ -119,7 +119,7 @@ def tables(doc: Mapping[str, Any]) -> str:
                        "Incorrectly filtered B ∩ F̄ (with)", "Clustered Σ C (with)"], rows)
                if rows else _missing("drive_tube with both treatments"))
 
-    out.append(f"\n## Drive tube vs velocity metric ({rcs_main:g} dBsm, posteriori, "
+    out.append(f"## Drive tube vs velocity metric ({rcs_main:g} dBsm, posteriori, "
                f"crit_thresh {crit0:g})")
     d, v = (g.get("drive_tube", "posteriori", rcs_main, crit0),
             g.get("velocity", "posteriori", rcs_main, crit0))
@@ -134,9 +134,9 @@ def tables(doc: Mapping[str, Any]) -> str:
     else:
         out.append(_missing("both metrics with the posteriori treatment"))
 
-    out.append("\n## Paper (RadarScenes, SPEC 12) vs this data")
+    out.append("## Paper (RadarScenes, SPEC 12) vs this data")
     out.append(_table(["what", "paper", "this data"], _paper_rows(doc, g, crit0, rcs_main)))
-    return "\n".join(out) + "\n"
+    return "\n\n".join(out) + "\n"
 
 
 def _paper_rows(doc: Mapping[str, Any], g: _Grid, crit0: float, rcs_main: float
@@ -241,7 +241,7 @@ def plot_treatment(doc: Mapping[str, Any], path: FsPath) -> bool:
     pairs = [p for p in pairs if p[1] and p[2]]
     if not pairs:
         return False
-    fig, ax = plt.subplots(figsize=(7, 3.8))
+    fig, ax = plt.subplots(figsize=(7, 4.6))
     width = 0.38
     for j, (label, idx) in enumerate((("without", 1), ("with", 2))):
         x = np.arange(len(pairs)) + (j - 0.5) * width
@@ -254,7 +254,7 @@ def plot_treatment(doc: Mapping[str, Any], path: FsPath) -> bool:
             bottom += vals
     ax.set_xticks(np.arange(len(pairs)), [f"{p[0]:g} dBsm" for p in pairs])
     ax.set(ylabel="points of B", title="B: filtered out / kept, not clustered / clustered")
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=7, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.1))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -288,5 +288,5 @@ def write_report(doc: Mapping[str, Any], out_dir: str | os.PathLike[str]) -> FsP
     body = tables(doc)
     pics = "\n## Figures\n\n" + "\n\n".join(f"![{t}]({f})" for t, f in figs) + "\n"
     path = out / "report.md"
-    path.write_text("\n".join(head) + body + pics, encoding="utf-8")
+    path.write_text("\n".join(head) + "\n" + body + pics, encoding="utf-8")
     return path

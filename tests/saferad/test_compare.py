@@ -54,7 +54,7 @@ def test_hand_derived_statistics_and_distances(two_sets):
     # compensated doppler of static points: 1.025 vs 0.025 m/s: W1 = 1.0
     assert rows["vr_comp/static"]["distance"] == pytest.approx(1.0)
     # clutter: A's 4 static points of 8 all have |vr_comp| >= 0.5, B's none
-    r = rows["clutter share (static, |vr_comp| >= 0.5 m/s)"]
+    r = rows["clutter share (static, abs(vr_comp) >= 0.5 m/s)"]
     assert (r["mean_a"], r["mean_b"], r["distance"]) == (0.5, 0.0, 0.5)
     assert rows["static share"]["mean_b"] == pytest.approx(4 / 12)
 
