@@ -18,6 +18,7 @@ COMMANDS: dict[str, str] = {
     "demo": "demo",
     "replay": "replay",
     "compare": "compare",
+    "export-radarscenes": "export_radarscenes",
 }
 
 #: one-line help per command, kept here so --help needs no imports
@@ -25,6 +26,7 @@ HELP: dict[str, str] = {
     "demo": "run the main job on embedded defaults and write a report with plots",
     "replay": "replay RadarScenes-format sequences: reachability ground truth, the paper's tables",
     "compare": "compare two RadarScenes-format data sets: detection statistics side by side",
+    "export-radarscenes": "write simulated sequences of a lively parking lot, RadarScenes layout",
 }
 
 

@@ -1,0 +1,39 @@
+"""``saferad export-radarscenes``: a synthetic RadarScenes-format data set from the simulator."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "write K simulated sequences of a lively parking lot in the RadarScenes layout"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", required=True, help="output folder (gets data/sequence_N/)")
+    parser.add_argument("--sequences", type=int, default=3, help="number of sequences (3)")
+    parser.add_argument("--seconds", type=float, default=20.0,
+                        help="simulated seconds per sequence (20)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (0)")
+
+
+def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from sim import World, lively_lot
+    from sim.recording import export_radarscenes, record_episode
+
+    if args.sequences < 1:
+        raise ValueError(f"--sequences must be >= 1, got {args.sequences}")
+    if not args.seconds > 0:
+        raise ValueError(f"--seconds must be > 0, got {args.seconds}")
+    recordings = []
+    for k, child in enumerate(np.random.SeedSequence(args.seed).spawn(args.sequences)):
+        rng = np.random.default_rng(child)
+        world = World(lively_lot(rng, horizon=args.seconds), seed=rng)
+        # every fifth sequence is a validation sequence, as RadarScenes splits ≈ 80/20
+        category = "validation" if k % 5 == 4 else "train"
+        recordings.append(record_episode(world, args.seconds, category=category))
+    data = export_radarscenes(recordings, args.out)
+    n_scans = sum(len(r.scans) for r in recordings)
+    n_det = sum(len(s) for r in recordings for s in r.scans)
+    print(f"wrote {args.sequences} sequences, {n_scans:,} scans, {n_det:,} detections to {data}")
+    return 0

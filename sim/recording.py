@@ -1,0 +1,214 @@
+"""Recordings of episodes and their export in the RadarScenes layout.
+
+:class:`Recorder` collects, from a :class:`~sim.world.World`, every radar scan, the
+odometry at each physics sub-step (100 Hz) and the VRUs' true states at each step.
+:func:`export_radarscenes` writes recordings as RadarScenes sequences (format notes
+sections 1-4 and 7's exporter rules)::
+
+    OUT/data/sensors.json, OUT/data/sequences.json
+    OUT/data/sequence_N/radar_data.h5   # datasets radar_data (14 fields, in order), odometry
+    OUT/data/sequence_N/scenes.json     # one scene per scan of one radar
+
+Beyond RadarScenes, ``radar_data.h5`` also holds ``sim_actors`` (the VRUs' true states per
+step: timestamp, track_id, label_id, x_seq, y_seq, yaw_seq, vx, vy, length, width), which
+the official reader ignores. Departures from the real data, on purpose: VRUs keep their
+label and one track id for the whole episode even while standing (RadarScenes marks
+standing people STATIC and restarts ids after 500 ms), and no camera images are written
+(``image_name`` is set; only the viewer opens it).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path as FsPath
+
+import h5py
+import numpy as np
+
+from sim.scan import RadarScan
+from sim.world import TIME_ORIGIN_US, StepResult, World
+
+#: On-disk dtypes of ``radar_data`` (format notes section 2; accepted by the reader).
+RADAR_DTYPE = np.dtype([
+    ("timestamp", "<i8"), ("sensor_id", "u1"), ("range_sc", "<f4"), ("azimuth_sc", "<f4"),
+    ("rcs", "<f4"), ("vr", "<f4"), ("vr_compensated", "<f4"), ("x_cc", "<f4"), ("y_cc", "<f4"),
+    ("x_seq", "<f4"), ("y_seq", "<f4"), ("uuid", "S36"), ("track_id", "S36"),
+    ("label_id", "u1"),
+])
+ODOMETRY_DTYPE = np.dtype([("timestamp", "<i8"), ("x_seq", "<f8"), ("y_seq", "<f8"),
+                           ("yaw_seq", "<f8"), ("vx", "<f8"), ("yaw_rate", "<f8")])
+ACTOR_DTYPE = np.dtype([("timestamp", "<i8"), ("track_id", "S36"), ("label_id", "u1"),
+                        ("x_seq", "<f8"), ("y_seq", "<f8"), ("yaw_seq", "<f8"), ("vx", "<f8"),
+                        ("vy", "<f8"), ("length", "<f8"), ("width", "<f8")])
+
+
+def _us(t: np.ndarray) -> np.ndarray:
+    return TIME_ORIGIN_US + np.round(np.asarray(t) * 1e6).astype(np.int64)
+
+
+@dataclass
+class Recording:
+    """One episode: scans (time order), odometry rows and true VRU states."""
+
+    scans: list[RadarScan] = field(default_factory=list)
+    odometry: list[np.ndarray] = field(default_factory=list)
+    actors: list[np.ndarray] = field(default_factory=list)
+    mountings: tuple = ()
+    category: str = "train"
+
+    def odometry_table(self) -> np.ndarray:
+        return np.concatenate(self.odometry) if self.odometry else np.empty(0, ODOMETRY_DTYPE)
+
+    def actor_table(self) -> np.ndarray:
+        return np.concatenate(self.actors) if self.actors else np.empty(0, ACTOR_DTYPE)
+
+
+class Recorder:
+    """Records a world: call :meth:`add` with each :class:`~sim.world.StepResult`."""
+
+    def __init__(self, world: World, category: str = "train") -> None:
+        if category not in ("train", "validation"):
+            raise ValueError(f"category must be 'train' or 'validation', got {category!r}")
+        self.world = world
+        e = world.ego
+        first = np.zeros(1, ODOMETRY_DTYPE)
+        first[0] = (_us(world.t), e.x, e.y, e.yaw, e.v, e.yaw_rate)
+        self.recording = Recording(odometry=[first], mountings=world.radar_params.mountings,
+                                   category=category)
+        self._add_actors()
+
+    def _add_actors(self) -> None:
+        w = self.world
+        a = len(w.actors)
+        if not a:
+            return
+        st = w.vru_states()
+        rows = np.zeros(a, ACTOR_DTYPE)
+        rows["timestamp"] = _us(w.t)
+        rows["track_id"] = [t.encode() for t in w.track_ids]
+        rows["label_id"] = w.targets.label[:a]
+        rows["x_seq"], rows["y_seq"], rows["yaw_seq"] = st.x, st.y, st.heading
+        rows["vx"], rows["vy"] = st.vx, st.vy
+        rows["length"], rows["width"] = w.actors.length, w.actors.width
+        self.recording.actors.append(rows)
+
+    def add(self, result: StepResult) -> None:
+        o = result.odometry
+        rows = np.zeros(o["t"].shape[0], ODOMETRY_DTYPE)
+        rows["timestamp"] = _us(o["t"])
+        for k_out, k_in in (("x_seq", "x"), ("y_seq", "y"), ("yaw_seq", "yaw"), ("vx", "v"),
+                            ("yaw_rate", "yaw_rate")):
+            rows[k_out] = o[k_in]
+        self.recording.odometry.append(rows)
+        self.recording.scans.extend(result.scans)
+        self._add_actors()
+
+
+def record_episode(world: World, seconds: float, policy=None, category: str = "train"
+                   ) -> Recording:
+    """Run ``world`` for ``seconds`` with ``policy(world) -> (accel, steer)`` (default: a
+    cruise at 2 m/s that brakes for a VRU in conflict with the constant-motion plan)."""
+    from saferad import Path
+
+    def cruise(w: World) -> tuple[float, float]:
+        plan = Path.constant_motion(w.ego.v, w.ego.yaw_rate)
+        if w.conflicts(plan).in_conflict.any():
+            return -4.0, 0.0
+        return float(np.clip(2.0 * (2.0 - w.ego.v), -3.0, 1.5)), float(
+            np.clip(-0.3 * (w.ego.y + 1.5) - 0.8 * w.ego.yaw, -0.3, 0.3))
+
+    policy = policy or cruise
+    rec = Recorder(world, category)
+    n = int(round(seconds / world.dt))
+    for _ in range(n):
+        accel, steer = policy(world)
+        rec.add(world.step(accel, steer))
+    return rec.recording
+
+
+def _uuids(seq: int, n0: int, n: int) -> np.ndarray:
+    return np.array([f"{seq:08x}-5a3e-4d00-8000-{k:012x}".encode() for k in range(n0, n0 + n)],
+                    dtype="S36")
+
+
+def write_sequence(rec: Recording, folder: str | os.PathLike, number: int) -> dict:
+    """Write one recording as ``folder/sequence_<number>``; returns its sequences.json entry."""
+    folder = FsPath(folder) / f"sequence_{number}"
+    folder.mkdir(parents=True, exist_ok=True)
+    odo = rec.odometry_table()
+    if odo.size == 0 or np.any(np.diff(odo["timestamp"]) <= 0):
+        raise ValueError("odometry must be non-empty with increasing timestamps")
+    scans = rec.scans
+    counts = np.array([len(s) for s in scans], dtype=np.int64)
+    n = int(counts.sum())
+    data = np.zeros(n, RADAR_DTYPE)
+    if scans:
+        merged = RadarScan.concatenate(scans)
+        for name in RADAR_DTYPE.names:
+            if name != "uuid":
+                data[name] = getattr(merged, name)
+        data["uuid"] = _uuids(number, 0, n)
+    ts = [int(s.timestamp_us) for s in scans]
+    if len(set(ts)) != len(ts) or ts != sorted(ts):
+        raise ValueError("scan timestamps must be unique and increasing")
+    sensors = [int(s.sensor) for s in scans]
+    bounds = np.concatenate(([0], np.cumsum(counts))).tolist()
+    odo_ts = odo["timestamp"]
+    nearest = np.clip(np.searchsorted(odo_ts, ts), 1, odo_ts.size - 1) if odo_ts.size > 1 else \
+        np.zeros(len(ts), dtype=int)
+    if odo_ts.size > 1:
+        left = nearest - 1
+        t_arr = np.asarray(ts)
+        pick_left = np.abs(odo_ts[left] - t_arr) <= np.abs(odo_ts[nearest] - t_arr)
+        nearest = np.where(pick_left, left, nearest)
+    scenes: dict[str, dict] = {}
+    last_same: dict[int, int] = {}
+    for i, (t, sid) in enumerate(zip(ts, sensors, strict=True)):
+        prev_same = last_same.get(sid)
+        scenes[str(t)] = {
+            "sensor_id": sid,
+            "prev_timestamp": ts[i - 1] if i else None,
+            "next_timestamp": ts[i + 1] if i + 1 < len(ts) else None,
+            "prev_timestamp_same_sensor": prev_same,
+            "next_timestamp_same_sensor": None,
+            "odometry_timestamp": int(odo_ts[nearest[i]]),
+            "odometry_index": int(nearest[i]),
+            "image_name": f"{t}.jpg",
+            "radar_indices": [int(bounds[i]), int(bounds[i + 1])],
+        }
+        if prev_same is not None:
+            scenes[str(prev_same)]["next_timestamp_same_sensor"] = t
+        last_same[sid] = t
+    with h5py.File(folder / "radar_data.h5", "w") as f:
+        f.create_dataset("radar_data", data=data)
+        f.create_dataset("odometry", data=odo)
+        f.create_dataset("sim_actors", data=rec.actor_table())
+    meta = {"sequence_name": f"sequence_{number}", "category": rec.category,
+            "first_timestamp": ts[0] if ts else None, "last_timestamp": ts[-1] if ts else None,
+            "scenes": scenes}
+    with open(folder / "scenes.json", "w") as f:
+        json.dump(meta, f)
+    duration = (ts[-1] - ts[0]) / 1e6 if ts else 0.0
+    return {"category": rec.category, "number_of_scenes": len(ts),
+            "duration": round(duration, 3), "sensors": sorted(set(sensors))}
+
+
+def export_radarscenes(recordings: list[Recording], out: str | os.PathLike) -> FsPath:
+    """Write ``recordings`` as ``out/data/sequence_1..K`` with ``sensors.json`` and
+    ``sequences.json``; returns the ``data`` folder."""
+    if not recordings:
+        raise ValueError("export_radarscenes needs at least one recording")
+    data = FsPath(out) / "data"
+    data.mkdir(parents=True, exist_ok=True)
+    seqs = {f"sequence_{k}": write_sequence(rec, data, k)
+            for k, rec in enumerate(recordings, start=1)}
+    mountings = {m.sensor_id: m for rec in recordings for m in rec.mountings}
+    sensors = {f"radar_{i}": {"id": i, "x": m.x, "y": m.y, "yaw": m.yaw}
+               for i, m in sorted(mountings.items())}
+    with open(data / "sensors.json", "w") as f:
+        json.dump(sensors, f, indent=2)
+    with open(data / "sequences.json", "w") as f:
+        json.dump({"sequences": seqs}, f, indent=2)
+    return data
