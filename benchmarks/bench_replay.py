@@ -7,9 +7,10 @@ Generates a RadarScenes-format data set (default 2.2 M detections: 4 radars in t
 1. one configuration (drive tube, posteriori, -10 dBsm, crit 0.1), merged frames;
 2. the same with per-scan frames;
 3. the whole default grid (32 configurations, 20 pipeline passes) on merged frames;
-4. a baseline on a subset of frames: the same cycle with vectorised numpy criticality
-   (``point_criticality(backend="numpy")``), numpy region membership and sklearn DBSCAN,
-   checked to give the same A, F, C counts;
+4. a baseline, one configuration end to end on the same frames: the same cycle with
+   vectorised numpy criticality (``point_criticality(backend="numpy")``), numpy region
+   membership and sklearn DBSCAN, checked to give the same A, F, C counts;
+5. the default grid through ``run_replay`` with 2 worker processes (wall time);
 
 all on one core (this process, BLAS pinned to one thread), and reports the extrapolation
 to the full RadarScenes scale (about 100 M detections). Run:
@@ -39,7 +40,7 @@ from saferad.radarscenes import (
     write_sequence,
 )
 from saferad.reachability import reachability
-from saferad.replay import ReplayConfig, config_grid, evaluate_sequence
+from saferad.replay import ReplayConfig, config_grid, evaluate_sequence, run_replay
 
 MOUNT = {1: (3.663, -0.873, -1.48418552), 2: (3.86, -0.70, -0.436185662),
          3: (3.86, 0.70, 0.436185662), 4: (3.663, 0.873, 1.48418552)}
@@ -197,13 +198,17 @@ def ours_counts(frames, rc, params: SaferadParams, frame_limit: int) -> tuple[di
 
 # ---------------------------------------------------------------------------------- main
 def timed(label: str, folders: list[Path], configs, mode: str, detections: int,
-          passes: int) -> float:
-    t0 = time.perf_counter()
-    frames = 0
-    for f in folders:
-        res = evaluate_sequence(f, configs, mode)
-        frames += res.frames_total
-    dt = time.perf_counter() - t0
+          passes: int, repeats: int = 1) -> float:
+    """Median over ``repeats`` of the serial end-to-end time (the machine is shared)."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        frames = 0
+        for f in folders:
+            res = evaluate_sequence(f, configs, mode)
+            frames += res.frames_total
+        times.append(time.perf_counter() - t0)
+    dt = float(np.median(times))
     rate = detections / dt
     print(f"{label:<44} {dt:7.2f} s  {frames:>7} frames  {1e6 * dt / frames:7.1f} us/frame  "
           f"{rate / 1e6:6.3f} M det/s/core  ({passes} pipeline pass(es); 100 M det: "
@@ -215,7 +220,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--detections", type=int, default=2_200_000)
     ap.add_argument("--keep", type=Path, default=None, help="write/reuse the data set here")
-    ap.add_argument("--baseline-frames", type=int, default=1500)
+    ap.add_argument("--baseline-frames", type=int, default=10**9,
+                    help="baseline frames per sequence (default all)")
     args = ap.parse_args()
     threadpool_limits(1)
     root = args.keep or Path(tempfile.mkdtemp(prefix="bench_replay_"))
@@ -240,28 +246,52 @@ def main() -> None:
         dt = time.perf_counter() - t0
         print(f"{'read + frame + reachability only (merged)':<44} {dt:7.2f} s  {frames_n:>7} "
               f"frames  {1e6 * dt / frames_n:7.1f} us/frame  {total / dt / 1e6:6.3f} M det/s")
-        r1 = timed("one config, merged frames", folders, one, "merged", total, 1)
-        timed("one config, per-scan frames", folders, one, "per-scan", total, 1)
+        r1 = timed("one config, merged frames (median of 3)", folders, one, "merged", total, 1, 3)
+        timed("one config, per-scan frames (median of 3)", folders, one, "per-scan", total, 1, 3)
         rg = timed("default grid (32 configs), merged frames", folders, config_grid(), "merged",
                    total, 20)
         print(f"grid of 32 configs: {r1 / rg:.1f}x the time of one config "
               f"(shared read/frame/reachability; 20 passes)")
 
-        # baseline on the same frames, same run
-        seq = read_sequence(folders[0])
-        fr = build_frames(seq, "merged")
-        rc = reachability(fr)
+        # baseline, same run: end to end for one config over every merged frame, with the
+        # same reading, framing and reachability; the counts must agree with ours
         params = SaferadParams(rcs_thresh=-10.0, crit_thresh=0.1)
-        nf = min(args.baseline_frames, len(fr))
-        npts = int(fr.offsets[nf])
-        ours, t_ours = ours_counts(fr, rc, params, nf)
-        base, t_base = baseline_counts(fr, rc, params, nf)
-        print(f"pipeline only, {nf} merged frames ({npts:,} det): ours {1e6 * t_ours / nf:.0f} "
-              f"us/frame ({npts / t_ours / 1e6:.3f} M det/s), baseline numpy + sklearn "
-              f"{1e6 * t_base / nf:.0f} us/frame ({npts / t_base / 1e6:.3f} M det/s): "
-              f"{t_base / t_ours:.1f}x; counts equal: {ours == base} {ours}")
-        print(f"target 0.8 M det/s/core end to end (one config): "
-              f"{'met' if r1 >= 0.8e6 else 'NOT met'} ({r1 / 1e6:.3f})")
+        t_read = t_ours = t_base = 0.0
+        same = True
+        nf_all = 0
+        for f in folders:
+            t0 = time.perf_counter()
+            fr = build_frames(read_sequence(f), "merged")
+            rc = reachability(fr)
+            t_read += time.perf_counter() - t0
+            nf = min(args.baseline_frames, len(fr))
+            nf_all += nf
+            ours, t1 = ours_counts(fr, rc, params, nf)
+            base, t2 = baseline_counts(fr, rc, params, nf)
+            t_ours += t1
+            t_base += t2
+            same &= ours == base
+        rb = total / (t_read + t_base)
+        print(f"{'baseline one config, merged (numpy+sklearn)':<44} {t_read + t_base:7.2f} s  "
+              f"{nf_all:>7} frames  {1e6 * t_base / nf_all:7.1f} us/frame  {rb / 1e6:6.3f} M "
+              f"det/s/core  (100 M det: {FULL_SCALE / rb / 60:5.1f} min)")
+        print(f"pipeline loop only: ours {1e6 * t_ours / nf_all:.0f} us/frame, baseline "
+              f"{1e6 * t_base / nf_all:.0f} us/frame: {t_base / t_ours:.1f}x; A, F, C counts "
+              f"equal: {same}")
+        print(f"end to end, one config: ours {r1 / rb:.1f}x the baseline's det/s; grid baseline "
+              f"(extrapolated, 32 independent passes): {(t_read + 32 * t_base) / 60:.1f} min for "
+              f"this set vs ours {total / rg / 60:.2f} min")
+
+        # the command's way: process pool over sequences, cache, results.json
+        with tempfile.TemporaryDirectory() as out:
+            t0 = time.perf_counter()
+            run_replay(root, out, configs=config_grid(), workers=2, progress=False)
+            dt = time.perf_counter() - t0
+        print(f"{'default grid, run_replay with 2 workers':<44} {dt:7.2f} s  (wall, incl. spawn)"
+              f"  {total / dt / 1e6:6.3f} M det/s on 2 cores")
+        print(f"target 0.8 M det/s/core end to end (one config, merged): "
+              f"{'met' if r1 >= 0.8e6 else 'NOT met'} ({r1 / 1e6:.3f}); 100 M detections "
+              f"-> {FULL_SCALE / r1:.0f} s on one core")
     finally:
         if args.keep is None:
             shutil.rmtree(root, ignore_errors=True)
