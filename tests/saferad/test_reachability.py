@@ -162,3 +162,56 @@ def test_reachability_of_empty_frames():
     rc = reachability(frames_of([[], []]), P)
     assert rc.p_reach.tolist() == [-1, -1] and rc.B.shape == (0,)
     assert rc.states.shape == (2, 15, 6)
+
+
+def reference_p_reach(pts, v0):
+    """SPEC 11's selection written out point by point (the slow, obvious way)."""
+    best, best_s = -1, math.inf
+    for i, p in enumerate(pts):
+        if p.label not in (7, 8, 5) or p.x <= 3.8:
+            continue
+        if abs(p.y) < 1e-6:
+            r, s = math.inf, p.x
+        else:
+            r = (p.x ** 2 + p.y ** 2) / (2 * p.y)
+            theta = math.atan2(p.x, math.copysign(1.0, r) * (r - p.y))
+            if abs(r) < 6.0 or not 0 < theta <= math.pi / 2:
+                continue
+            s = abs(r) * theta
+        vcap = min(8.5, math.sqrt(8.0 * abs(r))) if math.isfinite(r) else 8.5
+        if v0 > vcap:
+            continue
+        s_acc = (vcap ** 2 - v0 ** 2) / 20.0
+        t = ((math.sqrt(v0 ** 2 + 20.0 * s) - v0) / 10.0 if s <= s_acc
+             else (vcap - v0) / 10.0 + (s - s_acc) / vcap)
+        if t <= 3.0 and s < best_s:
+            best, best_s = i, s
+    return best
+
+
+point = st.builds(Pt, st.floats(-5, 40), st.floats(-25, 25),
+                  label=st.sampled_from([7, 8, 5, 0, 11]),
+                  track=st.sampled_from([b"", b"a", b"b"]))
+
+
+@given(st.lists(st.tuples(st.lists(point, max_size=12),
+                          st.floats(0, 9) | st.sampled_from([0.0, 7.5, 8.6])), min_size=1,
+                max_size=5))
+def test_selection_and_B_match_a_point_by_point_reference(frames_spec):
+    clouds = [c for c, _ in frames_spec]
+    vx = [v for _, v in frames_spec]
+    frames = frames_of(clouds, vx=vx)
+    rc = reachability(frames, P)
+    for f, (cloud, v0) in enumerate(frames_spec):
+        lo, hi = frames.offsets[f], frames.offsets[f + 1]
+        ref = reference_p_reach(cloud, v0)
+        got = rc.p_reach[f] - lo if rc.p_reach[f] >= 0 else -1
+        assert got == ref
+        b = np.flatnonzero(rc.B[lo:hi]).tolist()
+        if ref < 0:
+            assert b == []
+            continue
+        pr = cloud[ref]
+        expect = [i for i, p in enumerate(cloud) if i == ref or (
+            pr.track and p.track == pr.track and math.hypot(p.x - pr.x, p.y - pr.y) < 2.0)]
+        assert b == expect
