@@ -62,6 +62,10 @@ class RadarScenesFormatError(ValueError):
         super().__init__(f"{sequence}: {file}: {field}: {problem}")
         self.sequence, self.file, self.field, self.problem = sequence, file, field, problem
 
+    def __reduce__(self) -> tuple[Any, tuple[str, str, str, str]]:
+        # picklable, so a worker process can hand the error back to the parent
+        return (type(self), (self.sequence, self.file, self.field, self.problem))
+
 
 # --------------------------------------------------------------------------------- data set
 def list_sequences(data_dir: str | os.PathLike[str]) -> list[str]:

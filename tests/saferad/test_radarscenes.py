@@ -240,3 +240,11 @@ def test_non_finite_odometry_row_in_use(tmp_path):
 def test_bad_frames_mode():
     with pytest.raises(ValueError, match="frames must be one of"):
         frame_of_scans(np.array([1]), "bins")
+
+
+def test_format_error_survives_pickling():
+    import pickle
+
+    err = RadarScenesFormatError("sequence_1", "scenes.json", "x", "bad")
+    err = pickle.loads(pickle.dumps(err))
+    assert str(err) == "sequence_1: scenes.json: x: bad" and err.field == "x"

@@ -222,3 +222,27 @@ def test_cli_replay_writes_results_and_report(data_dir, tmp_path, capsys):
     capsys.readouterr()
     assert main(["replay", str(tmp_path / "nowhere"), "--out", str(out)]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_cli_sequence_selection_and_bad_options(data_dir, tmp_path, capsys):
+    from scenarios.cli import main
+
+    out = tmp_path / "sel"
+    assert main(["replay", str(data_dir), "--out", str(out), "--sequences", "1,sequence_3",
+                 "--metric", "velocity", "--treatment", "none", "--crit", "0.35",
+                 "--rcs=-10", "--no-progress"]) == 0
+    doc = json.loads((out / "results.json").read_text())
+    assert [s["name"] for s in doc["sequences"]] == ["sequence_1", "sequence_3"]
+    assert by_config(doc, "velocity", "none", -10.0, 0.35)["A"] == 17
+    capsys.readouterr()
+    assert main(["replay", str(data_dir), "--out", str(out), "--metric", "ttc"]) == 2
+    assert "metric must be one of" in capsys.readouterr().err
+
+
+def test_malformed_sequence_error_crosses_the_process_pool(data_dir, tmp_path):
+    from saferad.radarscenes import RadarScenesFormatError
+
+    (data_dir / "sequence_2" / "scenes.json").write_text("{}")
+    with pytest.raises(RadarScenesFormatError, match="sequence_2: scenes.json: first_timestamp"):
+        run_replay(data_dir, tmp_path / "out", configs=config_grid(rcs=(0.0,), crit=(0.1,)),
+                   workers=2, progress=False)
