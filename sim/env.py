@@ -196,13 +196,12 @@ class ParkingVRUEnv(gym.Env):
 
     def _info(self) -> dict[str, Any]:
         w = self.world
-        gt = w.ground_truth()
         conflicts = w.conflicts(self.current_plan())
         contact = w.contact
         return {
             "t": w.t,
             "in_conflict": conflicts.conflict_track_ids,
-            "min_distance": gt.min_distance,
+            "min_distance": w.min_distance(),
             "contact": contact is not None,
             "impact_speed": contact.impact_speed if contact else 0.0,
             "contact_track_id": contact.track_id if contact else "",

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import stats
 
-from sim.geometry import segment_hits_box, wrap_angle
+from sim.geometry import box_corners, segment_hits_box, wrap_angle
 from sim.scan import RadarScan
 
 
@@ -377,15 +377,37 @@ def simulate_scans(params: RadarParams, targets: Targets, req: ScanRequests,
         k = int(counts.max())
         slot = np.arange(ps.shape[0]) - start[ps]
         occ = np.full((n_scans, k), -1)
-        occ[ps, slot] = pm
+        occ[ps, slot] = np.arange(ps.shape[0])
+        # cheap candidate test first: the point lies in the occluder's angular shadow
+        # (corner azimuths about the centre direction) and beyond its nearest corner
+        th_c = np.arctan2(cy[ps, pm] - sy[ps], cx[ps, pm] - sx[ps])
+        corners = box_corners(cx[ps, pm], cy[ps, pm], ch[ps, pm], ca[ps, pm], cb[ps, pm])
+        kx, ky = corners[..., 0] - sx[ps, None], corners[..., 1] - sy[ps, None]
+        dth = wrap_angle(np.arctan2(ky, kx) - th_c[:, None])
+        lo_p, hi_p = dth.min(axis=1) - 1e-9, dth.max(axis=1) + 1e-9
+        # a lower bound of the distance to any point of the box (not the nearest corner:
+        # an edge's middle can be nearer than its corners)
+        near_p = np.maximum(rc[ps, pm] - np.hypot(ca[ps, pm], cb[ps, pm]), 0.0)
+        inside = near_p <= 0.0
+        lo_p = np.where(inside, -np.inf, lo_p)
+        hi_p = np.where(inside, np.inf, hi_p)
+        near_p = np.where(inside, 0.0, near_p)
         idx = np.nonzero(keep)[0]
-        om = occ[pt_s[idx]]  # (P, K) target index or -1
-        valid = (om >= 0) & (om != pt_m[idx, None])
-        omc = np.where(om >= 0, om, 0)
-        si = pt_s[idx, None]
-        box = (cx[si, omc], cy[si, omc], ch[si, omc], ca[si, omc], cb[si, omc])
-        hit = segment_hits_box(sx[si], sy[si], pt_x[idx, None], pt_y[idx, None], box)
-        keep[idx[(hit & valid).any(axis=1)]] = False
+        slots = occ[pt_s[idx]]  # (P, K) pair index or -1
+        valid = slots >= 0
+        sc_ = np.where(valid, slots, 0)
+        th_p = np.arctan2(pt_y[idx] - sy[pt_s[idx]], pt_x[idx] - sx[pt_s[idx]])
+        d = wrap_angle(th_p[:, None] - th_c[sc_])
+        cand = (valid & (d >= lo_p[sc_]) & (d <= hi_p[sc_]) & (r[idx, None] > near_p[sc_])
+                & (pm[sc_] != pt_m[idx, None]))
+        ci, ck = np.nonzero(cand)
+        if ci.size:
+            pr = sc_[ci, ck]
+            box = (cx[ps[pr], pm[pr]], cy[ps[pr], pm[pr]], ch[ps[pr], pm[pr]],
+                   ca[ps[pr], pm[pr]], cb[ps[pr], pm[pr]])
+            pi = idx[ci]
+            hit = segment_hits_box(sx[pt_s[pi]], sy[pt_s[pi]], pt_x[pi], pt_y[pi], box)
+            keep[pi[hit]] = False
 
     # 3. SNR and 4. detection
     idx = np.nonzero(keep)[0]

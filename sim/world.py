@@ -190,6 +190,7 @@ class World:
         box = tuple(np.concatenate([b[i] for b in boxes]) for i in range(5))
         self.statics = _Statics(box, kinds)
         self.n_parked = m
+        self._static_corners = box_corners(*box)
 
     def _build_targets(self) -> None:
         kinds = [v.kind for v in self.scenario.vrus] + self.statics.kinds
@@ -238,6 +239,14 @@ class World:
         """True VRU states at time(s) ``t`` (default: now), arrays ``shape(t) + (A,)``."""
         return self.actors.states(self.t if t is None else t)
 
+    def min_distance(self) -> float:
+        """Smallest distance (m) between the ego's and any VRU's footprint now; inf if none."""
+        if not len(self.actors):
+            return float("inf")
+        st = self.vru_states()
+        return float(box_distance(self.ego_box, (st.x, st.y, st.heading, self.actors.length / 2,
+                                                 self.actors.width / 2)).min())
+
     def ground_truth(self) -> GroundTruth:
         """Poses, velocities and footprints of every actor now, and the ego's distances."""
         st = self.vru_states()
@@ -251,7 +260,7 @@ class World:
             x=st.x, y=st.y, heading=st.heading, vx=st.vx, vy=st.vy,
             footprints=corners, track_ids=self.track_ids,
             labels=self.targets.label[: len(self.actors)], distance=dist,
-            static_footprints=box_corners(*self.statics.box))
+            static_footprints=self._static_corners)
 
     def conflicts(self, path, *, t: float | None = None,
                   pose: tuple[float, float, float] | None = None,

@@ -202,3 +202,23 @@ def test_stronger_neighbour_masks_weak_point():
             n += int(np.isin(s.actor, (0, 1)).sum())
         found[mask_db] = n
     assert found[0.0] < found[300.0]
+
+
+def test_occlusion_behind_the_middle_of_a_long_wall():
+    # a wall broadside 5 m ahead, 20 m long: its corners are 11 m away, yet a pedestrian
+    # 3 m behind its middle (8 m away) is hidden; seen past the end of the wall
+    from sim.actors import WALL
+
+    rp = RadarParams(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1)
+
+    def count(y):
+        w = bare_world([standing(PEDESTRIAN, 3.8 + 8.0, y)], radar=rp, seed=1)
+        box = w.statics.box
+        new = (3.8 + 5.0, 0.0, math.pi / 2, 10.0, WALL.width / 2)
+        w.statics.box = tuple(np.append(b, v) for b, v in zip(box, new, strict=True))
+        w.statics.kinds.append(WALL)
+        w._build_targets()
+        return sum(int((s.actor == 0).sum()) for s in _all_scans(w, 10))
+
+    assert count(0.0) == 0
+    assert count(20.0) > 0  # the ray from sensor 4 passes the wall face at y = 12.6 > 10
