@@ -249,13 +249,20 @@ def write_comparison(a: DatasetStats, b: DatasetStats, out_dir: str | os.PathLik
              "Distance: 1-D Wasserstein (earth mover's) distance between the two "
              "distributions, in the statistic's unit (exact up to the bin width); for shares, "
              "the absolute difference. Means are of the binned values.", "",
-             "| statistic | mean A | mean B | n A | n B | distance | unit |",
-             "|---|---|---|---|---|---|---|"]
-    for r in rows:
-        lines.append(f"| {r['statistic']} | {_fmt(r['mean_a'], r['unit'])} | "
-                     f"{_fmt(r['mean_b'], r['unit'])} | {r['n_a']:,} | {r['n_b']:,} | "
-                     f"{_fmt(r['distance'], r['unit'])} | {r['unit']} |")
-    lines += ["", "## Figures", ""] + [f"![{f}]({f})" for f in figs]
+             "## Overview", ""]
+    header = ["| statistic | mean A | mean B | n A | n B | distance | unit |",
+              "|---|---|---|---|---|---|---|"]
+    by_range = [r for r in rows if r["key"].count("/") == 2]
+    for title, part in (("", [r for r in rows if r["key"].count("/") < 2]),
+                        ("## By class and range", by_range)):
+        if title:
+            lines += ["", title, ""]
+        lines += header
+        for r in part:
+            lines.append(f"| {r['statistic']} | {_fmt(r['mean_a'], r['unit'])} | "
+                         f"{_fmt(r['mean_b'], r['unit'])} | {r['n_a']:,} | {r['n_b']:,} | "
+                         f"{_fmt(r['distance'], r['unit'])} | {r['unit']} |")
+    lines += ["", "## Figures", ""] + [f"![{f}]({f})\n" for f in figs]
     path = out / "compare.md"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
