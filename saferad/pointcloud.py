@@ -77,6 +77,10 @@ class PointCloud:
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError("PointCloud is immutable; use select() or a new PointCloud")
 
+    def __reduce__(self) -> tuple:
+        # pickling and copying rebuild through the validating constructor
+        return (PointCloud.from_dict, (self.to_dict(),))
+
     # construction -------------------------------------------------------------------------
     @classmethod
     def empty(cls) -> PointCloud:

@@ -105,3 +105,12 @@ def test_pointcloud_select_and_concatenate():
     assert list(s.rcs) == [6, 7] and list(s.track_id) == [2, 3]
     with pytest.raises(AttributeError, match="immutable"):
         c.x = np.zeros(3)
+
+
+def test_pointcloud_pickles_and_copies():
+    import copy
+    import pickle
+
+    c = PointCloud([1.0, 2.0], [0.0, 1.0], [0, 0], [0, 0], [5, 6], label=[7, 11])
+    for d in (pickle.loads(pickle.dumps(c)), copy.deepcopy(c)):
+        assert list(d.x) == [1.0, 2.0] and list(d.label) == [7, 11]

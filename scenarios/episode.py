@@ -1,0 +1,218 @@
+"""One closed-loop episode: world -> radar -> perception -> planner -> world.
+
+Each perception cycle lasts one world step of ``cycle_time`` s (the radar cycle, 73.5 ms):
+
+1. **Merge.** The scans completed during the last step form the cycle's cloud; a sensor
+   that completed two keeps its later one (at most one scan per radar, as the replay's
+   merged frames). Points are re-projected from the world frame into the vehicle frame of
+   the ego now, so static points line up; a moving target's points keep the position of
+   their own scan, up to one cycle old.
+2. **Plan.** The planner publishes its 15-state plan from the current ego state.
+3. **Perceive.** The stack runs with that plan and the ego pose (world frame).
+4. **Ground truth.** The VRUs in conflict with that plan (footprints overlapping the planned
+   ego footprint, inflated by 0.3 m, at a common time) give set B per detection.
+5. **Act.** The planner turns the clusters into a command; the world steps.
+
+An episode ends at the first ego-VRU contact, when the ego reaches the end of its route
+(within 0.5 m), or at the scenario's duration. Everything random is drawn from ``seed``:
+the same seed gives the same result, bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+import numpy as np
+
+from agents import PathFollower
+from saferad import SaferadParams, SetCounts
+from scenarios.catalogue import EpisodeSetup, build_scenario
+from scenarios.metrics import ego_box, post_encroachment_time, time_to_collision
+from scenarios.stacks import Perception, make_planner, parse_stack
+from sim import RadarScan, World
+
+CYCLE_TIME = 0.0735  # s, the radar cycle of the simulator's sensors
+
+
+@dataclass
+class CycleRecord:
+    """What one cycle saw and did (kept when ``trace=True``): the cloud and the cycle
+    result, the plan, the ego pose (world), the true VRU footprints (A, 4, 2; world), B."""
+
+    t: float
+    ego_pose: tuple[float, float, float]
+    ego_speed: float
+    accel: float
+    braking: bool
+    cloud: Any
+    result: Any
+    clusters: Any
+    plan: Any
+    vru_footprints: np.ndarray
+    static_footprints: np.ndarray
+    truth: np.ndarray
+
+
+@dataclass
+class EpisodeResult:
+    """The outcome of one episode; speeds m/s, times s, distances m, decelerations m/s^2.
+
+    ``pet_s`` is the smallest post-encroachment time over the VRUs (NaN if none crossed the
+    ego's path); ``false_brakes`` counts brake events that started while no VRU was in
+    conflict with the plan; ``set_counts`` holds SPEC 10's counts over all cycles (None for
+    ground-truth stacks).
+    """
+
+    scenario: str
+    params: dict[str, float]
+    stack: str
+    planner: str
+    seed: int
+    contact: bool
+    impact_speed_mps: float
+    contact_time_s: float
+    min_gap_m: float
+    min_ttc_s: float
+    pet_s: float
+    max_decel_mps2: float
+    brake_events: int
+    false_brakes: int
+    time_to_goal_s: float
+    distance_m: float
+    duration_s: float
+    cycles: int
+    set_counts: dict[str, float] | None
+    wall_time_s: float = 0.0
+    trace: list[CycleRecord] | None = field(default=None, repr=False)
+
+    def summary(self) -> dict[str, Any]:
+        """The result without the trace, JSON-ready."""
+        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "trace"}
+        d["params"] = dict(self.params)
+        if self.set_counts is not None:
+            d["set_counts"] = dict(self.set_counts)
+        return d
+
+
+def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: str = "brake",
+                seed: int = 0, *, params: dict[str, float] | None = None,
+                saferad_params: SaferadParams | None = None, trace: bool = False,
+                cycle_time: float = CYCLE_TIME) -> EpisodeResult:
+    """Run one closed-loop episode.
+
+    Parameters
+    ----------
+    scenario : str or EpisodeSetup
+        A catalogue name (with ``params`` overriding its defaults) or a built setup.
+    stack : str
+        Perception stack, e.g. ``"saferad@-10"`` (see :mod:`scenarios.stacks`).
+    planner : str
+        ``"brake"`` or ``"brake@k/n"``.
+    seed : int
+        Draws parked cars, radar phases, noise and RCS fluctuation.
+    trace : bool
+        Keep every cycle's cloud, result and plan (for plots and animations).
+    """
+    wall0 = time.perf_counter()
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    seed = int(seed)
+    if isinstance(scenario, EpisodeSetup):
+        setup = scenario
+    else:
+        setup = build_scenario(scenario, params, seed)
+    spec = parse_stack(stack)
+    world = World(setup.world, seed=np.random.default_rng([seed, 0xE915]), dt=cycle_time)
+    follower = PathFollower(setup.route, setup.target_speed)
+    agent = make_planner(planner, follower)
+    perception = Perception(spec, saferad_params)
+    ego_spec = setup.world.ego
+    counts = SetCounts() if perception.pipeline is not None else None
+
+    min_gap, min_ttc, max_decel = math.inf, math.inf, 0.0
+    false_brakes, time_to_goal = 0, math.nan
+    start = (world.ego.x, world.ego.y)
+    times, ego_poses, vru_boxes = [], [], []
+    records: list[CycleRecord] | None = [] if trace else None
+    scans: list[RadarScan] = []
+    cycles = 0
+    while True:
+        ego = world.ego
+        truth = world.ground_truth()
+        # 1. merge this cycle's scans: the latest of each sensor, in the ego's frame now
+        latest: dict[int, RadarScan] = {}
+        for s in scans:
+            latest[s.sensor] = s
+        merged = RadarScan.concatenate(latest[k] for k in sorted(latest))
+        cloud = merged.to_pointcloud(pose=ego.pose)
+        # 2.-4. plan, perceive, ground truth
+        plan = agent.plan(ego)
+        result, clusters = perception.step(cloud, ego.pose, plan, truth.footprints)
+        conflicts = world.conflicts(plan)
+        b_mask = conflicts.detection_mask(merged)
+        if counts is not None:
+            counts.update(result, b_mask)
+        # 5. act
+        events_before = agent.state.events
+        cmd = agent.act(ego, clusters, plan, cycle_time) if spec.kind != "blind" else \
+            follower.command(ego)
+        if agent.state.events > events_before and not conflicts.in_conflict.any():
+            false_brakes += 1
+        # metrics at this moment
+        if truth.distance.size:
+            min_gap = min(min_gap, truth.min_distance)
+            eb = ego_box(ego.x, ego.y, ego.yaw, ego_spec.d_front, ego_spec.d_rear,
+                         ego_spec.width)
+            vb = (truth.x, truth.y, truth.heading, world.actors.length / 2,
+                  world.actors.width / 2)
+            min_ttc = min(min_ttc, time_to_collision(eb, ego.v, vb, truth.vx, truth.vy))
+            vru_boxes.append(vb[:3])
+        times.append(world.t)
+        ego_poses.append(ego.pose)
+        if math.isnan(time_to_goal) and follower.goal_reached(ego):
+            time_to_goal = world.t
+        if records is not None:
+            records.append(CycleRecord(world.t, ego.pose, ego.v, ego.accel, agent.braking,
+                                       cloud, result, clusters, plan, truth.footprints,
+                                       truth.static_footprints, b_mask))
+        cycles += 1
+        done = (world.contact is not None or world.t >= setup.duration - 1e-9
+                or not math.isnan(time_to_goal))
+        if done:
+            break
+        step = world.step(cmd.accel, cmd.steer)
+        scans = step.scans
+        applied = world.ego.accel
+        max_decel = max(max_decel, -applied * math.copysign(1.0, ego.v) if ego.v else 0.0)
+
+    contact = world.contact
+    if contact is not None:
+        min_gap = 0.0
+    pet = math.nan
+    if vru_boxes:
+        t = np.asarray(times)
+        ep = np.asarray(ego_poses)
+        eb = ego_box(ep[:, 0], ep[:, 1], ep[:, 2], ego_spec.d_front, ego_spec.d_rear,
+                     ego_spec.width)
+        vx, vy, vh = (np.stack([b[i] for b in vru_boxes]) for i in range(3))
+        vb = (vx, vy, vh, world.actors.length / 2, world.actors.width / 2)
+        per_vru = post_encroachment_time(t, eb, vb)
+        if contact is not None:
+            pet = 0.0
+        elif np.isfinite(per_vru).any():
+            pet = float(np.nanmin(per_vru))
+    x, y = world.ego.x, world.ego.y
+    return EpisodeResult(
+        scenario=setup.name, params=dict(setup.params), stack=spec.name, planner=planner,
+        seed=seed, contact=contact is not None,
+        impact_speed_mps=contact.impact_speed if contact else 0.0,
+        contact_time_s=contact.time if contact else math.nan,
+        min_gap_m=float(min_gap), min_ttc_s=float(min_ttc), pet_s=pet,
+        max_decel_mps2=float(max_decel), brake_events=agent.state.events,
+        false_brakes=false_brakes, time_to_goal_s=time_to_goal,
+        distance_m=float(math.hypot(x - start[0], y - start[1])), duration_s=world.t,
+        cycles=cycles, set_counts=counts.as_dict() if counts is not None else None,
+        wall_time_s=time.perf_counter() - wall0, trace=records)

@@ -1,0 +1,133 @@
+"""Perception stacks and planners by name, in one registry each.
+
+A stack is written ``name`` or ``name@rcs_thresh`` (``rcs@-10``, ``saferad@-15``; the
+default threshold is -10 dBsm):
+
+* ``none`` — no filter but the box; DBSCAN on every point in the box.
+* ``rcs`` — the conventional cascade (SPEC 6) at the given RCS threshold.
+* ``saferad`` — posteriori criticality regions, drive-tube metric (the paper's method).
+* ``saferad-velocity`` — the same regions with the velocity metric (the paper's comparison).
+* ``oracle`` — a ground-truth adapter: one cluster per VRU, its true footprint (upper bound).
+* ``blind`` — perceives nothing, so no planner brakes (lower bound).
+
+Every stack hands the planner the same ``saferad.ClusterSummaries`` (vehicle frame).
+A planner is ``brake`` (the cluster-braking planner) or ``brake@k/n`` (braking only on an
+obstacle seen in k of the last n cycles).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from agents import BrakeParams, ClusterBrakePlanner, PathFollower
+from saferad import ClusterSummaries, CycleResult, Path, Pipeline, PointCloud, SaferadParams
+from saferad.frames import world_to_vehicle
+
+STACKS: dict[str, str] = {
+    "none": "no filter but the box",
+    "rcs": "conventional cascade at the RCS threshold",
+    "saferad": "posteriori criticality regions, drive-tube metric",
+    "saferad-velocity": "posteriori criticality regions, velocity metric",
+    "oracle": "true VRU footprints as clusters (upper bound)",
+    "blind": "no perception, never brakes (lower bound)",
+}
+THRESHOLDED = ("rcs", "saferad", "saferad-velocity")
+DEFAULT_RCS = -10.0
+
+
+@dataclass(frozen=True)
+class StackSpec:
+    """A parsed stack name: ``kind`` from :data:`STACKS`, RCS threshold (dBsm) if it has one."""
+
+    kind: str
+    rcs_thresh: float | None = None
+
+    @property
+    def name(self) -> str:
+        """Canonical spelling, e.g. ``saferad@-10``."""
+        return self.kind if self.rcs_thresh is None else f"{self.kind}@{self.rcs_thresh:g}"
+
+
+def parse_stack(text: str) -> StackSpec:
+    """``"saferad@-15"`` -> StackSpec("saferad", -15.0); clear errors for anything else."""
+    if not isinstance(text, str):
+        raise ValueError(f"a stack is a string like 'saferad@-10', got {text!r}")
+    kind, _, thresh = text.strip().partition("@")
+    if kind not in STACKS:
+        raise ValueError(f"unknown stack {kind!r}; valid: {', '.join(STACKS)}")
+    if kind not in THRESHOLDED:
+        if thresh:
+            raise ValueError(f"stack {kind!r} takes no RCS threshold (got {text!r})")
+        return StackSpec(kind)
+    if not thresh:
+        return StackSpec(kind, DEFAULT_RCS)
+    try:
+        value = float(thresh)
+    except ValueError:
+        raise ValueError(f"stack {text!r}: the RCS threshold after '@' must be a number "
+                         "of dBsm") from None
+    if not math.isfinite(value):
+        raise ValueError(f"stack {text!r}: the RCS threshold must be finite")
+    return StackSpec(kind, value)
+
+
+class Perception:
+    """One stack running over an episode: ``step`` gives its cycle result (None for the
+    ground-truth adapters) and the clusters the planner sees."""
+
+    def __init__(self, spec: StackSpec, params: SaferadParams | None = None) -> None:
+        self.spec = spec
+        base = params or SaferadParams()
+        self.pipeline: Pipeline | None = None
+        if spec.kind == "none":
+            only_box = base.replace(static_vr_min=0.0, doppler_vr_max=1e9, rcs_thresh=-1e9)
+            self.pipeline = Pipeline(only_box, treatment="none")
+        elif spec.kind == "rcs":
+            self.pipeline = Pipeline(base.replace(rcs_thresh=spec.rcs_thresh), treatment="none")
+        elif spec.kind in ("saferad", "saferad-velocity"):
+            metric = "drive_tube" if spec.kind == "saferad" else "velocity"
+            self.pipeline = Pipeline(base.replace(rcs_thresh=spec.rcs_thresh),
+                                     treatment="posteriori", metric=metric)
+
+    def step(self, cloud: PointCloud, pose: tuple[float, float, float], plan: Path,
+             vru_footprints: np.ndarray) -> tuple[CycleResult | None, ClusterSummaries]:
+        """``vru_footprints`` (A, 4, 2): true VRU corners, world frame (used by ``oracle``)."""
+        if self.pipeline is not None:
+            result = self.pipeline.step(cloud, pose, plan)
+            return result, result.clusters
+        if self.spec.kind == "oracle":
+            return None, footprint_clusters(vru_footprints, pose)
+        return None, ClusterSummaries.empty()
+
+
+def footprint_clusters(footprints: np.ndarray, pose: tuple[float, float, float]
+                       ) -> ClusterSummaries:
+    """One cluster per footprint (A, 4, 2; world), extents in the VF of ``pose``."""
+    a = footprints.shape[0]
+    if a == 0:
+        return ClusterSummaries.empty()
+    x, y = world_to_vehicle(footprints[..., 0], footprints[..., 1], pose)
+    z = np.zeros(a)
+    return ClusterSummaries(x.mean(1), y.mean(1), x.min(1), x.max(1), y.min(1), y.max(1),
+                            np.full(a, 4, dtype=np.int64), z, z)
+
+
+PLANNER_RE = re.compile(r"^brake(?:@(\d+)/(\d+))?$")
+
+
+def make_planner(name: str, follower: PathFollower,
+                 params: BrakeParams | None = None) -> ClusterBrakePlanner:
+    """``brake`` or ``brake@k/n`` wrapped around ``follower``."""
+    m = PLANNER_RE.match(name.strip()) if isinstance(name, str) else None
+    if m is None:
+        raise ValueError(f"unknown planner {name!r}; valid: 'brake' or 'brake@k/n' "
+                         "(confirmation k of n cycles)")
+    params = params or BrakeParams()
+    if m.group(1):
+        params = BrakeParams(**{**params.__dict__, "confirm_k": int(m.group(1)),
+                                "confirm_n": int(m.group(2))})
+    return ClusterBrakePlanner(follower, params)

@@ -1,0 +1,74 @@
+"""Surrogate metrics by hand, and the stack / planner name grammar."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from scenarios.metrics import ego_box, post_encroachment_time, time_to_collision
+from scenarios.stacks import footprint_clusters, make_planner, parse_stack
+
+
+def test_ttc_of_an_ego_approaching_a_standing_pedestrian():
+    # front bumper at x = 3.8; pedestrian box 0.5 (x) x 0.6 centred at x = 10: gap 5.95 m
+    e = ego_box(0.0, 0.0, 0.0, 3.8, 1.0, 1.9)
+    v = (np.array([10.0]), np.array([0.0]), np.array([0.0]), np.array([0.25]),
+         np.array([0.3]))
+    ttc = time_to_collision(e, 5.0, v, np.zeros(1), np.zeros(1))
+    assert ttc == pytest.approx(1.2)  # 5.95 / 5 = 1.19, sampled at 0.05 s
+    assert time_to_collision(e, 5.0, (v[0], v[1] + 5.0, *v[2:]), np.zeros(1),
+                             np.zeros(1)) == math.inf  # off to the side
+
+
+def test_pet_of_a_pedestrian_crossing_after_the_ego_passed():
+    # ego drives x = 0..20 at 5 m/s (t = 0..4 s); a pedestrian crosses y=3..-3 at x = 10
+    # arriving on the ego's line (|y| <= 0.95 + 0.3) at t = 3 s; the ego's body covered
+    # x = 10 from t = (10 - 3.8) / 5 = 1.24 until (10 + 1.0 + 0.25) / 5 = 2.25 s
+    t = np.round(np.arange(0, 4.001, 0.01), 2)
+    e = ego_box(5.0 * t, 0.0, 0.0, 3.8, 1.0, 1.9)
+    py = np.clip(3.0 - 1.0 * t, -3, 3)[:, None]
+    v = (np.full((t.size, 1), 10.0), py, np.full((t.size, 1), -math.pi / 2),
+         np.array([0.25]), np.array([0.3]))
+    pet = post_encroachment_time(t, e, v)
+    # the pedestrian's box (half 0.3 across x... heading -y: along y half 0.25, across 0.3)
+    # first touches the ego's swept band (|y| <= 0.95) when y - 0.25 <= 0.95: t = 1.8 s;
+    # the ego's rear left x = 10 + 0.3 at (10.3 + 1.0) / 5 = 2.26 s: overlap in time -> the
+    # pedestrian stepped in while the ego was there, so PET = 0 at cycle resolution
+    assert pet[0] == pytest.approx(0.0, abs=0.011)
+    later = (v[0], np.clip(6.0 - 1.0 * t, -3, 3)[:, None], *v[2:])  # 3 s later
+    pet_late = post_encroachment_time(t, e, later)[0]
+    # now it reaches |y| <= 1.2 at t = 4.8 (beyond the record) -> never meets: NaN
+    assert math.isnan(pet_late)
+    mid = (v[0], np.clip(4.4 - 1.0 * t, -3, 3)[:, None], *v[2:])
+    # reaches y = 1.2 at t = 3.2; ego rear passed x = 10.3 at 2.26 -> PET 0.94 s
+    assert post_encroachment_time(t, e, mid)[0] == pytest.approx(0.94, abs=0.011)
+
+
+def test_stack_names():
+    assert parse_stack("saferad@-15").name == "saferad@-15"
+    assert parse_stack("rcs").rcs_thresh == -10.0
+    assert parse_stack("oracle").rcs_thresh is None
+    with pytest.raises(ValueError, match="takes no RCS threshold"):
+        parse_stack("oracle@-10")
+    with pytest.raises(ValueError, match="must be a number"):
+        parse_stack("rcs@low")
+    with pytest.raises(ValueError, match="unknown stack 'fancy'; valid: none, rcs"):
+        parse_stack("fancy")
+
+
+def test_planner_names():
+    from agents import PathFollower, Route
+
+    f = PathFollower(Route.straight((0, 0), 0, 10), 3.0)
+    assert make_planner("brake@2/3", f).params.confirm_n == 3
+    with pytest.raises(ValueError, match="unknown planner"):
+        make_planner("brake@3", f)
+
+
+def test_footprint_clusters_in_the_vehicle_frame():
+    fp = np.array([[[10.0, 1.0], [11.0, 1.0], [11.0, 2.0], [10.0, 2.0]]])
+    c = footprint_clusters(fp, (10.0, 1.0, math.pi / 2))  # ego at (10, 1) facing +y
+    assert (c.x_min[0], c.x_max[0]) == pytest.approx((0.0, 1.0))
+    assert (c.y_min[0], c.y_max[0]) == pytest.approx((-1.0, 0.0))
