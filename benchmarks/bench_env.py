@@ -22,23 +22,21 @@ STEPS = int(sys.argv[1]) if len(sys.argv) > 1 else 1000
 REPEATS = 3
 
 
-def rate(env: gym.Env, steps: int, seed: int) -> tuple[float, int]:
+def rate(env: gym.Env, steps: int, seed: int) -> float:
     env.reset(seed=seed)
     env.action_space.seed(seed)
-    scans = 0
     t0 = time.perf_counter()
     for _ in range(steps):
-        _, _, term, trunc, info = env.step(env.action_space.sample())
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
         if term or trunc:
             env.reset()
-    dt = time.perf_counter() - t0
-    return steps / dt, scans
+    return steps / (time.perf_counter() - t0)
 
 
 def measure(make) -> float:
     env = make()
     rate(env, 50, 0)  # warm-up: imports, caches
-    return statistics.median(rate(env, STEPS, s)[0] for s in range(1, REPEATS + 1))
+    return statistics.median(rate(env, STEPS, s) for s in range(1, REPEATS + 1))
 
 
 def main() -> None:
