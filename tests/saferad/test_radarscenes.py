@@ -14,6 +14,7 @@ from numpy.lib import recfunctions as rfn
 from rs_fixtures import PEDESTRIAN, Pt, Scan, records, write
 
 from saferad.radarscenes import (
+    PIPELINE_FIELDS,
     RadarScenesFormatError,
     build_frames,
     frame_of_scans,
@@ -248,3 +249,25 @@ def test_format_error_survives_pickling():
     err = RadarScenesFormatError("sequence_1", "scenes.json", "x", "bad")
     err = pickle.loads(pickle.dumps(err))
     assert str(err) == "sequence_1: scenes.json: x: bad" and err.field == "x"
+
+
+def test_reads_the_simulators_export_like_the_official_reader(tmp_path):
+    # the project's own exporter (sim) writes what real users will hold beside RadarScenes
+    sim = pytest.importorskip("sim", reason="the simulator package is not importable")
+    recording = pytest.importorskip("sim.recording")
+    official = pytest.importorskip("radar_scenes.sequence",
+                                   reason="official reader not installed: pip install --no-deps "
+                                          "radar-scenes")
+    rng = np.random.default_rng(5)
+    world = sim.World(sim.lively_lot(rng, horizon=2.0), seed=rng)
+    data = recording.export_radarscenes([recording.record_episode(world, 2.0)], tmp_path)
+    name = list_sequences(data)[0]
+    seq = read_sequence(data / name)
+    frames = build_frames(seq, "per-scan")
+    theirs = list(official.Sequence.from_json(str(data / name / "scenes.json")).scenes())
+    assert [sc.timestamp for sc in theirs] == seq.scans.timestamp.tolist()
+    rows = np.concatenate([sc.radar_data["uuid"] for sc in theirs])
+    raw = np.concatenate([sc.radar_data for sc in theirs])
+    keep = np.logical_and.reduce([np.isfinite(raw[f]) for f in PIPELINE_FIELDS])
+    assert rows[keep].tolist() == seq.radar["uuid"][frames.row].tolist()
+    assert seq.rows_dropped_nan == int((~keep).sum())
