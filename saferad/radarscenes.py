@@ -138,6 +138,34 @@ class RadarSequence:
     def n_rows(self) -> int:
         return self.valid.shape[0]
 
+    def __len__(self) -> int:
+        return len(self.scans)
+
+    def scan(self, i: int) -> ScanView:
+        """Scan ``i`` (time order): its rows of every column, NaN rows included, and pose."""
+        a, b = int(self.scans.start[i]), int(self.scans.end[i])
+        o = int(self.scans.odometry_index[i])
+        return ScanView(int(self.scans.timestamp[i]), int(self.scans.sensor_id[i]),
+                        {k: v[a:b] for k, v in self.radar.items()}, self.valid[a:b],
+                        {k: v[o] for k, v in self.odometry.items()})
+
+    def iter_scans(self) -> Iterator[ScanView]:
+        """Every scan in time order (a view per scan; the data are read already)."""
+        for i in range(len(self.scans)):
+            yield self.scan(i)
+
+
+@dataclass(frozen=True)
+class ScanView:
+    """One radar scan: ``radar`` maps each column to the scan's rows (file order), ``valid``
+    marks rows without NaN in the pipeline fields, ``odometry`` is the scan's pose row."""
+
+    timestamp: int
+    sensor_id: int
+    radar: Mapping[str, np.ndarray]
+    valid: np.ndarray
+    odometry: Mapping[str, Any]
+
 
 def read_sequence(folder: str | os.PathLike[str]) -> RadarSequence:
     """Read ``folder/scenes.json`` and ``folder/radar_data.h5`` and validate them."""

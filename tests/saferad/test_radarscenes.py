@@ -134,7 +134,10 @@ def test_official_reader_agrees_on_scans_rows_and_odometry(tmp_path):
     scenes = list(official.scenes())
     assert [sc.timestamp for sc in scenes] == seq.scans.timestamp.tolist()
     assert [sc.sensor_id for sc in scenes] == seq.scans.sensor_id.tolist()
-    for i, sc in enumerate(scenes):
+    for i, (sc, ours) in enumerate(zip(scenes, seq.iter_scans(), strict=True)):
+        assert (ours.timestamp, ours.sensor_id) == (sc.timestamp, sc.sensor_id)
+        np.testing.assert_array_equal(ours.radar["vr"], sc.radar_data["vr"])
+        assert ours.odometry["yaw_seq"] == sc.odometry_data["yaw_seq"]
         lo, hi = frames.offsets[i], frames.offsets[i + 1]
         assert sc.radar_data["uuid"].tolist() == seq.radar["uuid"][frames.row[lo:hi]].tolist()
         np.testing.assert_array_equal(sc.radar_data["rcs"], frames.rcs[lo:hi])
