@@ -33,7 +33,7 @@ from sim.radar import (
     detection_probability,
 )
 from sim.scan import RadarScan
-from sim.scenario import EgoSpec, LotLayout, Scenario, lively_lot
+from sim.scenario import EgoSpec, LotLayout, Scenario, StaticObject, lively_lot
 from sim.truth import Conflicts, GroundTruth
 from sim.world import Contact, EgoState, StepResult, World
 
@@ -46,5 +46,5 @@ __all__ = [
     "RADARSCENES_MOUNTINGS", "REAR_MOUNTINGS", "VRU", "WALL", "ActorSet", "ActorStates",
     "Conflicts", "Contact", "EgoSpec", "EgoState", "EnvConfig", "GroundTruth", "LotLayout",
     "Mounting", "ParkingVRUEnv", "RadarParams", "RadarScan", "Scenario", "SpeedProfile",
-    "StepResult", "TargetClass", "World", "detection_probability", "lively_lot",
+    "StaticObject", "StepResult", "TargetClass", "World", "detection_probability", "lively_lot",
 ]

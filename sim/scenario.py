@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim.actors import CHILD, CYCLIST, GROUP, PEDESTRIAN, VRU
+from sim.actors import CHILD, CYCLIST, GROUP, PEDESTRIAN, VRU, TargetClass
 
 
 @dataclass(frozen=True)
@@ -107,6 +107,30 @@ class EgoSpec:
 
 
 @dataclass(frozen=True)
+class StaticObject:
+    """A static reflector placed anywhere (e.g. a car parked outside the bays, a pillar):
+    its class, centre ``x, y`` (world, m), ``heading`` (rad) and optional size overrides
+    (``length``, ``width``, m; default the class's)."""
+
+    kind: TargetClass
+    x: float
+    y: float
+    heading: float = 0.0
+    length: float | None = None
+    width: float | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.kind, TargetClass):
+            raise ValueError(f"kind must be a TargetClass, got {type(self.kind).__name__}")
+        if not all(math.isfinite(v) for v in (self.x, self.y, self.heading)):
+            raise ValueError("x, y and heading must be finite")
+        for name in ("length", "width"):
+            v = getattr(self, name)
+            if v is not None and not v > 0:
+                raise ValueError(f"{name} must be > 0, got {v}")
+
+
+@dataclass(frozen=True)
 class Scenario:
     """What the world holds at t = 0.
 
@@ -114,7 +138,8 @@ class Scenario:
     aisle x the ego should reach; parked cars: ``parked_spots`` (explicit spot indices) or
     else ``occupancy`` (fraction of spots, or ``n_parked`` cars) drawn at random, never in
     ``free_spots``; ``parked_jitter`` (lateral m, heading rad) of cars in their bays [K];
-    ``vrus`` the scripted road users; ``radar`` parameters (``None``: defaults).
+    ``vrus`` the scripted road users; ``statics`` extra :class:`StaticObject`s;
+    ``radar`` parameters (``None``: defaults).
     """
 
     layout: LotLayout = field(default_factory=LotLayout)
@@ -127,6 +152,7 @@ class Scenario:
     free_spots: tuple[int, ...] = ()
     parked_jitter: tuple[float, float] = (0.15, 0.04)
     vrus: tuple[VRU, ...] = ()
+    statics: tuple[StaticObject, ...] = ()
     radar: object = None
 
     def __post_init__(self) -> None:
@@ -140,6 +166,9 @@ class Scenario:
                 raise ValueError(f"spot index {s} out of range [0, {n_spots})")
         if len(self.ego_start) != 4 or not all(math.isfinite(v) for v in self.ego_start):
             raise ValueError(f"ego_start must be finite (x, y, yaw, speed), got {self.ego_start}")
+        for o in self.statics:
+            if not isinstance(o, StaticObject):
+                raise ValueError(f"statics must hold sim.StaticObject, got {type(o).__name__}")
         for v in self.vrus:
             if not isinstance(v, VRU):
                 raise ValueError(f"vrus must hold sim.VRU objects, got {type(v).__name__}")

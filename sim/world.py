@@ -187,6 +187,13 @@ class World:
             boxes.append((px, py, np.zeros(k), np.full(k, PILLAR.length / 2),
                           np.full(k, PILLAR.width / 2)))
             kinds += [PILLAR] * k
+        if sc.statics:
+            objs = sc.statics
+            boxes.append(tuple(np.array(v, dtype=float) for v in (
+                [o.x for o in objs], [o.y for o in objs], [o.heading for o in objs],
+                [(o.length or o.kind.length) / 2 for o in objs],
+                [(o.width or o.kind.width) / 2 for o in objs])))
+            kinds += [o.kind for o in objs]
         box = tuple(np.concatenate([b[i] for b in boxes]) for i in range(5))
         self.statics = _Statics(box, kinds)
         self.n_parked = m

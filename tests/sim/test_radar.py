@@ -6,7 +6,18 @@ import numpy as np
 import pytest
 from sim_fixtures import bare_world, standing
 
-from sim import CHILD, PEDESTRIAN, VRU, RadarParams, Scenario, World, detection_probability
+from sim import (
+    CHILD,
+    PARKED_CAR,
+    PEDESTRIAN,
+    VRU,
+    WALL,
+    RadarParams,
+    Scenario,
+    StaticObject,
+    World,
+    detection_probability,
+)
 from sim.radar import monte_carlo_pd
 
 # -- detection statistics ----------------------------------------------------------------
@@ -90,12 +101,10 @@ def test_child_hidden_behind_parked_car_is_seen_once_it_emerges(quiet_radar):
 
     def world(child_y, with_car, seed):
         kids = [standing(CHILD, 10.0, child_y)]
+        car = (StaticObject(PARKED_CAR, 10.0, -3.5, 0.0),) if with_car else ()
         sc = Scenario(layout=LotLayout(walls=False), ego_start=(0.0, 0.0, 0.0, 0.0),
-                      vrus=tuple(kids), parked_spots=(), radar=quiet_radar)
-        w = World(sc, seed=seed)
-        if with_car:
-            _add_car(w, 10.0, -3.5, 0.0)
-        return w
+                      vrus=tuple(kids), parked_spots=(), statics=car, radar=quiet_radar)
+        return World(sc, seed=seed)
 
     hidden = sum(int((s.actor == 0).sum()) for seed in range(3)
                  for s in _all_scans(world(-5.0, True, seed), 10))
@@ -113,16 +122,6 @@ def _all_scans(world, steps):
     for _ in range(steps):
         out += world.step(0.0, 0.0).scans
     return out
-
-
-def _add_car(world, x, y, heading):
-    """Add a parked car to a built world (tests only): statics and radar targets."""
-    from sim.actors import PARKED_CAR
-    box = world.statics.box
-    new = (x, y, heading, PARKED_CAR.length / 2, PARKED_CAR.width / 2)
-    world.statics.box = tuple(np.append(b, v) for b, v in zip(box, new, strict=True))
-    world.statics.kinds.append(PARKED_CAR)
-    world._build_targets()
 
 
 def test_clutter_rate_matches_pfa_times_cells():
@@ -207,17 +206,11 @@ def test_stronger_neighbour_masks_weak_point():
 def test_occlusion_behind_the_middle_of_a_long_wall():
     # a wall broadside 5 m ahead, 20 m long: its corners are 11 m away, yet a pedestrian
     # 3 m behind its middle (8 m away) is hidden; seen past the end of the wall
-    from sim.actors import WALL
-
     rp = RadarParams(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1)
 
     def count(y):
-        w = bare_world([standing(PEDESTRIAN, 3.8 + 8.0, y)], radar=rp, seed=1)
-        box = w.statics.box
-        new = (3.8 + 5.0, 0.0, math.pi / 2, 10.0, WALL.width / 2)
-        w.statics.box = tuple(np.append(b, v) for b, v in zip(box, new, strict=True))
-        w.statics.kinds.append(WALL)
-        w._build_targets()
+        wall = StaticObject(WALL, 3.8 + 5.0, 0.0, math.pi / 2, length=20.0)
+        w = bare_world([standing(PEDESTRIAN, 3.8 + 8.0, y)], radar=rp, seed=1, statics=(wall,))
         return sum(int((s.actor == 0).sum()) for s in _all_scans(w, 10))
 
     assert count(0.0) == 0
