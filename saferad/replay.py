@@ -47,7 +47,7 @@ DEFAULT_RCS: tuple[float, ...] = (0.0, -5.0, -10.0, -15.0)
 DEFAULT_CRIT: tuple[float, ...] = (0.1, 0.35)
 #: Thresholds of the recall / precision / F1 curves: ``crit >= t``.
 CURVE_THRESHOLDS: tuple[float, ...] = tuple(round(0.01 * k, 2) for k in range(1, 101))
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -103,6 +103,8 @@ class SequenceResult:
     rows_dropped_nan: int = 0
     detections: int = 0
     points_B: int = 0
+    #: evaluated points with a VRU label (pedestrian, group, bicycle): the paper's 1.20 %
+    points_vru: int = 0
     counts: dict[str, SetCounts] = field(default_factory=dict)
     #: per metric: points with crit >= t and B points with crit >= t, t in CURVE_THRESHOLDS
     curves: dict[str, dict[str, list[int]]] = field(default_factory=dict)
@@ -142,7 +144,9 @@ def evaluate_sequence(folder: str | os.PathLike[str], configs: Sequence[ReplayCo
         frames_with_B=int(np.count_nonzero(ev_frame & rc.has_B)),
         frames_excluded_speed=int(np.count_nonzero(~ev_frame)),
         rows_dropped_nan=seq.rows_dropped_nan, detections=int(npts),
-        points_B=int(np.count_nonzero(rc.B & ev)))
+        points_B=int(np.count_nonzero(rc.B & ev)),
+        points_vru=int(np.count_nonzero(
+            ev & np.isin(frames.label, (reach_params or ReachabilityParams()).candidate_labels))))
 
     off = frames.offsets.tolist()
     clouds = [PointCloud(frames.x[a:b], frames.y[a:b], frames.vr[a:b], frames.vr_comp[a:b],
@@ -263,6 +267,8 @@ class ReplayRun:
             "rows_dropped_nan": sum(s.rows_dropped_nan for s in seqs),
             "detections": sum(s.detections for s in seqs),
             "points_B": sum(s.points_B for s in seqs),
+            "points_evaluated": sum(s.counts[self.configs[0].key].R for s in seqs),
+            "points_vru": sum(s.points_vru for s in seqs),
             "configs": configs,
             "curves": {"thresholds": list(CURVE_THRESHOLDS), **self.curves()},
             "sequences": [{"name": s.name, "frames_total": s.frames_total,

@@ -147,7 +147,11 @@ def _paper_rows(doc: Mapping[str, Any], g: _Grid, crit0: float, rcs_main: float
              f"{doc['sequences_used']} / {doc['sequences_total']} "
              f"({_pct(doc['sequences_used'], doc['sequences_total'])})"],
             ["points in B / clouds with B", f"{P['points_B']:,} / {P['frames_with_B']:,}",
-             f"{doc['points_B']:,} / {doc['frames_with_B']:,}"]]
+             f"{doc['points_B']:,} / {doc['frames_with_B']:,}"],
+            ["frames with a modified (critical) plan", "12.6 % of all timestamps",
+             f"{_pct(doc['frames_with_B'], doc['frames_total'])} of all frames"],
+            ["share of points on VRU classes", "1.20 %",
+             _pct(doc["points_vru"], doc["points_evaluated"])]]
     for crit, (rec, prec, f1) in P["crit"].items():
         c = g.get("drive_tube", "posteriori", rcs_main, crit) or \
             g.get("drive_tube", "none", rcs_main, crit)

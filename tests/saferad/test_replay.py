@@ -104,6 +104,8 @@ def test_hand_derived_counts(data_dir, tmp_path):
     assert doc["curves"]["drive_tube"]["B"] == [12] * 100
     assert doc["curves"]["drive_tube"]["all"] == [12] * 100
     assert [s["points_B"] for s in doc["sequences"]] == [12, 0, 0]
+    # VRU-labelled points in evaluated frames: the 4 pedestrian points x 3 frames of 42
+    assert (doc["points_vru"], doc["points_evaluated"]) == (12, 42)
 
 
 def test_merged_equals_per_scan_for_one_radar(data_dir, tmp_path):
@@ -217,6 +219,9 @@ def test_cli_replay_writes_results_and_report(data_dir, tmp_path, capsys):
     # with vs without at -10: B n C 0 (0.00 %) -> 8 (66.67 %), B n not F 6 -> 2 (-66.7 %)
     assert "| 0 (0.00 %) | 8 (66.67 %) | 2 (-66.7 %) |" in report
     assert "| usable sequences / total | 109 / 158 (69.0 %) | 1 / 3 (33.33 %) |" in report
+    # 3 of 7 frames carry a critical plan; 12 of 42 evaluated points are pedestrians
+    assert "| 12.6 % of all timestamps | 42.86 % of all frames |" in report
+    assert "| share of points on VRU classes | 1.20 % | 28.57 % |" in report
     for png in ("criticality_thresholds.png", "b_per_sequence.png", "treatment.png"):
         assert (out / png).stat().st_size > 1000
     capsys.readouterr()
