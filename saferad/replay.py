@@ -188,10 +188,13 @@ def evaluate_sequence(folder: str | os.PathLike[str], configs: Sequence[ReplayCo
         for c in configs:
             if c.treatment == "none":
                 none_by_rcs.setdefault(c.rcs_thresh, []).append(c)
+        # the pass's metric only decides which crit it returns; F and C do not depend on it
+        metric = "drive_tube" if any(c.metric == "drive_tube" for c in configs) else "velocity"
         for rcs, group in none_by_rcs.items():
-            _, F, C, crit = run(Pipeline(base.replace(rcs_thresh=rcs), "none", "drive_tube"),
-                                True)
-            crits.setdefault("drive_tube", crit)
+            _, F, C, crit = run(Pipeline(base.replace(rcs_thresh=rcs), "none", metric),
+                                metric == "drive_tube")
+            if metric == "drive_tube":
+                crits.setdefault("drive_tube", crit)
             for c in group:
                 out.counts[c.key] = count(crits[c.metric] >= c.crit_thresh, F, C)
         todo = [c for c in configs if c.treatment != "none"]

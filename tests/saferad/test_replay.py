@@ -143,10 +143,12 @@ def random_sequence(folder, seed: int, n_scans: int = 24):
     return write(folder, scans)
 
 
-@pytest.mark.parametrize("mode", ["merged", "per-scan"])
-def test_shared_passes_equal_one_pipeline_per_config(tmp_path, mode):
+@pytest.mark.parametrize("mode, metrics", [("merged", ("drive_tube", "velocity")),
+                                           ("per-scan", ("drive_tube", "velocity")),
+                                           ("merged", ("velocity",))])
+def test_shared_passes_equal_one_pipeline_per_config(tmp_path, mode, metrics):
     folder = random_sequence(tmp_path / "sequence_1", seed=3)
-    cfgs = config_grid()
+    cfgs = config_grid(metrics=metrics)
     shared = evaluate_sequence(folder, cfgs, mode, share=True)
     naive = evaluate_sequence(folder, cfgs, mode, share=False)
     assert shared.points_B > 0
