@@ -86,10 +86,13 @@ class RadarParams:
     Masking: a detection within one cell (range, azimuth, Doppler) of one at least
     ``masking_db`` 10 dB stronger is dropped [K]; neighbours are searched among the
     ``masking_neighbours`` 6 nearest in range of the same scan.
-    Ground: Poisson ``ground_rate`` 6 patches per scan at ``ground_min_range`` (where the
-    beam meets the ground, h / tan(el) ≈ 2.8 m) to ``ground_max_range`` 25 m, RCS
-    ``ground_rcs_mean`` -20 ± ``ground_rcs_std`` 5 dBsm, Swerling I [K] (Kurz 2021: diffuse,
-    Rayleigh).
+    Ground and other static scatterers (kerbs, markings, drains): Poisson ``ground_rate``
+    20 patches per scan at ``ground_min_range`` (where the beam meets the ground,
+    h / tan(el) ≈ 2.8 m) to ``ground_max_range`` 30 m, RCS ``ground_rcs_mean`` -20 ±
+    ``ground_rcs_std`` 5 dBsm, Swerling I [K] (Kurz 2021: diffuse, Rayleigh). With it a scan
+    of the default lot holds ≈30 detections (most ground behind parked cars is occluded),
+    fewer than RadarScenes' ≈95 (ego stationary) to ≈205 (moving, city streets) (format
+    notes section 9), whose scenes hold buildings, kerbs and vegetation.
     Cars: points per scan ``max(2, n_1m * R^-car_points_exp)``, exponent 0.35 fitted to
     RadarScenes' ≈12 at 1 m and ≈5 at 15 m (notes section 4) [K].
     False alarms: uniform in range, azimuth and ``vr`` within ±``clutter_vr_max`` 20 m/s [K].
@@ -122,9 +125,9 @@ class RadarParams:
     eta_floor: float = 0.05
     masking_db: float = 10.0
     masking_neighbours: int = 6
-    ground_rate: float = 6.0
+    ground_rate: float = 20.0
     ground_min_range: float = 2.8
-    ground_max_range: float = 25.0
+    ground_max_range: float = 30.0
     ground_rcs_mean: float = -20.0
     ground_rcs_std: float = 5.0
     car_points_exp: float = 0.35
