@@ -26,6 +26,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sequences", type=_words, default=None,
                         help="comma list of sequences (names or numbers); default all")
     parser.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="run on a dask.distributed scheduler instead (its workers must "
+                             "see DATA_DIR and --out)")
     parser.add_argument("--frames", choices=("merged", "per-scan"), default="merged",
                         help="one cloud per cycle of all radars (default) or per scan")
     parser.add_argument("--rcs", type=_floats, default=(0.0, -5.0, -10.0, -15.0),
@@ -46,9 +49,19 @@ def run(args: argparse.Namespace) -> int:
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     configs = config_grid(args.rcs, args.crit, args.metric, args.treatment)
-    result = run_replay(args.data_dir, args.out, sequences=args.sequences, configs=configs,
-                        frames_mode=args.frames, workers=args.workers,
-                        progress=not args.no_progress)
+    kwargs = dict(sequences=args.sequences, configs=configs, frames_mode=args.frames,
+                  workers=args.workers, progress=not args.no_progress)
+    if args.scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ValueError("--scheduler needs dask.distributed: pip install "
+                             "'saferad-testbed[dask]'") from None
+        with Client(args.scheduler) as client:
+            result = run_replay(args.data_dir, args.out,
+                                executor=client.get_executor(pure=False), **kwargs)
+    else:
+        result = run_replay(args.data_dir, args.out, **kwargs)
     doc = result.to_json()
     report = write_report(doc, args.out)
     print(f"{doc['sequences_total']} sequences, {doc['detections']:,} detections, "

@@ -253,3 +253,27 @@ def test_malformed_sequence_error_crosses_the_process_pool(data_dir, tmp_path):
     with pytest.raises(RadarScenesFormatError, match="sequence_2: scenes.json: first_timestamp"):
         run_replay(data_dir, tmp_path / "out", configs=config_grid(rcs=(0.0,), crit=(0.1,)),
                    workers=2, progress=False)
+
+
+def test_any_executor_works_dask_distributed(data_dir, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    cfgs = config_grid(rcs=(-10.0,), crit=(0.1,), metrics=("drive_tube",))
+    serial = run_replay(data_dir, tmp_path / "s", configs=cfgs, progress=False).to_json()
+    with distributed.Client(processes=False, n_workers=1, threads_per_worker=2,
+                            dashboard_address=None) as client:
+        doc = run_replay(data_dir, tmp_path / "d", configs=cfgs, progress=False,
+                         executor=client.get_executor(pure=False)).to_json()
+    assert doc["configs"] == serial["configs"] and doc["sequences"] == serial["sequences"]
+
+
+def test_cli_replay_on_a_dask_scheduler(data_dir, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    from scenarios.cli import main
+
+    with distributed.LocalCluster(processes=False, n_workers=1, threads_per_worker=1,
+                                  dashboard_address=None) as cluster:
+        assert main(["replay", str(data_dir), "--out", str(tmp_path / "o"), "--rcs=-10",
+                     "--crit", "0.1", "--scheduler", cluster.scheduler_address,
+                     "--no-progress"]) == 0
+    doc = json.loads((tmp_path / "o" / "results.json").read_text())
+    assert by_config(doc, "drive_tube", "posteriori", -10.0, 0.1)["BC"] == 8
