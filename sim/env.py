@@ -111,6 +111,7 @@ class ParkingVRUEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         self.world: World | None = None
         self._renderer = None
+        self._overlay: dict[str, Any] = {}
 
     # -- gymnasium API ---------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -127,6 +128,7 @@ class ParkingVRUEnv(gym.Env):
                                   n_parked=c.n_parked, horizon=c.episode_seconds * 0.7)
         self.world = World(scenario, seed=rng, dt=c.dt, radar=c.radar)
         self._steps = 0
+        self._overlay = {}
         return self._observe(), self._info()
 
     def step(self, action):
@@ -162,7 +164,18 @@ class ParkingVRUEnv(gym.Env):
 
         if self._renderer is None:
             self._renderer = Renderer()
-        return self._renderer.frame(self.world, scan=self.world.merged_scan())
+        ov = self._overlay
+        return self._renderer.frame(self.world, scan=self.world.merged_scan(),
+                                    values=ov.get("values"), path=ov.get("path"),
+                                    clusters=ov.get("clusters"))
+
+    def set_overlay(self, *, path: Path | None = None, clusters=None,
+                    values: np.ndarray | None = None) -> None:
+        """What the next renders draw besides the lot: a plan (``saferad.Path``, ego frame)
+        as its drive tube, ``saferad.ClusterSummaries`` (ego frame) as boxes, and per-point
+        ``values`` in [0, 1] (e.g. criticality, one per point of the world's merged scan)
+        to colour the radar points by instead of RCS. Cleared by ``reset``."""
+        self._overlay = {"path": path, "clusters": clusters, "values": values}
 
     def close(self) -> None:
         self._renderer = None

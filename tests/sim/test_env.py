@@ -9,6 +9,7 @@ from gymnasium.utils.env_checker import check_env
 from sim_fixtures import standing
 
 import sim
+from saferad import Path
 from sim import PEDESTRIAN, EnvConfig, LotLayout, ParkingVRUEnv, Scenario
 
 SMALL = {"n_parked": 8, "n_pedestrians": 2, "n_groups": 0, "n_children": 1, "n_cyclists": 1}
@@ -117,6 +118,9 @@ def test_rendered_frames_are_not_blank():
     assert frame.mean() > 40  # not the black frame of SDL's dummy driver
     # the ego is drawn in its green
     assert np.any(np.all(frame == (50, 200, 0), axis=-1))
+    env.unwrapped.set_overlay(path=Path.constant_motion(4.0, 0.3))
+    with_tube = env.render()
+    assert np.count_nonzero(np.any(with_tube != frame, axis=-1)) > 200
 
 
 def test_bad_config_and_actions():

@@ -215,3 +215,21 @@ def test_occlusion_behind_the_middle_of_a_long_wall():
 
     assert count(0.0) == 0
     assert count(20.0) > 0  # the ray from sensor 4 passes the wall face at y = 12.6 > 10
+
+
+def test_rear_corner_radars_see_behind_while_reversing():
+    from sim import RADARSCENES_MOUNTINGS, REAR_MOUNTINGS, EgoSpec, LotLayout
+
+    rp = RadarParams(mountings=RADARSCENES_MOUNTINGS + REAR_MOUNTINGS, ground_rate=0.0,
+                     n_range_cells=1, n_doppler_cells=1)
+    sc = Scenario(layout=LotLayout(walls=False), ego=EgoSpec(allow_reverse=True),
+                  ego_start=(0.0, 0.0, 0.0, 0.0), parked_spots=(), radar=rp,
+                  vrus=(standing(PEDESTRIAN, -8.0, 0.0),))
+    w = World(sc, seed=0)
+    by_sensor: dict[int, int] = {}
+    for _ in range(10):
+        for s in w.step(-1.0, 0.0).scans:
+            by_sensor[s.sensor] = by_sensor.get(s.sensor, 0) + int((s.actor == 0).sum())
+    assert w.ego.v == pytest.approx(-1.0) and w.ego.x < -0.4  # reversed
+    assert by_sensor[5] + by_sensor[6] > 10
+    assert by_sensor[1] == by_sensor[2] == by_sensor[3] == by_sensor[4] == 0
