@@ -15,6 +15,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon, Rectangle
 from shapely.geometry import LineString, Point
 
+from saferad.clustering import ClusterSummaries
 from saferad.params import SaferadParams
 from saferad.path import Path
 from saferad.pipeline import CycleResult
@@ -28,10 +29,16 @@ def _tube_polygon(path: Path, params: SaferadParams, half_width: float) -> np.nd
                                   "LineString" else "round").exterior.coords)
 
 
-def plot_cycle(ax: Axes, cloud: PointCloud, result: CycleResult, path: Path | None = None,
-               params: SaferadParams | None = None, *, title: str | None = None,
-               extent: tuple[float, float, float, float] = (-6.0, 25.0, -10.0, 10.0)) -> None:
-    """Draw one cycle on ``ax`` (VF, m); ``extent`` is (x_min, x_max, y_min, y_max)."""
+def plot_cycle(ax: Axes, cloud: PointCloud, result: CycleResult | None,
+               path: Path | None = None, params: SaferadParams | None = None, *,
+               title: str | None = None, clusters: ClusterSummaries | None = None,
+               extent: tuple[float, float, float, float] = (-6.0, 25.0, -10.0, 10.0),
+               colorbar: bool = True) -> None:
+    """Draw one cycle on ``ax`` (VF, m); ``extent`` is (x_min, x_max, y_min, y_max).
+
+    With ``result=None`` (a perception without a pipeline) the raw points are drawn grey
+    and ``clusters`` (if given) as boxes.
+    """
     params = params or SaferadParams()
     if path is not None:
         zone = _tube_polygon(path, params, params.tube_half_width + params.insecurity_zone)
@@ -42,17 +49,24 @@ def plot_cycle(ax: Axes, cloud: PointCloud, result: CycleResult, path: Path | No
     ax.add_patch(Rectangle((-params.d_rear, -params.ego_width / 2),
                            params.d_front + params.d_rear, params.ego_width,
                            fc="0.6", ec="k", lw=1.0, label="ego"))
-    for x, y, r in zip(result.region_x, result.region_y, result.region_radius, strict=True):
-        ax.add_patch(Circle((x, y), r, fill=False, ec="tab:red", ls="--", lw=0.8))
-    crit = result.crit
-    kept = result.kept
-    cmap = matplotlib.colormaps["plasma"]
-    sc = ax.scatter(cloud.x[kept], cloud.y[kept], c=crit[kept], cmap=cmap, vmin=0, vmax=1,
-                    s=18, edgecolors="k", linewidths=0.3, label="kept", zorder=3)
-    ax.scatter(cloud.x[~kept], cloud.y[~kept], facecolors="none", edgecolors=cmap(crit[~kept]),
-               s=14, linewidths=0.8, label="filtered out", zorder=2)
-    ax.figure.colorbar(sc, ax=ax, label="criticality", shrink=0.8)
-    cl = result.clusters
+    if result is None:
+        ax.scatter(cloud.x, cloud.y, c="0.5", s=10, label="radar points", zorder=2)
+        cl = clusters if clusters is not None else ClusterSummaries.empty()
+    else:
+        for x, y, r in zip(result.region_x, result.region_y, result.region_radius,
+                           strict=True):
+            ax.add_patch(Circle((x, y), r, fill=False, ec="tab:red", ls="--", lw=0.8))
+        crit = result.crit
+        kept = result.kept
+        cmap = matplotlib.colormaps["plasma"]
+        sc = ax.scatter(cloud.x[kept], cloud.y[kept], c=crit[kept], cmap=cmap, vmin=0, vmax=1,
+                        s=18, edgecolors="k", linewidths=0.3, label="kept", zorder=3)
+        ax.scatter(cloud.x[~kept], cloud.y[~kept], facecolors="none",
+                   edgecolors=cmap(crit[~kept]), s=14, linewidths=0.8, label="filtered out",
+                   zorder=2)
+        if colorbar:
+            ax.figure.colorbar(sc, ax=ax, label="criticality", shrink=0.8)
+        cl = result.clusters if clusters is None else clusters
     pad = 0.15  # m around the extent, so a compact cluster stays visible
     for i in range(len(cl)):
         ax.add_patch(Rectangle((cl.x_min[i] - pad, cl.y_min[i] - pad),

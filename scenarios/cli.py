@@ -1,8 +1,8 @@
 """The ``saferad`` command line: one sub-command per module in :mod:`scenarios.commands`.
 
-Each command module defines ``HELP`` (one line), ``add_arguments(parser)`` and
-``run(args) -> int``; it is imported only when its command runs, so ``saferad --help``
-stays fast. Errors a user can fix (ValueError, missing files) become one line on stderr
+Each command module defines ``add_arguments(parser)`` and ``run(args) -> int``; its one-line
+help sits in :data:`HELP` here, and the module is imported only when its command runs, so
+``saferad --help`` stays fast. Errors a user can fix (ValueError, missing files) become one line on stderr
 and exit code 2; set ``SAFERAD_DEBUG=1`` for the traceback.
 """
 
@@ -16,6 +16,7 @@ import sys
 #: command name -> module under scenarios.commands
 COMMANDS: dict[str, str] = {
     "demo": "demo",
+    "render": "render",
     "replay": "replay",
     "compare": "compare",
     "export-radarscenes": "export_radarscenes",
@@ -24,6 +25,7 @@ COMMANDS: dict[str, str] = {
 #: one-line help per command, kept here so --help needs no imports
 HELP: dict[str, str] = {
     "demo": "run the main job on embedded defaults and write a report with plots",
+    "render": "bird's-eye GIF of one closed-loop episode per perception stack",
     "replay": "replay RadarScenes-format sequences: reachability ground truth, the paper's tables",
     "compare": "compare two RadarScenes-format data sets: detection statistics side by side",
     "export-radarscenes": "write simulated sequences of a lively parking lot, RadarScenes layout",

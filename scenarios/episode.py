@@ -40,7 +40,8 @@ CYCLE_TIME = 0.0735  # s, the radar cycle of the simulator's sensors
 @dataclass
 class CycleRecord:
     """What one cycle saw and did (kept when ``trace=True``): the cloud and the cycle
-    result, the plan, the ego pose (world), the true VRU footprints (A, 4, 2; world), B."""
+    result, the plan, the ego pose (world), the true VRU footprints (A, 4, 2; world), B per
+    point and which VRUs were in conflict with the plan (A,)."""
 
     t: float
     ego_pose: tuple[float, float, float]
@@ -54,6 +55,7 @@ class CycleRecord:
     vru_footprints: np.ndarray
     static_footprints: np.ndarray
     truth: np.ndarray
+    vru_in_conflict: np.ndarray
 
 
 @dataclass
@@ -177,7 +179,8 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
         if records is not None:
             records.append(CycleRecord(world.t, ego.pose, ego.v, ego.accel, agent.braking,
                                        cloud, result, clusters, plan, truth.footprints,
-                                       truth.static_footprints, b_mask))
+                                       truth.static_footprints, b_mask,
+                                       conflicts.in_conflict))
         cycles += 1
         done = (world.contact is not None or world.t >= setup.duration - 1e-9
                 or not math.isnan(time_to_goal))
