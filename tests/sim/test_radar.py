@@ -233,3 +233,43 @@ def test_rear_corner_radars_see_behind_while_reversing():
     assert w.ego.v == pytest.approx(-1.0) and w.ego.x < -0.4  # reversed
     assert by_sensor[5] + by_sensor[6] > 10
     assert by_sensor[1] == by_sensor[2] == by_sensor[3] == by_sensor[4] == 0
+
+
+def test_vru_detections_lie_on_their_actor_and_in_sight_checked_with_shapely():
+    # independent check of attribution, frames and occlusion on a busy lot: every VRU
+    # detection is within noise of its actor's true footprint at the scan time, and the line
+    # of sight to it does not cross the core of any parked car (cars shrunk by 0.25 m
+    # so that measurement noise at a corner does not count)
+    import shapely
+
+    from sim import lively_lot
+    from sim.geometry import box_corners
+
+    w = World(lively_lot(np.random.default_rng(5), n_parked=30), seed=5)
+    cars = shapely.polygons(box_corners(*(b[: w.n_parked] for b in w.statics.box)))
+    cars = shapely.buffer(cars, -0.25)
+    mounts = {m.sensor_id: m for m in w.radar_params.mountings}
+    n_checked = 0
+    for _ in range(40):
+        for s in w.step(0.8, 0.0).scans:
+            m = s.actor >= 0
+            if not m.any():
+                continue
+            st = w.actors.states(s.time_s)
+            a = s.actor[m]
+            boxes = shapely.polygons(box_corners(st.x[a], st.y[a], st.heading[a],
+                                                 w.actors.length[a] / 2, w.actors.width[a] / 2))
+            pts = shapely.points(s.x_seq[m], s.y_seq[m])
+            assert np.all(shapely.distance(boxes, pts) < 0.5)
+            ex, ey, eyaw = s.ego_pose
+            mt = mounts[s.sensor]
+            sx = ex + np.cos(eyaw) * mt.x - np.sin(eyaw) * mt.y
+            sy = ey + np.sin(eyaw) * mt.x + np.cos(eyaw) * mt.y
+            rays = shapely.linestrings(np.stack([np.column_stack([np.full(m.sum(), sx),
+                                                                  np.full(m.sum(), sy)]),
+                                                 np.column_stack([s.x_seq[m], s.y_seq[m]])],
+                                                axis=1))
+            crossed = shapely.intersects(rays[:, None], cars[None, :])
+            assert not crossed.any()
+            n_checked += int(m.sum())
+    assert n_checked > 100
