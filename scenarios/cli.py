@@ -2,8 +2,8 @@
 
 Each command module defines ``add_arguments(parser)`` and ``run(args) -> int``; its one-line
 help sits in :data:`HELP` here, and the module is imported only when its command runs, so
-``saferad --help`` stays fast. Errors a user can fix (ValueError, missing files) become one line on stderr
-and exit code 2; set ``SAFERAD_DEBUG=1`` for the traceback.
+``saferad --help`` stays fast. Errors a user can fix (ValueError, missing files) become one
+line on stderr and exit code 2; set ``SAFERAD_DEBUG=1`` for the traceback.
 """
 
 from __future__ import annotations

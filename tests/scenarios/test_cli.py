@@ -39,3 +39,20 @@ def test_demo_writes_a_birdseye_png_and_a_summary(tmp_path):
     summary = (tmp_path / "summary.txt").read_text()
     assert "conventional (no regions)" in summary and "SAFERad (posteriori regions)" in summary
     assert "B not clustered:" in summary and "recall" in summary
+
+
+def test_render_writes_one_gif_per_stack(tmp_path):
+    from PIL import Image
+
+    code = main(["render", "cpra_s", "--stacks", "oracle,blind", "--every", "6",
+                 "--out", str(tmp_path)])
+    assert code == 0
+    gifs = sorted(p.name for p in tmp_path.glob("*.gif"))
+    assert gifs == ["cpra_s_blind_seed0.gif", "cpra_s_oracle_seed0.gif"]
+    with Image.open(tmp_path / gifs[0]) as im:
+        assert im.n_frames > 3 and im.size[0] > 400
+
+
+def test_render_rejects_bad_params(tmp_path, capsys):
+    assert main(["render", "cpna", "--param", "overlap=2", "--out", str(tmp_path)]) == 2
+    assert "outside [0.1, 0.9]" in capsys.readouterr().err
