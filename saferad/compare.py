@@ -323,6 +323,25 @@ def _plots(a: DatasetStats, b: DatasetStats, out: FsPath) -> list[str]:
         fig.savefig(out / "classes_vs_range.png", dpi=100)
         plt.close(fig)
         figs.append("classes_vs_range.png")
+
+        # RCS histograms per class (rows) and range bin (columns)
+        labels = _range_labels()
+        fig, axes = plt.subplots(len(classes), nb, figsize=(2.6 * nb, 2.1 * len(classes)),
+                                 squeeze=False, sharex=True)
+        for j, cls in enumerate(classes):
+            for k in range(nb):
+                ax = axes[j, k]
+                key = f"rcs/{cls}/{k}"
+                if key in a.hists or key in b.hists:
+                    overlay(ax, key, f"{cls}, {labels[k]}")
+                    ax.title.set_fontsize(8)
+                    ax.set_ylabel("")
+                else:
+                    ax.set_axis_off()
+        fig.tight_layout()
+        fig.savefig(out / "rcs_by_class_and_range.png", dpi=90)
+        plt.close(fig)
+        figs.append("rcs_by_class_and_range.png")
     return figs
 
 

@@ -376,6 +376,15 @@ def run_replay(data_dir: str | os.PathLike[str], out_dir: str | os.PathLike[str]
 
     bar = tqdm(total=len(names), initial=len(names) - len(pending), unit="seq",
                desc="replay", disable=not progress)
+    done_det = 0
+
+    def _advance(doc: dict[str, Any]) -> None:
+        nonlocal done_det
+        done_det += doc["detections"]
+        elapsed = bar.format_dict.get("elapsed", 0.0) or 1e-9
+        bar.update()
+        bar.set_postfix_str(f"{done_det / 1e6:.2f} M det, {done_det / elapsed / 1e6:.2f} M det/s")
+
     args = (configs, frames_mode, params, reach_params, share)
     own = executor is None and workers > 1
     pool = default_executor(workers) if own else executor
@@ -383,14 +392,14 @@ def run_replay(data_dir: str | os.PathLike[str], out_dir: str | os.PathLike[str]
         if pool is None:
             for name, folder, cache_file, key in pending:
                 results[name] = _evaluate_and_cache(folder, cache_file, key, *args)
-                bar.update()
+                _advance(results[name])
         else:
             futures: dict[Future, str] = {}
             for name, folder, cache_file, key in pending:
                 futures[pool.submit(_evaluate_and_cache, folder, cache_file, key, *args)] = name
             for fut in as_completed(futures):
                 results[futures[fut]] = fut.result()
-                bar.update()
+                _advance(results[futures[fut]])
     finally:
         bar.close()
         if own and pool is not None:
