@@ -299,10 +299,26 @@ def _fingerprint(folder: FsPath, configs: Sequence[ReplayConfig], frames_mode: s
     for name in ("radar_data.h5", "scenes.json"):
         st = (folder / name).stat()
         stats.append((name, st.st_size, st.st_mtime_ns))
-    doc = {"v": CACHE_VERSION, "files": stats, "frames": frames_mode, "share": share,
+    doc = {"v": CACHE_VERSION, "code": _code_hash(), "files": stats, "frames": frames_mode,
+           "share": share,
            "configs": [c.key for c in configs], "params": _params_json(params),
            "reach": _params_json(reach_params)}
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
+
+
+_CODE_HASH: str | None = None
+
+
+def _code_hash() -> str:
+    """Hash of the saferad sources: a cached result never outlives the code that made it."""
+    global _CODE_HASH
+    if _CODE_HASH is None:
+        h = hashlib.sha256()
+        for path in sorted(FsPath(__file__).parent.glob("*.py")):
+            h.update(path.name.encode())
+            h.update(path.read_bytes())
+        _CODE_HASH = h.hexdigest()
+    return _CODE_HASH
 
 
 def _worker_init() -> None:
