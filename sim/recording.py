@@ -11,16 +11,18 @@ sections 1-4 and 7's exporter rules)::
 
 Beyond RadarScenes, ``radar_data.h5`` also holds ``sim_actors`` (the VRUs' true states per
 step: timestamp, track_id, label_id, x_seq, y_seq, yaw_seq, vx, vy, length, width), which
-the official reader ignores. Departures from the real data, on purpose: VRUs keep their
-label and one track id for the whole episode even while standing (RadarScenes marks
-standing people STATIC and restarts ids after 500 ms), and no camera images are written
-(``image_name`` is set; only the viewer opens it).
+the official reader ignores. Departures from the real data, on purpose: by default VRUs
+keep their label and one track id for the whole episode even while standing (RadarScenes marks
+standing people STATIC and restarts ids after 500 ms; ``labels="radarscenes"`` applies
+those rules), and no camera images are written (``image_name`` is set; only the viewer
+opens it).
 """
 
 from __future__ import annotations
 
 import json
 import os
+import uuid as uuidlib
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 
@@ -44,6 +46,32 @@ ACTOR_DTYPE = np.dtype([("timestamp", "<i8"), ("track_id", "S36"), ("label_id", 
                         ("vy", "<f8"), ("length", "<f8"), ("width", "<f8")])
 
 
+#: A VRU slower than this (m/s) counts as standing for RadarScenes labels [K].
+MOVING_SPEED = 0.2
+#: RadarScenes starts a new track id after this gap (µs) standing or unseen (format notes 2).
+TRACK_GAP_US = 500_000
+_TRACK_NS = uuidlib.UUID("6d1f3a52-9b7e-4c1a-8e55-3f0c2a9d7b10")
+
+
+def radarscenes_labels(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
+    """Labels and track ids of all detections of ``rec`` with RadarScenes semantics: only
+    moving objects are annotated (standing VRUs become STATIC, 11, with no track id), and
+    a track id restarts after more than 500 ms standing or unseen."""
+    merged = RadarScan.concatenate(rec.scans)
+    label = merged.label_id.copy()
+    track = merged.track_id.copy()
+    moving = np.concatenate(rec.moving) if rec.moving else np.zeros(len(merged), dtype=bool)
+    vru = merged.actor >= 0
+    label[vru & ~moving] = 11
+    track[vru & ~moving] = b""
+    for tid in np.unique(track[vru & moving]):
+        idx = np.flatnonzero((track == tid) & vru & moving)
+        seg = np.concatenate(([0], np.cumsum(np.diff(merged.timestamp[idx]) > TRACK_GAP_US)))
+        for k in range(1, int(seg[-1]) + 1):
+            track[idx[seg == k]] = str(uuidlib.uuid5(_TRACK_NS, f"{tid.decode()}/{k}")).encode()
+    return label, track
+
+
 def _us(t: np.ndarray) -> np.ndarray:
     return TIME_ORIGIN_US + np.round(np.asarray(t) * 1e6).astype(np.int64)
 
@@ -55,6 +83,7 @@ class Recording:
     scans: list[RadarScan] = field(default_factory=list)
     odometry: list[np.ndarray] = field(default_factory=list)
     actors: list[np.ndarray] = field(default_factory=list)
+    moving: list[np.ndarray] = field(default_factory=list)
     mountings: tuple = ()
     category: str = "train"
 
@@ -103,6 +132,15 @@ class Recorder:
             rows[k_out] = o[k_in]
         self.recording.odometry.append(rows)
         self.recording.scans.extend(result.scans)
+        w = self.world
+        if result.scans and len(w.actors):
+            speed = w.actors.states(np.array([sc.time_s for sc in result.scans])).speed
+            for i, sc in enumerate(result.scans):
+                a = sc.actor
+                self.recording.moving.append(
+                    (a >= 0) & (speed[i, np.maximum(a, 0)] > MOVING_SPEED))
+        else:
+            self.recording.moving += [np.zeros(len(sc), dtype=bool) for sc in result.scans]
         self._add_actors()
 
 
@@ -133,8 +171,14 @@ def _uuids(seq: int, n0: int, n: int) -> np.ndarray:
                     dtype="S36")
 
 
-def write_sequence(rec: Recording, folder: str | os.PathLike, number: int) -> dict:
-    """Write one recording as ``folder/sequence_<number>``; returns its sequences.json entry."""
+def write_sequence(rec: Recording, folder: str | os.PathLike, number: int,
+                   labels: str = "sim") -> dict:
+    """Write one recording as ``folder/sequence_<number>``; returns its sequences.json entry.
+
+    ``labels``: ``"sim"`` (every VRU detection labelled, one track id per VRU) or
+    ``"radarscenes"`` (:func:`radarscenes_labels`)."""
+    if labels not in ("sim", "radarscenes"):
+        raise ValueError(f"labels must be 'sim' or 'radarscenes', got {labels!r}")
     folder = FsPath(folder) / f"sequence_{number}"
     folder.mkdir(parents=True, exist_ok=True)
     odo = rec.odometry_table()
@@ -150,6 +194,8 @@ def write_sequence(rec: Recording, folder: str | os.PathLike, number: int) -> di
             if name != "uuid":
                 data[name] = getattr(merged, name)
         data["uuid"] = _uuids(number, 0, n)
+        if labels == "radarscenes":
+            data["label_id"], data["track_id"] = radarscenes_labels(rec)
     ts = [int(s.timestamp_us) for s in scans]
     if len(set(ts)) != len(ts) or ts != sorted(ts):
         raise ValueError("scan timestamps must be unique and increasing")
@@ -195,14 +241,15 @@ def write_sequence(rec: Recording, folder: str | os.PathLike, number: int) -> di
             "duration": round(duration, 3), "sensors": sorted(set(sensors))}
 
 
-def export_radarscenes(recordings: list[Recording], out: str | os.PathLike) -> FsPath:
+def export_radarscenes(recordings: list[Recording], out: str | os.PathLike,
+                       labels: str = "sim") -> FsPath:
     """Write ``recordings`` as ``out/data/sequence_1..K`` with ``sensors.json`` and
-    ``sequences.json``; returns the ``data`` folder."""
+    ``sequences.json``; returns the ``data`` folder. ``labels``: see :func:`write_sequence`."""
     if not recordings:
         raise ValueError("export_radarscenes needs at least one recording")
     data = FsPath(out) / "data"
     data.mkdir(parents=True, exist_ok=True)
-    seqs = {f"sequence_{k}": write_sequence(rec, data, k)
+    seqs = {f"sequence_{k}": write_sequence(rec, data, k, labels)
             for k, rec in enumerate(recordings, start=1)}
     mountings = {m.sensor_id: m for rec in recordings for m in rec.mountings}
     sensors = {f"radar_{i}": {"id": i, "x": m.x, "y": m.y, "yaw": m.yaw}

@@ -13,6 +13,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seconds", type=float, default=20.0,
                         help="simulated seconds per sequence (20)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (0)")
+    parser.add_argument("--labels", choices=("sim", "radarscenes"), default="sim",
+                        help="sim: every VRU detection labelled, one track id per VRU "
+                             "(default); radarscenes: standing VRUs STATIC, ids restart "
+                             "after 500 ms")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -32,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
         # every fifth sequence is a validation sequence, as RadarScenes splits ≈ 80/20
         category = "validation" if k % 5 == 4 else "train"
         recordings.append(record_episode(world, args.seconds, category=category))
-    data = export_radarscenes(recordings, args.out)
+    data = export_radarscenes(recordings, args.out, labels=args.labels)
     n_scans = sum(len(r.scans) for r in recordings)
     n_det = sum(len(s) for r in recordings for s in r.scans)
     print(f"wrote {args.sequences} sequences, {n_scans:,} scans, {n_det:,} detections to {data}")

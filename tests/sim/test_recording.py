@@ -131,3 +131,36 @@ def test_export_command_writes_a_readable_set(tmp_path, radar_scenes, capsys):
     seq = radar_scenes.Sequence.from_json(str(tmp_path / "data" / "sequence_2" / "scenes.json"))
     assert sum(1 for _ in seq.scenes()) > 40
     assert cli_main(["export-radarscenes", "--out", str(tmp_path), "--seconds", "-1"]) == 2
+
+
+def test_radarscenes_label_semantics(tmp_path, quiet_radar):
+    # a pedestrian walks 3 m across in front of the ego, stands 2 s, walks on; another
+    # stands throughout. RadarScenes rules: standing -> STATIC without id; the walker gets
+    # a new id after the stop (> 500 ms).
+    walker = VRU.walking(PEDESTRIAN, [(9.0, -3.0), (9.0, 4.0)], 1.2, accel=3.0,
+                         stops=[(3.0, 2.0)])
+    w = bare_world([walker, standing(PEDESTRIAN, 12.0, 2.0)], radar=quiet_radar, seed=2)
+    rec = Recorder(w)
+    for _ in range(60):
+        rec.add(w.step(0.0, 0.0))
+    data = export_radarscenes([rec.recording], tmp_path, labels="radarscenes")
+    with h5py.File(data / "sequence_1" / "radar_data.h5") as f:
+        rd = f["radar_data"][:]
+    merged_actor = np.concatenate([s.actor for s in rec.recording.scans])
+    stander = merged_actor == 1
+    assert stander.sum() > 20
+    assert np.all(rd["label_id"][stander] == 11) and np.all(rd["track_id"][stander] == b"")
+    walk = merged_actor == 0
+    ids = [t for t in np.unique(rd["track_id"][walk]) if t != b""]
+    assert len(ids) == 2 and w.track_ids[0].encode() in ids
+    t_ms = (rd["timestamp"][walk] - rd["timestamp"][0]) / 1e3
+    standing_rows = rd["label_id"][walk] == 11
+    assert standing_rows.any() and np.all(rd["track_id"][walk][standing_rows] == b"")
+    # the stop: arrives at 3 m after 3/1.2 + 0.4 s ≈ 2.9 s, stands until ≈ 4.9 s
+    during = (t_ms > 3100) & (t_ms < 4700)
+    assert np.all(standing_rows[during])
+    # default labels keep everything
+    data2 = export_radarscenes([rec.recording], tmp_path / "sim")
+    with h5py.File(data2 / "sequence_1" / "radar_data.h5") as f:
+        rd2 = f["radar_data"][:]
+    assert np.all(rd2["label_id"][merged_actor >= 0] == 7)
