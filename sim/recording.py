@@ -12,10 +12,11 @@ sections 1-4 and 7's exporter rules)::
 Beyond RadarScenes, ``radar_data.h5`` also holds ``sim_actors`` (the VRUs' true states per
 step: timestamp, track_id, label_id, x_seq, y_seq, yaw_seq, vx, vy, length, width), which
 the official reader ignores. Departures from the real data, on purpose: by default VRUs
-keep their label and one track id for the whole episode even while standing (RadarScenes marks
-standing people STATIC and restarts ids after 500 ms; ``labels="radarscenes"`` applies
-those rules), and no camera images are written (``image_name`` is set; only the viewer
-opens it).
+keep their label and one track id for the whole episode even while standing (RadarScenes
+marks standing people STATIC and restarts ids after 500 ms; ``labels="radarscenes"``
+applies those rules), and the camera images are the simulator's own bird's-eye frames,
+written only when recorded with ``camera=True`` (otherwise ``image_name`` names a missing
+file; only the viewer opens it).
 """
 
 from __future__ import annotations
@@ -84,6 +85,7 @@ class Recording:
     odometry: list[np.ndarray] = field(default_factory=list)
     actors: list[np.ndarray] = field(default_factory=list)
     moving: list[np.ndarray] = field(default_factory=list)
+    camera: dict[int, bytes] = field(default_factory=dict)
     mountings: tuple = ()
     category: str = "train"
 
@@ -95,9 +97,13 @@ class Recording:
 
 
 class Recorder:
-    """Records a world: call :meth:`add` with each :class:`~sim.world.StepResult`."""
+    """Records a world: call :meth:`add` with each :class:`~sim.world.StepResult`.
 
-    def __init__(self, world: World, category: str = "train") -> None:
+    ``camera=True`` also renders a JPEG "camera" frame (the bird's-eye renderer, 640 x 360)
+    at the start and after every step, for the RadarScenes viewer's ``camera/`` folder.
+    """
+
+    def __init__(self, world: World, category: str = "train", camera: bool = False) -> None:
         if category not in ("train", "validation"):
             raise ValueError(f"category must be 'train' or 'validation', got {category!r}")
         self.world = world
@@ -106,7 +112,25 @@ class Recorder:
         first[0] = (_us(world.t), e.x, e.y, e.yaw, e.v, e.yaw_rate)
         self.recording = Recording(odometry=[first], mountings=world.radar_params.mountings,
                                    category=category)
+        self._renderer = None
+        if camera:
+            from sim.render import Renderer
+
+            self._renderer = Renderer(640, 360)
         self._add_actors()
+        self._snap()
+
+    def _snap(self) -> None:
+        if self._renderer is None:
+            return
+        import io
+
+        from PIL import Image
+
+        buf = io.BytesIO()
+        frame = self._renderer.frame(self.world, self.world.merged_scan())
+        Image.fromarray(frame).save(buf, format="JPEG", quality=80)
+        self.recording.camera[int(_us(self.world.t))] = buf.getvalue()
 
     def _add_actors(self) -> None:
         w = self.world
@@ -142,10 +166,11 @@ class Recorder:
         else:
             self.recording.moving += [np.zeros(len(sc), dtype=bool) for sc in result.scans]
         self._add_actors()
+        self._snap()
 
 
-def record_episode(world: World, seconds: float, policy=None, category: str = "train"
-                   ) -> Recording:
+def record_episode(world: World, seconds: float, policy=None, category: str = "train",
+                   camera: bool = False) -> Recording:
     """Run ``world`` for ``seconds`` with ``policy(world) -> (accel, steer)`` (default: a
     cruise at 2 m/s that brakes for a VRU in conflict with the constant-motion plan)."""
     from saferad import Path
@@ -158,7 +183,7 @@ def record_episode(world: World, seconds: float, policy=None, category: str = "t
             np.clip(-0.3 * (w.ego.y + 1.5) - 0.8 * w.ego.yaw, -0.3, 0.3))
 
     policy = policy or cruise
-    rec = Recorder(world, category)
+    rec = Recorder(world, category, camera)
     n = int(round(seconds / world.dt))
     for _ in range(n):
         accel, steer = policy(world)
@@ -209,6 +234,14 @@ def write_sequence(rec: Recording, folder: str | os.PathLike, number: int,
         t_arr = np.asarray(ts)
         pick_left = np.abs(odo_ts[left] - t_arr) <= np.abs(odo_ts[nearest] - t_arr)
         nearest = np.where(pick_left, left, nearest)
+    cam_ts = np.array(sorted(rec.camera), dtype=np.int64)
+    if cam_ts.size:  # the latest camera frame at or before each scan, as RadarScenes pairs
+        (folder / "camera").mkdir(exist_ok=True)
+        for t_cam, jpg in rec.camera.items():
+            (folder / "camera" / f"{t_cam}.jpg").write_bytes(jpg)
+        cam_of = cam_ts[np.maximum(np.searchsorted(cam_ts, ts, side="right") - 1, 0)]
+    else:
+        cam_of = np.asarray(ts, dtype=np.int64)
     scenes: dict[str, dict] = {}
     last_same: dict[int, int] = {}
     for i, (t, sid) in enumerate(zip(ts, sensors, strict=True)):
@@ -221,7 +254,7 @@ def write_sequence(rec: Recording, folder: str | os.PathLike, number: int,
             "next_timestamp_same_sensor": None,
             "odometry_timestamp": int(odo_ts[nearest[i]]),
             "odometry_index": int(nearest[i]),
-            "image_name": f"{t}.jpg",
+            "image_name": f"{int(cam_of[i])}.jpg",
             "radar_indices": [int(bounds[i]), int(bounds[i + 1])],
         }
         if prev_same is not None:

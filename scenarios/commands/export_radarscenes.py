@@ -17,6 +17,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="sim: every VRU detection labelled, one track id per VRU "
                              "(default); radarscenes: standing VRUs STATIC, ids restart "
                              "after 500 ms")
+    parser.add_argument("--camera", action="store_true",
+                        help="also write bird's-eye JPEG frames to camera/ (10 Hz)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -35,7 +37,8 @@ def run(args: argparse.Namespace) -> int:
         world = World(lively_lot(rng, horizon=args.seconds), seed=rng)
         # every fifth sequence is a validation sequence, as RadarScenes splits ≈ 80/20
         category = "validation" if k % 5 == 4 else "train"
-        recordings.append(record_episode(world, args.seconds, category=category))
+        recordings.append(record_episode(world, args.seconds, category=category,
+                                         camera=args.camera))
     data = export_radarscenes(recordings, args.out, labels=args.labels)
     n_scans = sum(len(r.scans) for r in recordings)
     n_det = sum(len(s) for r in recordings for s in r.scans)

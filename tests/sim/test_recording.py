@@ -164,3 +164,18 @@ def test_radarscenes_label_semantics(tmp_path, quiet_radar):
     with h5py.File(data2 / "sequence_1" / "radar_data.h5") as f:
         rd2 = f["radar_data"][:]
     assert np.all(rd2["label_id"][merged_actor >= 0] == 7)
+
+
+def test_camera_frames_are_written_and_named(tmp_path, radar_scenes):
+    from PIL import Image
+
+    w = World(lively_lot(np.random.default_rng(3), n_parked=6, horizon=1.0), seed=3)
+    rec = record_episode(w, 0.5, camera=True)
+    assert len(rec.camera) == 6  # t = 0 and after each of 5 steps
+    data = export_radarscenes([rec], tmp_path)
+    seq = radar_scenes.Sequence.from_json(str(data / "sequence_1" / "scenes.json"))
+    for scene in seq.scenes():
+        img = Image.open(scene.camera_image_name)
+        assert img.size == (640, 360)
+        cam_t = int(scene.camera_image_name.rsplit("/", 1)[1][:-4])
+        assert 0 <= scene.timestamp - cam_t <= 100_000  # the latest frame, within one step
