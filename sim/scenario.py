@@ -201,7 +201,10 @@ def lively_lot(rng: np.random.Generator, *, n_pedestrians: int = 5, n_groups: in
         s = layout.spot_index(side, 0, i)
         free.append(s)
         x = float(spots[s, 0])
-        wp = [(x, side * (edge - 0.5)), (x + float(rng.uniform(-1.5, 1.5)), -side * kerb)]
+        # straight out of the bay, then across the aisle at a slight angle
+        wp = [(x, side * (edge - 0.5)), (x, side * layout.aisle_width / 2),
+              (x + float(rng.uniform(-1.5, 1.5)),
+               -side * (layout.aisle_width / 2 - kind.length / 2 - 0.15))]  # short of the cars
         return VRU.walking(kind, wp, speed, accel=accel, stops=stops,
                            t_start=float(rng.uniform(0.0, horizon * 0.6)))
 
