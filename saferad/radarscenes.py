@@ -224,7 +224,15 @@ def _read_h5(name: str, path: FsPath) -> tuple[np.ndarray, np.ndarray]:
             if not isinstance(ds, h5py.Dataset) or ds.dtype.names is None or ds.ndim != 1:
                 raise RadarScenesFormatError(name, "radar_data.h5", key,
                                              "expected a 1-D compound dataset")
-            out.append(ds[()])  # one read per dataset; everything else slices memory
+            # one read per dataset; everything else slices memory. read_direct into a
+            # preallocated array is ~5x faster than ds[()] for compound rows
+            arr = np.empty(ds.shape, dtype=ds.dtype)
+            if arr.shape[0]:
+                try:
+                    ds.read_direct(arr)
+                except (TypeError, ValueError):  # e.g. variable-length fields
+                    arr = ds[()]
+            out.append(arr)
     return out[0], out[1]
 
 
@@ -250,6 +258,56 @@ def _columns(name: str, dataset: str, rec: np.ndarray, spec: Mapping[str, str]
 
 
 def _scan_table(name: str, meta: Any, n_rows: int, n_odo: int) -> ScanTable:
+    """The scan table; a vectorised check accepts well-formed files, anything it does not
+    accept goes through :func:`_scan_table_checked`, which names the problem."""
+    try:
+        table = _scan_table_fast(meta, n_rows, n_odo)
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError):
+        table = None
+    return table if table is not None else _scan_table_checked(name, meta, n_rows, n_odo)
+
+
+def _scan_table_fast(meta: Any, n_rows: int, n_odo: int) -> ScanTable | None:
+    """Accepts exactly what the checked walk accepts: when the chain from first_timestamp
+    visits every scan with rising times, it is the scans sorted by time."""
+    scenes = meta["scenes"]
+    if not scenes:
+        return None
+    keys = list(scenes)
+    ts = np.array([int(k) for k in keys], dtype=np.int64)
+    if [str(t) for t in ts.tolist()] != keys:  # keys must be plain decimal integers
+        return None
+    order = np.argsort(ts, kind="stable")
+    ts = ts[order]
+    vals = [scenes[keys[i]] for i in order.tolist()]
+    cols = {}
+    for key in ("sensor_id", "odometry_index"):
+        raw = [v[key] for v in vals]
+        if not all(type(x) is int for x in raw):
+            return None
+        cols[key] = np.array(raw, dtype=np.int64)
+    idx = [v["radar_indices"] for v in vals]
+    if not all(type(x) is list and len(x) == 2 and type(x[0]) is int and type(x[1]) is int
+               for x in idx):
+        return None
+    se = np.array(idx, dtype=np.int64).reshape(-1, 2)
+    nxt = [v["next_timestamp"] for v in vals]
+    first, last = meta["first_timestamp"], meta["last_timestamp"]
+    if type(first) is not int or type(last) is not int or nxt[-1] is not None \
+            or not all(type(x) is int for x in nxt[:-1]):
+        return None
+    ok = (first == ts[0] and last == ts[-1] and np.all(np.diff(ts) > 0)
+          and np.array_equal(np.array(nxt[:-1], dtype=np.int64), ts[1:])
+          and np.all(se[:, 0] >= 0) and np.all(se[:, 0] <= se[:, 1])
+          and np.all(se[:, 1] <= n_rows) and np.all(se[1:, 0] >= se[:-1, 1])
+          and np.all(cols["odometry_index"] >= 0) and np.all(cols["odometry_index"] < n_odo))
+    if not ok:
+        return None
+    return ScanTable(ts, cols["sensor_id"], se[:, 0].copy(), se[:, 1].copy(),
+                     cols["odometry_index"])
+
+
+def _scan_table_checked(name: str, meta: Any, n_rows: int, n_odo: int) -> ScanTable:
     file = "scenes.json"
     if not isinstance(meta, dict):
         raise RadarScenesFormatError(name, file, "-", "top level must be an object")
@@ -371,8 +429,12 @@ def _track_codes(track_id: np.ndarray) -> np.ndarray:
                             dtype=bytes)
     elif track_id.dtype.kind == "U":
         track_id = np.char.encode(track_id)
-    # only moving objects carry an id (a few % of rows): sort those, not every row
-    tracked = np.flatnonzero(track_id != b"")  # numpy ignores trailing NULs in S comparisons
+    # only moving objects carry an id (a few % of rows): sort those, not every row.
+    # An S id is empty when its first byte is NUL (numpy pads with NULs)
+    if track_id.dtype.itemsize:
+        tracked = np.flatnonzero(track_id[:, None].view(np.uint8)[:, 0] != 0)
+    else:
+        tracked = np.empty(0, dtype=np.int64)
     codes = np.full(track_id.shape[0], -1, dtype=np.int64)
     if tracked.shape[0]:
         _, inv = np.unique(track_id[tracked], return_inverse=True)

@@ -274,3 +274,49 @@ def test_reads_the_simulators_export_like_the_official_reader(tmp_path):
     keep = np.logical_and.reduce([np.isfinite(raw[f]) for f in PIPELINE_FIELDS])
     assert rows[keep].tolist() == seq.radar["uuid"][frames.row].tolist()
     assert seq.rows_dropped_nan == int((~keep).sum())
+
+
+@given(st.lists(st.tuples(st.sampled_from(["swap_next", "idx", "odo", "first", "last", "type",
+                                           "drop_next", "key"]),
+                          st.integers(0, 3), st.integers(-2, 8)), max_size=3))
+def test_fast_scan_table_accepts_exactly_what_the_checked_walk_accepts(edits):
+    from saferad.radarscenes import _scan_table_checked, _scan_table_fast
+
+    radar, odo, table = records(four_scans())
+    meta = {"first_timestamp": table[0][0], "last_timestamp": table[-1][0], "scenes": {}}
+    for k, (t, sid, a, b, o) in enumerate(table):
+        meta["scenes"][str(t)] = {"sensor_id": sid, "radar_indices": [a, b],
+                                  "odometry_index": o,
+                                  "next_timestamp": table[k + 1][0] if k + 1 < 4 else None}
+    keys = list(meta["scenes"])
+    for what, k, v in edits:
+        sc = meta["scenes"][keys[k]]
+        if what == "swap_next":
+            sc["next_timestamp"] = int(keys[v % 4])
+        elif what == "idx":
+            sc["radar_indices"] = [v, sc["radar_indices"][1]]
+        elif what == "odo":
+            sc["odometry_index"] = v
+        elif what == "first":
+            meta["first_timestamp"] = int(keys[v % 4])
+        elif what == "last":
+            meta["last_timestamp"] = int(keys[v % 4])
+        elif what == "type":
+            sc["sensor_id"] = float(v)
+        elif what == "drop_next":
+            sc["next_timestamp"] = None
+        elif what == "key":
+            meta["scenes"][f"0{keys[k]}"] = meta["scenes"].pop(keys[k])
+            keys[k] = f"0{keys[k]}"
+    try:
+        fast = _scan_table_fast(meta, radar.shape[0], odo.shape[0])
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError):
+        fast = None  # as _scan_table does: the checked walk then names the problem
+    try:
+        checked = _scan_table_checked("s", meta, radar.shape[0], odo.shape[0])
+    except RadarScenesFormatError:
+        assert fast is None
+        return
+    assert fast is not None
+    for f in ("timestamp", "sensor_id", "start", "end", "odometry_index"):
+        assert getattr(fast, f).tolist() == getattr(checked, f).tolist()
