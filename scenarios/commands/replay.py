@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 
 HELP = "replay RadarScenes-format sequences: reachability ground truth and the paper's tables"
 
@@ -25,10 +26,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="output folder (results.json, report.md)")
     parser.add_argument("--sequences", type=_words, default=None,
                         help="comma list of sequences (names or numbers); default all")
-    parser.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                        help="parallel workers over sequences (default: the number of cores; "
+                             "1 runs in this process)")
+    parser.add_argument("--executor", choices=("local", "dask"), default="local",
+                        help="local process pool (default) or Dask, as for campaigns")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                        help="run on a dask.distributed scheduler instead (its workers must "
-                             "see DATA_DIR and --out)")
+                        help="Dask scheduler address (tcp://host:8786; its workers must see "
+                             "DATA_DIR and --out); without it a local Dask cluster of "
+                             "--workers processes is started")
     parser.add_argument("--frames", choices=("merged", "per-scan"), default="merged",
                         help="one cloud per cycle of all radars (default) or per scan")
     parser.add_argument("--rcs", type=_floats, default=(0.0, -5.0, -10.0, -15.0),
@@ -48,20 +54,34 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    if args.scheduler and args.executor != "dask":
+        raise ValueError("--scheduler goes with --executor dask")
     configs = config_grid(args.rcs, args.crit, args.metric, args.treatment)
     kwargs = dict(sequences=args.sequences, configs=configs, frames_mode=args.frames,
-                  workers=args.workers, progress=not args.no_progress)
-    if args.scheduler:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise ValueError("--scheduler needs dask.distributed: pip install "
-                             "'saferad-testbed[dask]'") from None
-        with Client(args.scheduler) as client:
-            result = run_replay(args.data_dir, args.out,
-                                executor=client.get_executor(pure=False), **kwargs)
+                  progress=not args.no_progress)
+    if args.executor == "local":
+        if args.workers == 1:
+            result = run_replay(args.data_dir, args.out, **kwargs)  # in this process
+        else:
+            from scenarios.campaign import local_executor
+
+            with local_executor(args.workers) as ex:
+                result = run_replay(args.data_dir, args.out, executor=ex, **kwargs)
     else:
-        result = run_replay(args.data_dir, args.out, **kwargs)
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise ValueError("the dask executor needs dask[distributed]: pip install "
+                             "'saferad-testbed[dask]'") from None
+        if args.scheduler:
+            with Client(args.scheduler) as client:
+                result = run_replay(args.data_dir, args.out,
+                                    executor=client.get_executor(pure=False), **kwargs)
+        else:
+            with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
+                              dashboard_address=None) as cluster, Client(cluster) as client:
+                result = run_replay(args.data_dir, args.out,
+                                    executor=client.get_executor(pure=False), **kwargs)
     doc = result.to_json()
     report = write_report(doc, args.out)
     print(f"{doc['sequences_total']} sequences, {doc['detections']:,} detections, "

@@ -211,7 +211,7 @@ def test_cli_replay_writes_results_and_report(data_dir, tmp_path, capsys):
 
     out = tmp_path / "cli"
     rc = main(["replay", str(data_dir), "--out", str(out), "--rcs=-10,0", "--crit", "0.1",
-               "--frames", "per-scan", "--no-progress"])
+               "--frames", "per-scan", "--workers", "1", "--no-progress"])
     assert rc == 0
     doc = json.loads((out / "results.json").read_text())
     assert len(doc["configs"]) == 2 * 2 * 2 * 1 and doc["frames"] == "per-scan"
@@ -237,7 +237,7 @@ def test_cli_sequence_selection_and_bad_options(data_dir, tmp_path, capsys):
     out = tmp_path / "sel"
     assert main(["replay", str(data_dir), "--out", str(out), "--sequences", "1,sequence_3",
                  "--metric", "velocity", "--treatment", "none", "--crit", "0.35",
-                 "--rcs=-10", "--no-progress"]) == 0
+                 "--rcs=-10", "--workers=1", "--no-progress"]) == 0
     doc = json.loads((out / "results.json").read_text())
     assert [s["name"] for s in doc["sequences"]] == ["sequence_1", "sequence_3"]
     assert by_config(doc, "velocity", "none", -10.0, 0.35)["A"] == 17
@@ -273,7 +273,8 @@ def test_cli_replay_on_a_dask_scheduler(data_dir, tmp_path):
     with distributed.LocalCluster(processes=False, n_workers=1, threads_per_worker=1,
                                   dashboard_address=None) as cluster:
         assert main(["replay", str(data_dir), "--out", str(tmp_path / "o"), "--rcs=-10",
-                     "--crit", "0.1", "--scheduler", cluster.scheduler_address,
+                     "--crit", "0.1", "--executor", "dask", "--scheduler",
+                     cluster.scheduler_address,
                      "--no-progress"]) == 0
     doc = json.loads((tmp_path / "o" / "results.json").read_text())
     assert by_config(doc, "drive_tube", "posteriori", -10.0, 0.1)["BC"] == 8
