@@ -63,9 +63,11 @@ def run(args: argparse.Namespace) -> int:
         if args.workers == 1:
             result = run_replay(args.data_dir, args.out, **kwargs)  # in this process
         else:
-            from scenarios.campaign import local_executor
+            # the campaigns' kind of pool (spawn, one BLAS thread per worker), without the
+            # simulator imports scenarios.campaign's initializer would cost every worker
+            from saferad.replay import default_executor
 
-            with local_executor(args.workers) as ex:
+            with default_executor(args.workers) as ex:
                 result = run_replay(args.data_dir, args.out, executor=ex, **kwargs)
     else:
         try:
