@@ -62,6 +62,15 @@ def test_hand_derived_counts(data_dir, tmp_path):
     assert doc["frames_total"] == 7 and doc["frames_excluded_speed"] == 2
     assert doc["frames_with_B"] == 3 and doc["sequences_used"] == 1
     assert doc["rows_dropped_nan"] == 1 and len(doc["configs"]) == 32
+    # the issue pins these keys; counts are integers
+    assert {"frames", "sequences_used", "frames_total", "frames_with_B",
+            "frames_excluded_speed", "rows_dropped_nan", "configs"} <= set(doc)
+    for c in doc["configs"]:
+        assert set(c) == {"metric", "treatment", "rcs_thresh", "crit_thresh", "R", "F", "A",
+                          "B", "AB", "C", "BC", "B_notF", "BF_notC", "recall", "precision",
+                          "f1", "filter_rate"}
+        assert all(type(c[k]) is int for k in ("R", "F", "A", "B", "AB", "C", "BC", "B_notF",
+                                                "BF_notC"))
     # Reachability (v0 = 0): the nearest pedestrian point (10, 0) is straight ahead, s = 10 m,
     # t = 0.85 + (10 - 3.6125) / 8.5 = 1.60 s <= 3 s -> p_reach; B = its 4 track points
     # (all < 2 m away) in each of sequence_1's 3 frames: B = 12.
@@ -278,3 +287,15 @@ def test_cli_replay_on_a_dask_scheduler(data_dir, tmp_path):
                      "--no-progress"]) == 0
     doc = json.loads((tmp_path / "o" / "results.json").read_text())
     assert by_config(doc, "drive_tube", "posteriori", -10.0, 0.1)["BC"] == 8
+
+
+def test_ratios_without_B_are_null_in_results_json(data_dir, tmp_path):
+    run_replay(data_dir, tmp_path / "o", sequences=["3"], progress=False,
+               configs=config_grid(rcs=(0.0,), crit=(0.1,), metrics=("velocity",)))
+    doc = json.loads((tmp_path / "o" / "results.json").read_text())
+    # sequence_3: no B -> recall |AB|/|B| undefined; the clutter is critical (velocity 1):
+    # A = 2 (one per frame), precision 0 / 2 = 0; F1 undefined (p + r not > 0)
+    for c in doc["configs"]:
+        assert c["B"] == 0 and c["recall"] is None and c["A"] == 2 and c["precision"] == 0.0
+        assert c["f1"] is None
+    assert doc["sequences_used"] == 0
