@@ -13,6 +13,13 @@ Scan order is the ``next_timestamp`` chain from ``first_timestamp`` (the officia
 order); it must visit every scan, with strictly increasing timestamps and row ranges that
 do not go back in the file. Points keep file order within a frame (scans by time, rows as
 stored): the reachability tie-break depends on it.
+
+Decisions [decided]: the chain must end at ``last_timestamp``; every row of a scan must
+carry the scan's ``timestamp`` and ``sensor_id``; rows outside every scan's range are
+ignored (not counted as dropped); a non-finite odometry row that a scan uses is an error
+(the format notes report NaN only in ``radar_data``); merged and per-scan frames alike take
+car-frame positions from ``x_seq, y_seq`` and the reference scan's odometry row (not
+``x_cc``), so both modes share one transform.
 """
 
 from __future__ import annotations
