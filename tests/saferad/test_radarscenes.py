@@ -320,3 +320,16 @@ def test_fast_scan_table_accepts_exactly_what_the_checked_walk_accepts(edits):
     assert fast is not None
     for f in ("timestamp", "sensor_id", "start", "end", "odometry_index"):
         assert getattr(fast, f).tolist() == getattr(checked, f).tolist()
+
+
+def test_rows_outside_every_scan_are_ignored(tmp_path):
+    radar, odo, table = records(four_scans())
+    gap = radar[:1].copy()
+    gap["rcs"] = np.nan
+    radar = np.concatenate((radar[:2], gap, radar[2:]))  # a stray row between scans 1 and 2
+    table = [(t, s, a + (a >= 2), b + (b > 2), o) for t, s, a, b, o in table]
+    write_sequence(tmp_path / "sequence_1", radar, odo, table)
+    seq = read_sequence(tmp_path / "sequence_1")
+    frames = build_frames(seq, "per-scan")
+    assert seq.rows_dropped_nan == 0 and 2 not in frames.row.tolist()
+    assert frames.n_points == 6
