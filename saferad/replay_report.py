@@ -170,6 +170,16 @@ def _paper_rows(doc: Mapping[str, Any], g: _Grid, crit0: float, rcs_main: float
             else:
                 mine = "not in grid"
             rows.append([f"{label}, {rcs:g} dBsm", f"{p0:.2f} → {p1:.2f} %", mine])
+    a = g.get("drive_tube", "none", -10.0, crit0)
+    b = g.get("drive_tube", "posteriori", -10.0, crit0)
+    if a and b:
+        na, nb = a["B"] - a["BC"], b["B"] - b["BC"]
+        mine = (f"{_pct(na, a['B'])} → {_pct(nb, b['B'])}" if a["B"] and b["B"]
+                else "n/a (no B)")
+    else:
+        mine = "not in grid"
+    rows.append(["headline: B not clustered without → with, −10 dBsm", "93.0 → 23.4 % (−74.8 %)",
+                 mine])
     d = g.get("drive_tube", "posteriori", -10.0, crit0)
     v = g.get("velocity", "posteriori", -10.0, crit0)
     mc = P["metric_cmp"]

@@ -233,6 +233,8 @@ def test_cli_replay_writes_results_and_report(data_dir, tmp_path, capsys):
     # 3 of 7 frames carry a critical plan; 12 of 42 evaluated points are pedestrians
     assert "| 12.6 % of all timestamps | 42.86 % of all frames |" in report
     assert "| share of points on VRU classes | 1.20 % | 28.57 % |" in report
+    # B not clustered at -10 dBsm: 12 of 12 without, 4 of 12 with treatment
+    assert "| 93.0 → 23.4 % (−74.8 %) | 100.00 % → 33.33 % |" in report
     for png in ("criticality_thresholds.png", "b_per_sequence.png", "treatment.png"):
         assert (out / png).stat().st_size > 1000
     capsys.readouterr()
