@@ -273,3 +273,39 @@ def test_vru_detections_lie_on_their_actor_and_in_sight_checked_with_shapely():
             assert not crossed.any()
             n_checked += int(m.sum())
     assert n_checked > 100
+
+
+@pytest.mark.parametrize(("swerling", "interference"), [(1, 0.0), (1, 10.0), (3, 10.0)])
+def test_whole_radar_chain_detects_at_the_closed_form_rate(swerling, interference):
+    # one point-like scatterer of fixed RCS -8 dBsm on the boresight of sensor 2 at 60 m,
+    # where the elevation beam lights it fully: SNR = 19.4 - 8 - 40 log10(0.6) - L
+    # = 20.27 dB - L, so Pd (Sw I) = 0.918 without and 0.453 with 10 dB interference
+    from sim import TargetClass
+
+    dot = TargetClass("dot", 7, 0.2, 0.2, 1.75, -8.0, 0.0, (-8.0, -8.0), swerling, 1.0)
+    yaw = -0.436185662
+    x, y = 3.86 + 60 * math.cos(yaw), -0.70 + 60 * math.sin(yaw)
+    rp = RadarParams(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1,
+                     interference_db=interference)
+    w = bare_world([standing(dot, x, y)], radar=rp, seed=9)
+    hits = []
+    for _ in range(300):
+        hits += [int((s.actor == 0).sum()) for s in w.step(0.0, 0.0).scans if s.sensor == 2]
+    snr_db = 19.4 - 8.0 - 40 * math.log10(0.6) - interference
+    expected = float(detection_probability(snr_db, 1e-4, swerling))
+    assert max(hits) == 1 and len(hits) > 350
+    assert np.mean(hits) == pytest.approx(expected, abs=3 * math.sqrt(0.25 / len(hits)))
+
+
+def test_near_range_elevation_loss_lowers_reported_rcs(quiet_radar):
+    def median_rcs(dist):
+        rcs = []
+        for seed in range(4):
+            w = bare_world([standing(PEDESTRIAN, 3.8 + dist, 0.0)], radar=quiet_radar,
+                           seed=seed)
+            for s in _front_scans(w, 8):
+                rcs += s.rcs[s.actor == 0].tolist()
+        return np.median(rcs)
+    # two-way loss of the lit fraction of a 1.75 m body from 0.5 m, ±10 deg: at 1.5 m
+    # eta = 0.53 / 1.75 -> about -10 dB; at 10 m no loss (RadarScenes: -16 vs -5 dBsm)
+    assert median_rcs(1.5) < median_rcs(10.0) - 6.0
