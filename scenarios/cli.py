@@ -17,6 +17,8 @@ import sys
 COMMANDS: dict[str, str] = {
     "demo": "demo",
     "render": "render",
+    "campaign": "campaign",
+    "scenarios": "scenarios",
     "replay": "replay",
     "compare": "compare",
     "export-radarscenes": "export_radarscenes",
@@ -26,6 +28,8 @@ COMMANDS: dict[str, str] = {
 HELP: dict[str, str] = {
     "demo": "run the main job on embedded defaults and write a report with plots",
     "render": "bird's-eye GIF of one closed-loop episode per perception stack",
+    "campaign": "run a campaign into a results store; export or report it",
+    "scenarios": "list the scenario catalogue with parameters and ranges",
     "replay": "replay RadarScenes-format sequences: reachability ground truth, the paper's tables",
     "compare": "compare two RadarScenes-format data sets: detection statistics side by side",
     "export-radarscenes": "write simulated sequences of a lively parking lot, RadarScenes layout",
@@ -54,6 +58,9 @@ def main(argv: list[str] | None = None) -> int:
     args = cmd_parser.parse_args(argv[1:])
     try:
         return int(module.run(args) or 0)
+    except BrokenPipeError:  # output piped into head & co.
+        sys.stderr.close()
+        return 0
     except (ValueError, FileNotFoundError, NotADirectoryError) as exc:
         if os.environ.get("SAFERAD_DEBUG"):
             raise

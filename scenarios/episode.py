@@ -63,8 +63,9 @@ class EpisodeResult:
     """The outcome of one episode; speeds m/s, times s, distances m, decelerations m/s^2.
 
     ``pet_s`` is the smallest post-encroachment time over the VRUs (NaN if none crossed the
-    ego's path); ``false_brakes`` counts brake events that started while no VRU was in
-    conflict with the plan; ``set_counts`` holds SPEC 10's counts over all cycles (None for
+    ego's path); ``false_brakes`` counts brake events during which no VRU ever conflicted
+    with the plan the ego would have driven without braking (the follower's nominal plan);
+    ``set_counts`` holds SPEC 10's counts over all cycles (None for
     ground-truth stacks).
     """
 
@@ -135,7 +136,8 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
     counts = SetCounts() if perception.pipeline is not None else None
 
     min_gap, min_ttc, max_decel = math.inf, math.inf, 0.0
-    false_brakes, time_to_goal = 0, math.nan
+    time_to_goal = math.nan
+    event_justified: list[bool] = []  # per brake event: did a VRU ever conflict during it
     start = (world.ego.x, world.ego.y)
     times, ego_poses, vru_boxes = [], [], []
     records: list[CycleRecord] | None = [] if trace else None
@@ -158,11 +160,17 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
         if counts is not None:
             counts.update(result, b_mask)
         # 5. act
-        events_before = agent.state.events
+        events_before, published_braking = agent.state.events, agent.braking
         cmd = agent.act(ego, clusters, plan, cycle_time) if spec.kind != "blind" else \
             follower.command(ego)
-        if agent.state.events > events_before and not conflicts.in_conflict.any():
-            false_brakes += 1
+        if agent.state.events > events_before:
+            event_justified.append(False)
+        if agent.braking and not event_justified[-1]:
+            # justified once a VRU conflicts with the plan the ego would drive unbraked:
+            # this cycle's plan if it was published before braking, else the nominal one
+            nominal = conflicts if not published_braking else world.conflicts(
+                follower.plan(ego))
+            event_justified[-1] = bool(nominal.in_conflict.any())
         # metrics at this moment
         if truth.distance.size:
             min_gap = min(min_gap, truth.min_distance)
@@ -215,7 +223,7 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
         contact_time_s=contact.time if contact else math.nan,
         min_gap_m=float(min_gap), min_ttc_s=float(min_ttc), pet_s=pet,
         max_decel_mps2=float(max_decel), brake_events=agent.state.events,
-        false_brakes=false_brakes, time_to_goal_s=time_to_goal,
+        false_brakes=event_justified.count(False), time_to_goal_s=time_to_goal,
         distance_m=float(math.hypot(x - start[0], y - start[1])), duration_s=world.t,
         cycles=cycles, set_counts=counts.as_dict() if counts is not None else None,
         wall_time_s=time.perf_counter() - wall0, trace=records)

@@ -1,13 +1,18 @@
 """``saferad demo``: the main job on embedded defaults.
 
-Until the simulator and campaigns land, it runs the conventional and the SAFERad pipeline
-over a generated pedestrian-crossing sequence (:func:`saferad.synthetic.crossing_sequence`)
-and writes a bird's-eye PNG of one cycle for each, and a text summary with SPEC 10's figures.
+1. A closed-loop campaign (``scenarios/data/demo_campaign.toml``: every catalogue scenario,
+   stacks ``rcs@-10``, ``saferad@-10``, ``oracle``, ``blind``, five seeds) into
+   ``OUT/results.sqlite`` — resumable — and its report ``OUT/report.md`` with plots.
+2. The pipeline at a glance: one cycle of a generated pedestrian crossing, conventional vs
+   SAFERad, as ``OUT/pipeline_birdseye.png`` with SPEC 10's figures in
+   ``OUT/pipeline_summary.txt``.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+from importlib import resources
 from pathlib import Path as FsPath
 
 import numpy as np
@@ -19,56 +24,80 @@ from saferad.synthetic import crossing_sequence
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="demo_out", help="output folder (default: demo_out)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
-    parser.add_argument("--cycles", type=int, default=70, help="cycles (default: 70)")
-    parser.add_argument("--rcs", type=float, default=-10.0,
-                        help="RCS threshold, dBsm (default: -10)")
+    parser.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                        help="parallel workers (default: the number of cores)")
+    parser.add_argument("--campaign", default=None,
+                        help="campaign TOML instead of the embedded default")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the pipeline figure")
+    parser.add_argument("--cycles", type=int, default=70,
+                        help="cycles of the pipeline figure's sequence (default: 70)")
 
 
 def run(args: argparse.Namespace) -> int:
     if args.cycles < 1:
         raise ValueError(f"--cycles must be >= 1, got {args.cycles}")
+    if args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
     out = FsPath(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    params = SaferadParams(rcs_thresh=args.rcs)
-    seq = crossing_sequence(args.cycles, seed=args.seed)
+    pipeline_figure(out, args.seed, args.cycles)
+
+    from scenarios.campaign import iter_results, load_campaign, local_executor, run_campaign
+    from scenarios.report import write_report
+    from scenarios.store import ResultStore
+
+    if args.campaign:
+        campaign = load_campaign(args.campaign)
+    else:
+        ref = resources.files("scenarios") / "data" / "demo_campaign.toml"
+        with resources.as_file(ref) as path:
+            campaign = load_campaign(path)
+    with ResultStore(out / "results.sqlite") as store:
+        with local_executor(args.workers) as ex:
+            counts = run_campaign(campaign, store, ex)
+        rows = list(iter_results(store))
+    md = write_report(rows, out, source=str(out / "results.sqlite"))
+    print(f"campaign: {counts['total']} episodes ({counts['skipped']} already stored, "
+          f"{counts['ran']} run, {counts['failed']} failed)")
+    print(f"wrote {md}, {out / 'pipeline_birdseye.png'}, {out / 'pipeline_summary.txt'}")
+    return 0
+
+
+def pipeline_figure(out: FsPath, seed: int, cycles: int) -> None:
+    """One generated crossing, conventional vs SAFERad: a bird's-eye PNG and the figures."""
+    params = SaferadParams(rcs_thresh=-10.0)
+    seq = crossing_sequence(cycles, seed=seed)
     stacks = {"conventional (no regions)": Pipeline(params, treatment="none"),
               "SAFERad (posteriori regions)": Pipeline(params, treatment="posteriori")}
     counts = {name: SetCounts() for name in stacks}
-    results = {name: [] for name in stacks}
+    results: dict[str, list] = {name: [] for name in stacks}
     for cycle in seq:
         for name, pipe in stacks.items():
             r = pipe.step(cycle.cloud, cycle.ego_pose, cycle.path)
             counts[name].update(r, cycle.truth)
             results[name].append(r)
-
-    # show the cycle where SAFERad clusters the most ground-truth points
-    saferad_name = "SAFERad (posteriori regions)"
+    ours = "SAFERad (posteriori regions)"
+    # the cycle where SAFERad clusters the most ground-truth points
     gain = [int(np.count_nonzero(r.clustered & c.truth)) + 0.01 * int(r.critical.sum())
-            for r, c in zip(results[saferad_name], seq, strict=True)]
+            for r, c in zip(results[ours], seq, strict=True)]
     k = int(np.argmax(gain))
     fig = new_figure(ncols=2)
     for ax, name in zip(fig.subplots(1, 2), stacks, strict=True):
         plot_cycle(ax, seq[k].cloud, results[name][k], seq[k].path, params,
                    title=f"{name}, cycle {k} (t = {seq[k].time:.2f} s), "
                          f"rcs >= {params.rcs_thresh:g} dBsm")
-    png = out / "birdseye.png"
-    fig.savefig(png, dpi=110)
-
+    fig.savefig(out / "pipeline_birdseye.png", dpi=110)
     lines = [
-        "saferad demo: generated pedestrian-crossing sequence "
-        f"({len(seq)} cycles, seed {args.seed}, rcs_thresh {params.rcs_thresh:g} dBsm)",
+        "saferad demo, the pipeline at a glance: generated pedestrian-crossing sequence "
+        f"({len(seq)} cycles, seed {seed}, rcs_thresh {params.rcs_thresh:g} dBsm)",
         "B = detections of the pedestrian while its straight-line motion meets the ego's "
         "within 3 s.", "",
     ]
     for name, c in counts.items():
         lines += [f"== {name}", c.table(), ""]
-    base, ours = counts["conventional (no regions)"].as_dict(), counts[saferad_name].as_dict()
+    base = counts["conventional (no regions)"].as_dict()
+    mine = counts[ours].as_dict()
     lines.append(f"B not clustered: {100 * base['share_B_not_clustered']:.1f} % -> "
-                 f"{100 * ours['share_B_not_clustered']:.1f} %, at filter rate "
-                 f"{100 * base['filter_rate']:.2f} % -> {100 * ours['filter_rate']:.2f} %")
-    summary = "\n".join(lines) + "\n"
-    (out / "summary.txt").write_text(summary)
-    print(summary)
-    print(f"wrote {png} and {out / 'summary.txt'}")
-    return 0
+                 f"{100 * mine['share_B_not_clustered']:.1f} %, at filter rate "
+                 f"{100 * base['filter_rate']:.2f} % -> {100 * mine['filter_rate']:.2f} %")
+    (out / "pipeline_summary.txt").write_text("\n".join(lines) + "\n")

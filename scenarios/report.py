@@ -1,0 +1,270 @@
+"""The campaign report: Markdown tables and PNG plots, per stack and per scenario.
+
+Metric definitions (written into every report):
+
+* **contact rate** — share of episodes with ego-VRU contact, with a 95 % Wilson interval;
+* **impact speed** — ego speed at first contact (km/h), mean over contacts;
+* **outcome bands** (Euro NCAP style, on the ego's impact speed against its initial speed):
+  *avoided* (no contact), *reduced >= 50 %*, *reduced < 50 %*, *not reduced* (impact at
+  >= 95 % of the initial speed); and the 2026 CA-FC colour score at parking speeds
+  (<= 20 km/h: 1 only if avoided; 30 km/h: 1 avoided, 0.25 for <= 10 km/h impact, else 0);
+* **near miss** — no contact, but minimum TTC < 1.0 s or minimum gap < 0.5 m;
+* **false brakes per km** — brake events begun while no VRU conflicted with the plan,
+  per km driven;
+* **time to goal** — mean time to reach the route's end, over the episodes that did (the
+  price of caution), and the share that did;
+* **closed-loop sets** — SPEC 10's A, B, C, F summed over every cycle of every episode of a
+  stack (B: detections of VRUs in conflict with the plan).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import defaultdict
+from pathlib import Path as FsPath
+from typing import Any
+
+import numpy as np
+
+from saferad import SetCounts
+from saferad.evaluation import COUNT_KEYS
+from saferad.plotting import new_figure
+
+NEAR_MISS_TTC = 1.0  # s
+NEAR_MISS_GAP = 0.5  # m
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a proportion k/n."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = k / n
+    den = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def outcome_band(row: dict[str, Any]) -> str:
+    if not row["contact"]:
+        return "avoided"
+    v0 = json.loads(row["params"]).get("ego_speed", math.nan) / 3.6
+    v = row["impact_speed_mps"]
+    if not v0 > 0:
+        return "not reduced"
+    if v >= 0.95 * v0:
+        return "not reduced"
+    return "reduced >= 50 %" if v <= 0.5 * v0 else "reduced < 50 %"
+
+
+BANDS = ("avoided", "reduced >= 50 %", "reduced < 50 %", "not reduced")
+
+
+def ncap_points(row: dict[str, Any]) -> float:
+    """2026 CA-FC colour points at parking speeds (avoidance-only below 25 km/h)."""
+    if not row["contact"]:
+        return 1.0
+    v0 = json.loads(row["params"]).get("ego_speed", 0.0)
+    impact_kmh = row["impact_speed_mps"] * 3.6
+    if v0 >= 25.0 and impact_kmh <= 10.0:
+        return 0.25
+    return 0.0
+
+
+def summarize(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    ok = [r for r in rows if r["status"] == "ok"]
+    n = len(ok)
+    contacts = [r for r in ok if r["contact"]]
+    lo, hi = wilson(len(contacts), n)
+    near = [r for r in ok if not r["contact"] and (r["min_ttc_s"] < NEAR_MISS_TTC
+                                                   or r["min_gap_m"] < NEAR_MISS_GAP)]
+    km = sum(r["distance_m"] for r in ok) / 1000.0
+    reached = [r["time_to_goal_s"] for r in ok if not _nan(r["time_to_goal_s"])]
+    bands = {b: sum(outcome_band(r) == b for r in ok) for b in BANDS}
+    return {
+        "episodes": n, "failed": len(rows) - n, "contacts": len(contacts),
+        "contact_rate": len(contacts) / n if n else math.nan, "ci": (lo, hi),
+        "impact_kmh": (float(np.mean([r["impact_speed_mps"] for r in contacts])) * 3.6
+                       if contacts else math.nan),
+        "bands": bands,
+        "ncap": float(np.mean([ncap_points(r) for r in ok])) if ok else math.nan,
+        "near_miss_rate": len(near) / n if n else math.nan,
+        "false_brakes_per_km": (sum(r["false_brakes"] for r in ok) / km) if km > 0
+        else math.nan,
+        "time_to_goal": float(np.mean(reached)) if reached else math.nan,
+        "goal_share": len(reached) / n if n else math.nan,
+    }
+
+
+def _nan(v: Any) -> bool:
+    return v is None or (isinstance(v, float) and math.isnan(v))
+
+
+def _pct(v: float) -> str:
+    return "–" if _nan(v) else f"{100 * v:.1f} %"
+
+
+def _num(v: float, fmt: str = ".2f") -> str:
+    return "–" if _nan(v) else format(v, fmt)
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    out += ["| " + " | ".join(r) + " |" for r in rows]
+    return out + [""]
+
+
+def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = "") -> FsPath:
+    """Write ``report.md`` and its PNG plots into ``out``; returns the Markdown path."""
+    out = FsPath(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if not rows:
+        raise ValueError("the results store holds no episodes")
+    stacks = list(dict.fromkeys(r["stack"] for r in rows))
+    scen = list(dict.fromkeys(r["scenario"] for r in rows))
+    by_stack: dict[str, list] = defaultdict(list)
+    by_cell: dict[tuple[str, str], list] = defaultdict(list)
+    for r in rows:
+        by_stack[r["stack"]].append(r)
+        by_cell[(r["scenario"], r["stack"])].append(r)
+    lines = ["# Closed-loop campaign report", ""]
+    if source:
+        lines += [f"Results: `{source}` — {len(rows)} episodes, {len(scen)} scenarios, "
+                  f"{len(stacks)} stacks.", ""]
+
+    lines += ["## Per stack", ""]
+    hdr = ["stack", "episodes", "contact rate [95 % CI]", "impact km/h", *BANDS, "NCAP score",
+           "near miss", "false brakes / km", "time to goal s (reached)"]
+    body = []
+    summaries = {s: summarize(by_stack[s]) for s in stacks}
+    for s in stacks:
+        m = summaries[s]
+        body.append([f"`{s}`", str(m["episodes"]),
+                     f"{_pct(m['contact_rate'])} [{_pct(m['ci'][0])}, {_pct(m['ci'][1])}]",
+                     _num(m["impact_kmh"], ".1f"), *(str(m["bands"][b]) for b in BANDS),
+                     _num(m["ncap"]), _pct(m["near_miss_rate"]),
+                     _num(m["false_brakes_per_km"]),
+                     f"{_num(m['time_to_goal'], '.1f')} ({_pct(m['goal_share'])})"])
+    lines += _table(hdr, body)
+
+    lines += ["## Per scenario and stack", ""]
+    hdr = ["scenario", "stack", "episodes", "contact rate [95 % CI]", "impact km/h",
+           "near miss", "min gap m (median)", "false brakes / km", "time to goal s"]
+    body = []
+    for sc in scen:
+        for s in stacks:
+            cell = by_cell.get((sc, s))
+            if not cell:
+                continue
+            m = summarize(cell)
+            gaps = [r["min_gap_m"] for r in cell if r["status"] == "ok"]
+            body.append([sc, f"`{s}`", str(m["episodes"]),
+                         f"{_pct(m['contact_rate'])} [{_pct(m['ci'][0])}, {_pct(m['ci'][1])}]",
+                         _num(m["impact_kmh"], ".1f"), _pct(m["near_miss_rate"]),
+                         _num(float(np.median(gaps)) if gaps else math.nan),
+                         _num(m["false_brakes_per_km"]), _num(m["time_to_goal"], ".1f")])
+    lines += _table(hdr, body)
+
+    lines += ["## Closed-loop evaluation sets (the paper's tables, over all cycles)", "",
+              "Each stack carries its RCS threshold in its name. B = detections of VRUs in "
+              "conflict with the published plan.", ""]
+    hdr = ["stack", "cycles", "filter rate", "recall", "precision", "F1", "B∖F (filtered out)",
+           "B∩C (clustered)", "B∩F∖C", "B points", "C points"]
+    body = []
+    sets: dict[str, dict] = {}
+    for s in stacks:
+        total = SetCounts()
+        have = False
+        for r in by_stack[s]:
+            sc_ = r.get("set_counts")
+            if r["status"] == "ok" and sc_:
+                total = total + SetCounts(**{k: int(sc_[k]) for k in COUNT_KEYS},
+                                          cycles=int(sc_["cycles"]))
+                have = True
+        if not have:
+            continue
+        d = total.as_dict()
+        sets[s] = d
+        body.append([f"`{s}`", str(d["cycles"]), _pct(d["filter_rate"]), _pct(d["recall"]),
+                     _pct(d["precision"]), _pct(d["f1"]), _pct(d["share_B_notF"]),
+                     _pct(d["share_BC"]), _pct(d["share_BF_notC"]), str(d["B"]), str(d["C"])])
+    lines += _table(hdr, body) if body else ["(no stack with a pipeline)", ""]
+
+    failed = [r for r in rows if r["status"] == "failed"]
+    if failed:
+        lines += ["## Failed episodes", ""]
+        for r in failed[:50]:
+            last = (r.get("error") or "").strip().splitlines()[-1:] or ["?"]
+            lines.append(f"- {r['scenario']} {r['params']} `{r['stack']}` {r['planner']} "
+                         f"seed {r['seed']}: {last[0]}")
+        lines.append("")
+
+    plots = _plots(out, scen, stacks, by_cell, sets)
+    lines += ["## Plots", ""] + [f"![{p.stem}]({p.name})" for p in plots] + [""]
+    lines += ["## Metric definitions", ""] + [
+        line[2:] if line.startswith("  ") else line
+        for line in (__doc__ or "").split("Metric definitions (written into every report):")[1]
+        .strip().splitlines()] + [""]
+    md = out / "report.md"
+    md.write_text("\n".join(lines))
+    return md
+
+
+def _plots(out: FsPath, scen: list[str], stacks: list[str], by_cell: dict,
+           sets: dict[str, dict]) -> list[FsPath]:
+    paths = []
+    width = 0.8 / max(1, len(stacks))
+    x = np.arange(len(scen))
+    fig = new_figure(width=max(7.0, 0.9 * len(scen) + 3), height=4.5)
+    ax = fig.subplots()
+    for i, s in enumerate(stacks):
+        rates, err_lo, err_hi = [], [], []
+        for sc in scen:
+            m = summarize(by_cell.get((sc, s), []))
+            r = m["contact_rate"]
+            rates.append(0.0 if _nan(r) else r)
+            err_lo.append(0.0 if _nan(r) else max(0.0, r - m["ci"][0]))
+            err_hi.append(0.0 if _nan(r) else max(0.0, m["ci"][1] - r))
+        ax.bar(x + (i - (len(stacks) - 1) / 2) * width, rates, width, label=s,
+               yerr=[err_lo, err_hi], capsize=2)
+    ax.set_xticks(x, scen, rotation=30, ha="right")
+    ax.set_ylabel("contact rate (95 % CI)")
+    ax.set_ylim(0, 1.05)
+    ax.legend(fontsize=8)
+    ax.set_title("Contact rate per scenario and perception stack")
+    paths.append(out / "contact_rate.png")
+    fig.savefig(paths[-1], dpi=100)
+
+    fig = new_figure(width=max(7.0, 0.9 * len(scen) + 3), height=4.5)
+    ax = fig.subplots()
+    for i, s in enumerate(stacks):
+        means = []
+        for sc in scen:
+            cell = [r for r in by_cell.get((sc, s), []) if r["status"] == "ok"]
+            means.append(float(np.mean([r["impact_speed_mps"] * 3.6 for r in cell]))
+                         if cell else 0.0)
+        ax.bar(x + (i - (len(stacks) - 1) / 2) * width, means, width, label=s)
+    ax.set_xticks(x, scen, rotation=30, ha="right")
+    ax.set_ylabel("mean impact speed, km/h (0 = avoided)")
+    ax.legend(fontsize=8)
+    ax.set_title("Impact speed per scenario and stack (all episodes)")
+    paths.append(out / "impact_speed.png")
+    fig.savefig(paths[-1], dpi=100)
+
+    if sets:
+        fig = new_figure(width=7.0, height=4.0)
+        ax = fig.subplots()
+        names = list(sets)
+        xs = np.arange(len(names))
+        ax.bar(xs - 0.2, [100 * (sets[n]["share_BC"] if not _nan(sets[n]["share_BC"]) else 0)
+                          for n in names], 0.4, label="B∩C / B (clustered)")
+        ax.bar(xs + 0.2, [100 * sets[n]["filter_rate"] for n in names], 0.4,
+               label="|F| / |R| (filter rate)")
+        ax.set_xticks(xs, names, rotation=20, ha="right")
+        ax.set_ylabel("%")
+        ax.legend(fontsize=8)
+        ax.set_title("Closed-loop sets per stack")
+        paths.append(out / "sets.png")
+        fig.savefig(paths[-1], dpi=100)
+    return paths
