@@ -8,9 +8,13 @@ builds a Python object per box: every function works on whole arrays at once.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
+
+Box = tuple[ArrayLike, ArrayLike, ArrayLike, ArrayLike, ArrayLike]
 
 
-def box_corners(cx, cy, h, a, b) -> np.ndarray:
+def box_corners(cx: ArrayLike, cy: ArrayLike, h: ArrayLike, a: ArrayLike, b: ArrayLike
+                ) -> np.ndarray:
     """Corners of boxes, shape ``(..., 4, 2)``, counter-clockwise from rear-right, m."""
     cx, cy, h, a, b = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (cx, cy, h, a, b)))
     c, s = np.cos(h), np.sin(h)
@@ -22,7 +26,7 @@ def box_corners(cx, cy, h, a, b) -> np.ndarray:
     return out
 
 
-def boxes_overlap(box1: tuple, box2: tuple) -> np.ndarray:
+def boxes_overlap(box1: Box, box2: Box) -> np.ndarray:
     """Whether boxes overlap (touching counts), by the separating-axis theorem.
 
     ``box1`` and ``box2`` are ``(cx, cy, h, a, b)`` tuples of broadcastable arrays; the result
@@ -47,14 +51,15 @@ def boxes_overlap(box1: tuple, box2: tuple) -> np.ndarray:
     return ~sep
 
 
-def _point_segment_dist(px, py, ax, ay, bx, by) -> np.ndarray:
+def _point_segment_dist(px: np.ndarray, py: np.ndarray, ax: np.ndarray, ay: np.ndarray,
+                        bx: np.ndarray, by: np.ndarray) -> np.ndarray:
     ex, ey = bx - ax, by - ay
     den = ex * ex + ey * ey
     t = np.clip(((px - ax) * ex + (py - ay) * ey) / np.where(den > 0, den, 1.0), 0.0, 1.0)
     return np.hypot(px - ax - t * ex, py - ay - t * ey)
 
 
-def box_distance(box1: tuple, box2: tuple) -> np.ndarray:
+def box_distance(box1: Box, box2: Box) -> np.ndarray:
     """Euclidean distance between boxes (0 where they overlap), broadcast shape, m.
 
     For disjoint convex polygons the distance is attained between a vertex of one and an
@@ -73,7 +78,8 @@ def box_distance(box1: tuple, box2: tuple) -> np.ndarray:
     return np.where(boxes_overlap(box1, box2), 0.0, best)
 
 
-def segment_hits_box(sx, sy, px, py, box: tuple, t_max: float = 1.0 - 1e-9) -> np.ndarray:
+def segment_hits_box(sx: ArrayLike, sy: ArrayLike, px: ArrayLike, py: ArrayLike, box: Box,
+                     t_max: float = 1.0 - 1e-9) -> np.ndarray:
     """Whether the segment from ``s`` to ``p`` passes through a box before parameter ``t_max``.
 
     Slab test in the box frame; all arguments broadcast. Used for line-of-sight occlusion.
@@ -102,6 +108,6 @@ def segment_hits_box(sx, sy, px, py, box: tuple, t_max: float = 1.0 - 1e-9) -> n
     return (t_in <= t_out) & (t_out >= 0.0) & (t_in < t_max)
 
 
-def wrap_angle(a):
+def wrap_angle(a: ArrayLike) -> np.ndarray:
     """Angles wrapped to [-pi, pi)."""
     return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi

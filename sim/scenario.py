@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sim.actors import CHILD, CYCLIST, GROUP, PEDESTRIAN, VRU, TargetClass
+from sim.radar import RadarParams
 
 
 @dataclass(frozen=True)
@@ -153,7 +154,7 @@ class Scenario:
     parked_jitter: tuple[float, float] = (0.15, 0.04)
     vrus: tuple[VRU, ...] = ()
     statics: tuple[StaticObject, ...] = ()
-    radar: object = None
+    radar: RadarParams | None = None
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.occupancy <= 1.0:

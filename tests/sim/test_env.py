@@ -134,3 +134,30 @@ def test_bad_config_and_actions():
     env.reset(seed=0)
     with pytest.raises(ValueError, match="action must be 2 finite"):
         env.step(np.array([np.nan, 0.0]))
+
+
+def test_episode_is_identical_across_processes():
+    # bit-exact seeding must not hinge on anything process-local (hash seeds, ids)
+    import hashlib
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import hashlib, numpy as np, sim\n"
+        "env = sim.ParkingVRUEnv({'n_parked': 6, 'n_pedestrians': 2, 'n_groups': 0,"
+        " 'n_cyclists': 1})\n"
+        "obs, _ = env.reset(seed=21)\n"
+        "h = hashlib.sha256(obs['points'].tobytes())\n"
+        "for k in range(15):\n"
+        "    obs, r, *_ = env.step(np.array([0.6, 0.1 * np.sin(k)], dtype=np.float32))\n"
+        "    h.update(obs['points'].tobytes()); h.update(obs['ego'].tobytes())\n"
+        "print(h.hexdigest(), env.world.track_ids[0])\n"
+    )
+    outs = []
+    for hash_seed in ("1", "2"):
+        env = {**os.environ, "PYTHONHASHSEED": hash_seed}
+        outs.append(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                                   text=True, timeout=120, check=True).stdout)
+    assert outs[0] == outs[1]
+    assert len(outs[0].split()[0]) == len(hashlib.sha256().hexdigest())
