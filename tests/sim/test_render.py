@@ -82,3 +82,17 @@ def test_headless_render_sets_offscreen_driver_and_draws(tmp_path):
                          timeout=120, check=True).stdout.split()
     assert out[0] == "offscreen"
     assert int(out[1]) > 40 and int(out[2]) > 5
+
+
+def test_cluster_boxes_are_drawn(busy_world):
+    from saferad.clustering import ClusterSummaries
+
+    ren = Renderer(400, 240)
+    plain = ren.frame(busy_world)
+    one = np.array([1.0])
+    clusters = ClusterSummaries(one * 8, one * 0, one * 6, one * 10, one * -1, one * 1,
+                                np.array([4]), one * 0.5, one * 0.0)
+    boxed = ren.frame(busy_world, clusters=clusters)
+    changed = np.any(boxed != plain, axis=-1)
+    assert np.count_nonzero(changed) > 40
+    assert np.all(boxed[changed] == 255)  # white outlines only

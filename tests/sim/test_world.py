@@ -196,3 +196,24 @@ def test_bad_inputs_are_clear():
         w.step(float("nan"), 0.0)
     with pytest.raises(ValueError, match="saferad.Path"):
         w.conflicts("not a path")
+
+
+def test_pillars_are_static_reflectors():
+    from sim import RadarParams
+
+    sc = Scenario(layout=LotLayout(pillars=True, pillar_every=4), n_parked=0,
+                  ego_start=(-15.0, 0.0, 0.0, 0.0),
+                  radar=RadarParams(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1))
+    w = World(sc, seed=0)
+    names = [k.name for k in w.statics.kinds]
+    assert names.count("pillar") == 2 * (16 // 4 + 1)  # both back-to-back lines
+    pil = np.array([n == "pillar" for n in names])
+    py = w.statics.box[1][pil]
+    np.testing.assert_allclose(np.abs(py), 3.5 + 5.0)
+    px = w.statics.box[0][pil]
+    near = 0
+    for _ in range(5):
+        for s in w.step(0.0, 0.0).scans:
+            d = np.hypot(s.x_seq[:, None] - px, s.y_seq[:, None] - py).min(axis=1)
+            near += int((d < 0.6).sum())
+    assert near > 5  # pillars answer the radar
