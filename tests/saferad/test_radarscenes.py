@@ -8,7 +8,7 @@ import math
 import h5py
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.lib import recfunctions as rfn
 from rs_fixtures import PEDESTRIAN, Pt, Scan, records, write
@@ -84,6 +84,7 @@ def test_merged_frames_start_when_a_sensor_recurs(sensors, expected):
         list(range(len(sensors)))
 
 
+@settings(deadline=None)  # shared, loaded CI machines: no per-example deadline
 @given(st.lists(st.integers(1, 4), max_size=40))
 def test_merged_frames_are_maximal_runs_without_repeats(sensors):
     fid = frame_of_scans(np.array(sensors, dtype=np.int64), "merged")
@@ -276,6 +277,7 @@ def test_reads_the_simulators_export_like_the_official_reader(tmp_path):
     assert seq.rows_dropped_nan == int((~keep).sum())
 
 
+@settings(deadline=None)  # shared, loaded CI machines: no per-example deadline
 @given(st.lists(st.tuples(st.sampled_from(["swap_next", "idx", "odo", "first", "last", "type",
                                            "drop_next", "key"]),
                           st.integers(0, 3), st.integers(-2, 8)), max_size=3))

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from rs_fixtures import PEDESTRIAN, Pt, frames_of
 
@@ -55,6 +55,7 @@ def test_arc_through_hand_values():
     assert ok.tolist() == [True, True, True, False, False, True, True]
 
 
+@settings(deadline=None)  # shared, loaded CI machines: no per-example deadline
 @given(st.floats(3.9, 40.0), st.floats(-30.0, 30.0))
 def test_arc_passes_through_the_point(x, y):
     r, s, ok = arc_through(np.array([x]), np.array([y]), P)
@@ -82,6 +83,7 @@ def test_time_to_cover_hand_values():
                                 0.85 + 26.3875 / 8.5])
 
 
+@settings(deadline=None)  # shared, loaded CI machines: no per-example deadline
 @given(st.floats(0.0, 8.5), st.floats(0.0, 3.0))
 def test_time_to_cover_inverts_the_profile(v0, t):
     dist, _, _ = profile_at(np.array([t]), np.array([v0]), np.array([8.5]), 10.0)
@@ -194,6 +196,7 @@ point = st.builds(Pt, st.floats(-5, 40), st.floats(-25, 25),
                   track=st.sampled_from([b"", b"a", b"b"]))
 
 
+@settings(deadline=None)  # shared, loaded CI machines: no per-example deadline
 @given(st.lists(st.tuples(st.lists(point, max_size=12),
                           st.floats(0, 9) | st.sampled_from([0.0, 7.5, 8.6])), min_size=1,
                 max_size=5))
