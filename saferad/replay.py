@@ -369,6 +369,8 @@ def run_replay(data_dir: str | os.PathLike[str], out_dir: str | os.PathLike[str]
     root = resolve_data_dir(data_dir)
     available = list_sequences(root)
     names = available if sequences is None else [_sequence_name(s, available) for s in sequences]
+    if len(set(names)) != len(names):
+        raise ValueError(f"a sequence is given twice in {list(sequences or [])}")
     out = FsPath(out_dir)
     cache = out / "cache"
     cache.mkdir(parents=True, exist_ok=True)

@@ -210,9 +210,11 @@ def test_config_grid_and_validation():
         config_grid(rcs=(0.0, 0.0))
 
 
-def test_unknown_sequence_is_an_error(data_dir, tmp_path):
+def test_unknown_or_repeated_sequence_is_an_error(data_dir, tmp_path):
     with pytest.raises(ValueError, match="sequence_9"):
         run_replay(data_dir, tmp_path / "out", sequences=["9"], progress=False)
+    with pytest.raises(ValueError, match="given twice"):
+        run_replay(data_dir, tmp_path / "out", sequences=["1", "sequence_1"], progress=False)
 
 
 def test_cli_replay_writes_results_and_report(data_dir, tmp_path, capsys):
