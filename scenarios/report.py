@@ -23,6 +23,7 @@ import json
 import math
 from collections import defaultdict
 from pathlib import Path as FsPath
+from statistics import NormalDist
 from typing import Any
 
 import numpy as np
@@ -35,7 +36,10 @@ NEAR_MISS_TTC = 1.0  # s
 NEAR_MISS_GAP = 0.5  # m
 
 
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+Z95 = NormalDist().inv_cdf(0.975)  # 1.959964
+
+
+def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
     """95 % Wilson score interval of a proportion k/n."""
     if n == 0:
         return (math.nan, math.nan)

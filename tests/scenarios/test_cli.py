@@ -31,14 +31,22 @@ def test_user_error_is_one_line_exit_2(tmp_path, capsys):
     assert err == "saferad demo: error: --cycles must be >= 1, got 0"
 
 
-def test_demo_writes_a_birdseye_png_and_a_summary(tmp_path):
-    assert main(["demo", "--out", str(tmp_path), "--cycles", "60"]) == 0
-    img = mpimg.imread(tmp_path / "birdseye.png")
-    assert img.shape[0] > 300 and img.shape[1] > 600
-    assert np.std(img[..., :3]) > 0.05  # a real drawing, not a blank canvas
-    summary = (tmp_path / "summary.txt").read_text()
-    assert "conventional (no regions)" in summary and "SAFERad (posteriori regions)" in summary
-    assert "B not clustered:" in summary and "recall" in summary
+def test_demo_runs_a_campaign_and_writes_the_report(tmp_path):
+    small = tmp_path / "small.toml"
+    small.write_text('seeds = 1\nstacks = ["saferad@-10", "blind"]\n'
+                     '[[scenario]]\nname = "cpra_m"\n')
+    out = tmp_path / "out"
+    assert main(["demo", "--out", str(out), "--campaign", str(small), "--workers", "1",
+                 "--cycles", "40"]) == 0
+    report = (out / "report.md").read_text()
+    assert "| `saferad@-10` | 1 |" in report and "| `blind` | 1 |" in report
+    for png in ("contact_rate.png", "impact_speed.png", "sets.png", "pipeline_birdseye.png"):
+        img = mpimg.imread(out / png)
+        assert img.shape[0] > 200 and np.std(img[..., :3]) > 0.02, png
+    summary = (out / "pipeline_summary.txt").read_text()
+    assert "conventional (no regions)" in summary and "B not clustered:" in summary
+    # a second run resumes: nothing left to run
+    assert main(["demo", "--out", str(out), "--campaign", str(small), "--workers", "1"]) == 0
 
 
 def test_render_writes_one_gif_per_stack(tmp_path):

@@ -1,0 +1,207 @@
+"""Campaign files, the crash-safe store, executors (local and Dask), export and report."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+
+from scenarios.campaign import iter_results, local_executor, parse_campaign, run_campaign
+from scenarios.export import COLUMNS, export
+from scenarios.report import wilson, write_report
+from scenarios.store import ResultStore, canonical_params
+
+SMALL = {"seeds": 2, "stacks": ["saferad@-10", "blind"],
+         "scenario": [{"name": "cpra_m", "ego_speed": [4, 6]}]}
+
+
+def results_of(store):
+    out = {}
+    for r in store.rows():
+        res = dict(r.result or {})
+        res.pop("wall_time_s", None)
+        out[r.key] = (r.status, json.dumps(res, sort_keys=True))
+    return out
+
+
+def test_grid_expansion_and_seeds():
+    c = parse_campaign({"seeds": [3, 7], "stacks": ["rcs", "oracle"],
+                        "scenario": [{"name": "cpna", "ego_speed": [10, 20, 30],
+                                      "overlap": [0.25, 0.75]},
+                                     {"name": "benign"}]})
+    assert c.seeds == (3, 7) and c.stacks == ("rcs@-10", "oracle")
+    assert len(c.scenarios) == 3 * 2 + 1
+    assert len(c.episodes()) == 7 * 2 * 2
+    params = dict(c.scenarios[0][1])
+    assert params["ego_speed"] == 10.0 and params["vru_speed"] == 5.0  # defaults filled in
+    assert parse_campaign({**SMALL, "seeds": 3}).seeds == (0, 1, 2)
+
+
+@pytest.mark.parametrize("data, match", [
+    ({**SMALL, "seed": 3}, r"unknown key\(s\) \['seed'\]"),
+    ({**SMALL, "stacks": []}, "stacks must be a non-empty list"),
+    ({**SMALL, "stacks": ["radar"]}, "unknown stack 'radar'"),
+    ({**SMALL, "seeds": 0}, "seeds must be >= 1"),
+    ({**SMALL, "seeds": [1, 1]}, "duplicates"),
+    ({**SMALL, "seeds": "five"}, "seeds must be a count or a list"),
+    ({**SMALL, "planners": ["swerve"]}, "unknown planner"),
+    ({**SMALL, "scenario": [{"name": "cpnx"}]}, "unknown scenario 'cpnx'; valid:"),
+    ({**SMALL, "scenario": [{"name": "cpna", "speed": 3}]},
+     r"has no parameter\(s\) \['speed'\]; valid: ego_speed"),
+    ({**SMALL, "scenario": [{"name": "cpna", "ego_speed": [10, 50]}]}, "outside"),
+    ({**SMALL, "scenario": [{"ego_speed": 10}]}, "needs a name"),
+    ({**SMALL, "scenario": [{"name": "cpna"}, {"name": "cpna", "ego_speed": 20}]},
+     "appears twice"),
+])
+def test_bad_campaigns_are_clear_errors(data, match):
+    with pytest.raises(ValueError, match=match):
+        parse_campaign(data)
+
+
+def test_results_do_not_depend_on_workers_and_resume_runs_nothing(tmp_path):
+    c = parse_campaign(SMALL)
+    with ResultStore(tmp_path / "one.sqlite") as one, ThreadPoolExecutor(1) as ex:
+        counts = run_campaign(c, one, ex, progress=False)
+        assert counts == {"total": 8, "skipped": 0, "ran": 8, "failed": 0}
+        serial = results_of(one)
+        again = run_campaign(c, one, ex, progress=False)
+        assert again == {"total": 8, "skipped": 8, "ran": 0, "failed": 0}
+        assert one.count() == 8
+    with ResultStore(tmp_path / "two.sqlite") as two, local_executor(2) as ex:
+        run_campaign(c, two, ex, progress=False)
+        assert results_of(two) == serial
+
+
+def test_a_failing_episode_is_recorded_and_the_campaign_goes_on(tmp_path):
+    c = parse_campaign({"seeds": 1, "stacks": ["blind"],
+                        "scenario": [{"name": "cbla", "ego_speed": 15, "vru_speed": 20},
+                                     {"name": "cpra_m"}]})
+    with ResultStore(tmp_path / "r.sqlite") as store, ThreadPoolExecutor(1) as ex:
+        counts = run_campaign(c, store, ex, progress=False)
+        assert counts["failed"] == 1 and counts["ran"] == 2
+        rows = {r.key.scenario: r for r in store.rows()}
+    assert rows["cbla"].status == "failed" and "must exceed" in rows["cbla"].error
+    assert rows["cpra_m"].status == "ok"
+
+
+def test_store_never_duplicates_and_checks_its_schema(tmp_path):
+    path = tmp_path / "r.sqlite"
+    c = parse_campaign({**SMALL, "seeds": 1})
+    key = c.episodes()[0]
+    with ResultStore(path) as store:
+        assert store.record(key, "ok", result={"x": float("nan")})
+        assert not store.record(key, "ok", result={"x": 2.0})
+        assert store.count() == 1
+        assert next(store.rows()).result["x"] != next(store.rows()).result["x"]  # NaN kept
+    db = sqlite3.connect(path)
+    assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    db.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'")
+    db.commit()
+    db.close()
+    with pytest.raises(ValueError, match="schema version 99"):
+        ResultStore(path)
+    (tmp_path / "junk.sqlite").write_text("not a database at all" * 100)
+    with pytest.raises(ValueError, match="not a saferad results store"):
+        ResultStore(tmp_path / "junk.sqlite")
+    assert canonical_params({"b": 1, "a": 2}) == '{"a":2.0,"b":1.0}'
+
+
+def test_sigkill_loses_nothing_reported_and_never_duplicates(tmp_path):
+    campaign = tmp_path / "c.toml"
+    campaign.write_text('seeds = 3\nstacks = ["saferad@-10", "oracle"]\n'
+                        '[[scenario]]\nname = "cpra_m"\nego_speed = [4, 6]\n')
+    store = tmp_path / "r.sqlite"
+    cmd = [sys.executable, "-m", "scenarios.cli", "campaign", "run", str(campaign), "--out",
+           str(store), "--workers", "2"]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    n = 0
+    while time.time() < deadline:
+        if store.exists():
+            try:
+                with sqlite3.connect(store, timeout=5) as db:
+                    n = db.execute("SELECT COUNT(*) FROM episodes").fetchone()[0]
+            except sqlite3.OperationalError:
+                n = 0
+        if n >= 3 or proc.poll() is not None:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    with ResultStore(store) as s:
+        survived = results_of(s)
+    assert len(survived) >= 3
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    with ResultStore(store) as s:
+        final = results_of(s)
+        assert s.count() == 12  # every episode exactly once
+    assert {k: final[k] for k in survived} == survived  # nothing reported was lost or changed
+    clean = parse_campaign({"seeds": 3, "stacks": ["saferad@-10", "oracle"],
+                            "scenario": [{"name": "cpra_m", "ego_speed": [4, 6]}]})
+    with ResultStore(tmp_path / "clean.sqlite") as s, ThreadPoolExecutor(1) as ex:
+        run_campaign(clean, s, ex, progress=False)
+        assert results_of(s) == final
+
+
+def test_dask_localcluster_gives_the_local_results(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    c = parse_campaign({**SMALL, "seeds": 1})
+    with ResultStore(tmp_path / "local.sqlite") as s, ThreadPoolExecutor(1) as ex:
+        run_campaign(c, s, ex, progress=False)
+        local = results_of(s)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client, \
+            ResultStore(tmp_path / "dask.sqlite") as s:
+        run_campaign(c, s, client.get_executor(pure=False), progress=False)
+        assert results_of(s) == local
+
+
+def test_export_csv_and_parquet(tmp_path):
+    c = parse_campaign({**SMALL, "seeds": 1})
+    with ResultStore(tmp_path / "r.sqlite") as s, ThreadPoolExecutor(1) as ex:
+        run_campaign(c, s, ex, progress=False)
+        assert export(s, tmp_path / "r.csv", "csv") == 4
+        with pytest.raises(ValueError, match="format must be"):
+            export(s, tmp_path / "r.xls", "xls")
+        pq = pytest.importorskip("pyarrow.parquet")
+        export(s, tmp_path / "r.parquet", "parquet")
+    with open(tmp_path / "r.csv", newline="") as f:
+        reader = csv.DictReader(f)
+        assert reader.fieldnames[:12] == [
+            "scenario", "params", "stack", "planner", "seed", "status", "contact",
+            "impact_speed_mps", "min_gap_m", "min_ttc_s", "false_brakes", "time_to_goal_s"]
+        rows = list(reader)
+    assert len(rows) == 4 and json.loads(rows[0]["params"])["ego_speed"] in (4.0, 6.0)
+    blind = [r for r in rows if r["stack"] == "blind"]
+    assert all(r["contact"] == "True" for r in blind)  # cpra_m is timed to collide
+    table = pq.read_table(tmp_path / "r.parquet")
+    assert table.column_names == list(COLUMNS) and table.num_rows == 4
+
+
+def test_report_tables_and_wilson_interval(tmp_path):
+    from scipy.stats import binomtest
+
+    lo, hi = wilson(3, 12)
+    ci = binomtest(3, 12).proportion_ci(confidence_level=0.95, method="wilson")
+    assert (lo, hi) == pytest.approx((ci.low, ci.high), abs=1e-9)
+    c = parse_campaign({**SMALL, "seeds": 1})
+    with ResultStore(tmp_path / "r.sqlite") as s, ThreadPoolExecutor(1) as ex:
+        run_campaign(c, s, ex, progress=False)
+        rows = list(iter_results(s))
+    md = write_report(rows, tmp_path / "rep").read_text()
+    assert "## Per stack" in md and "## Per scenario and stack" in md
+    assert "| `blind` | 2 | 100.0 %" in md  # both cpra_m episodes collide without braking
+    assert "## Metric definitions" in md and "Wilson" in md
+    assert "## Closed-loop evaluation sets" in md and "| `saferad@-10` |" in md
+    with pytest.raises(ValueError, match="no episodes"):
+        write_report([], tmp_path / "empty")
