@@ -96,6 +96,10 @@ class RadarParams:
     Cars: points per scan ``max(2, n_1m * R^-car_points_exp)``, exponent 0.35 fitted to
     RadarScenes' ≈12 at 1 m and ≈5 at 15 m (notes section 4) [K].
     False alarms: uniform in range, azimuth and ``vr`` within ±``clutter_vr_max`` 20 m/s [K].
+    Multipath ghosts: each detection of a target, mirrored in each wall the sensor sees on
+    the same side, appears behind the wall with probability ``ghost_prob`` 0.05 per cycle,
+    ``ghost_loss_db`` 10 dB weaker, with the mirrored velocity's Doppler (notes section 1:
+    Kraus 2020 qualitative, values [K]); ghosts are labelled STATIC.
     """
 
     mountings: tuple[Mounting, ...] = RADARSCENES_MOUNTINGS
@@ -132,6 +136,8 @@ class RadarParams:
     ground_rcs_std: float = 5.0
     car_points_exp: float = 0.35
     clutter_vr_max: float = 20.0
+    ghost_prob: float = 0.05
+    ghost_loss_db: float = 10.0
     micro_doppler: bool = True
     _mount: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -159,6 +165,9 @@ class RadarParams:
         _check(0.0 < self.eta_floor <= 1.0, f"eta_floor must be in (0, 1], got {self.eta_floor}")
         _check(self.n_range_cells >= 1 and self.n_doppler_cells >= 1, "cell counts must be >= 1")
         _check(self.masking_neighbours >= 0, "masking_neighbours must be >= 0")
+        _check(0.0 <= self.ghost_prob <= 1.0, f"ghost_prob must be in [0, 1], got "
+               f"{self.ghost_prob}")
+        _check(self.ghost_loss_db >= 0, f"ghost_loss_db must be >= 0, got {self.ghost_loss_db}")
         mount = np.array([[m.x, m.y, m.yaw] for m in self.mountings], dtype=float)
         object.__setattr__(self, "_mount", mount)
 
@@ -238,7 +247,8 @@ class Targets:
     """Per-target constants, shape ``(M,)``: radar properties and identity.
 
     ``rcs_db`` is the target's own log-normal draw; ``range_points`` marks targets whose point
-    count falls with range (cars); ``actor`` is the VRU index or -1; ``track_id`` bytes.
+    count falls with range (cars); ``actor`` is the VRU index or -1; ``track_id`` bytes;
+    ``mirror`` marks walls that reflect multipath ghosts (None: none).
     """
 
     rcs_db: np.ndarray
@@ -251,6 +261,7 @@ class Targets:
     label: np.ndarray
     actor: np.ndarray
     track_id: np.ndarray
+    mirror: np.ndarray | None = None  # bool: a wall that makes multipath ghosts
 
     def __len__(self) -> int:
         return self.rcs_db.shape[0]
@@ -448,21 +459,40 @@ def simulate_scans(params: RadarParams, targets: Targets, req: ScanRequests,
         idx, power, vr_true = idx[keep_m], power[keep_m], vr_true[keep_m]
         r_d, az_d, az_res, s_i = r_d[keep_m], az_d[keep_m], az_res[keep_m], s_i[keep_m]
 
+    src = pt_m[idx]
+    md = targets.micro_doppler[np.maximum(src, 0)] if len(targets) else np.zeros(idx.shape[0])
+    # limbs and pedals of a moving VRU only (standing: none) [K]
+    moving = np.hypot(vx_t[idx], vy_t[idx]) > 0.2
+    md = np.where((src >= 0) & moving, md, 0.0) if p.micro_doppler else np.zeros(idx.shape[0])
+
+    # 5b. multipath ghosts behind walls
+    if p.ghost_prob > 0 and targets.mirror is not None and len(ps) and idx.shape[0]:
+        wall = targets.mirror[pm]
+        if wall.any():
+            g = _ghosts(p, rng, ps[wall], pm[wall], req, sx, sy, syaw, svx, svy, s_i,
+                        pt_x[idx], pt_y[idx], vx_t[idx], vy_t[idx], power, src, thresh)
+            if g is not None:
+                g_s, g_r, g_az, g_vr, g_pow = g
+                s_i = np.concatenate([s_i, g_s])
+                r_d = np.concatenate([r_d, g_r])
+                az_d = np.concatenate([az_d, g_az])
+                vr_true = np.concatenate([vr_true, g_vr])
+                power = np.concatenate([power, g_pow])
+                src = np.concatenate([src, np.full(g_s.shape[0], -1)])
+                md = np.concatenate([md, np.zeros(g_s.shape[0])])
+                az_res = np.minimum(math.radians(p.az_res_max_deg), math.radians(
+                    p.az_res_deg) / np.maximum(np.cos(az_d), 1e-3))
+
     # 7. measurement noise
-    n_d = idx.shape[0]
+    n_d = s_i.shape[0]
     z = rng.standard_normal((4, n_d))
     root = np.sqrt(2.0 * power)
     r_m = np.maximum(r_d + z[0] * np.maximum(p.range_noise_floor, p.range_res / root), 0.0)
     az_m = az_d + z[1] * np.maximum(math.radians(p.az_noise_floor_deg), az_res / root)
-    md = targets.micro_doppler[np.maximum(pt_m[idx], 0)] if len(targets) else np.zeros(n_d)
-    # limbs and pedals of a moving VRU only (standing: none) [K]
-    moving = np.hypot(vx_t[idx], vy_t[idx]) > 0.2
-    md = np.where((pt_m[idx] >= 0) & moving, md, 0.0) if p.micro_doppler else 0.0
     vr_m = vr_true + z[2] * np.hypot(p.vr_noise, md)
     rcs_m = (p.rcs_ref + 10.0 * np.log10(power) - p.snr_ref_db
              + 40.0 * np.log10(np.maximum(r_m, p.min_range) / p.range_ref)
              + z[3] * p.rcs_noise_db)
-    src = pt_m[idx]
 
     # 6. noise false alarms: uniform in range, azimuth and Doppler, power above threshold
     n_fa = rng.poisson(p.n_cells * p.pfa, n_scans)
@@ -511,3 +541,47 @@ def simulate_scans(params: RadarParams, targets: Targets, req: ScanRequests,
         uuid=uuid_start + np.arange(scan.shape[0]), track_id=track, label_id=label,
         actor=actor)
     return out, np.bincount(scan, minlength=n_scans)
+
+
+def _ghosts(p: RadarParams, rng: np.random.Generator, ws: np.ndarray, wm: np.ndarray,
+            req: ScanRequests, sx, sy, syaw, svx, svy, det_s, qx, qy, qvx, qvy, power, src,
+            thresh: float):
+    """Mirror target detections in the walls seen in the same scan (see ``ghost_prob``).
+
+    Returns ghost (scan, range, azimuth, true radial velocity, power) or None."""
+    cx, cy, ch, ca, cb = (b[ws, wm] for b in req.box)
+    # (detection, wall) pairs of the same scan, targets only
+    pair = (det_s[:, None] == ws[None, :]) & (src[:, None] >= 0)
+    di, wi = np.nonzero(pair)
+    if not di.size:
+        return None
+    keep = rng.random(di.size) < p.ghost_prob
+    di, wi = di[keep], wi[keep]
+    if not di.size:
+        return None
+    nx, ny = -np.sin(ch[wi]), np.cos(ch[wi])  # wall normal
+    ux, uy = np.cos(ch[wi]), np.sin(ch[wi])
+    s_ = det_s[di]
+    ds = (sx[s_] - cx[wi]) * nx + (sy[s_] - cy[wi]) * ny
+    dq = (qx[di] - cx[wi]) * nx + (qy[di] - cy[wi]) * ny
+    thick = cb[wi]
+    ok = (ds * dq > 0) & (np.abs(ds) > thick) & (np.abs(dq) > thick)
+    gx, gy = qx[di] - 2 * dq * nx, qy[di] - 2 * dq * ny
+    # the specular point on the wall line must lie on the wall
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = ds / (ds + dq)
+    mx_, my_ = sx[s_] + t * (gx - sx[s_]), sy[s_] + t * (gy - sy[s_])
+    along = (mx_ - cx[wi]) * ux + (my_ - cy[wi]) * uy
+    ok &= np.abs(along) <= ca[wi]
+    g_pow = power[di] * 10.0 ** (-p.ghost_loss_db / 10.0)
+    ok &= g_pow > thresh
+    dx, dy = gx - sx[s_], gy - sy[s_]
+    r = np.hypot(dx, dy)
+    az = wrap_angle(np.arctan2(dy, dx) - syaw[s_])
+    ok &= (r <= p.max_range) & (np.abs(az) <= math.radians(p.fov_deg))
+    if not ok.any():
+        return None
+    vn = qvx[di] * nx + qvy[di] * ny  # mirrored velocity
+    gvx, gvy = qvx[di] - 2 * vn * nx, qvy[di] - 2 * vn * ny
+    vr = ((gvx - svx[s_]) * dx + (gvy - svy[s_]) * dy) / np.maximum(r, 1e-9)
+    return s_[ok], r[ok], az[ok], vr[ok], g_pow[ok]

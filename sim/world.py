@@ -224,6 +224,7 @@ class World:
             label=np.array([k.label for k in kinds], dtype=int),
             actor=np.concatenate([np.arange(a), np.full(len(kinds) - a, -1)]).astype(int),
             track_id=ids,
+            mirror=np.array([k is WALL for k in kinds], dtype=bool),
         )
 
     # -- state queries ---------------------------------------------------------------------

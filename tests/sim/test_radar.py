@@ -309,3 +309,34 @@ def test_near_range_elevation_loss_lowers_reported_rcs(quiet_radar):
     # two-way loss of the lit fraction of a 1.75 m body from 0.5 m, ±10 deg: at 1.5 m
     # eta = 0.53 / 1.75 -> about -10 dB; at 10 m no loss (RadarScenes: -16 vs -5 dBsm)
     assert median_rcs(1.5) < median_rcs(10.0) - 6.0
+
+
+def test_multipath_ghosts_appear_mirrored_behind_a_wall():
+    # wall along x at y = 6 (20 m long, centred x = 12); a pedestrian walking +x at (12, 2):
+    # its ghost lies mirrored at y = 10, behind the wall, STATIC-labelled, and its Doppler
+    # is that of the mirrored motion (same along-wall velocity)
+    wall = StaticObject(WALL, 12.0, 6.0, 0.0, length=20.0)
+    ped = VRU.walking(PEDESTRIAN, [(8.0, 2.0), (30.0, 2.0)], 1.4, accel=50.0)
+    found = {}
+    for prob in (0.0, 1.0):
+        rp = RadarParams(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1, ghost_prob=prob)
+        w = bare_world([ped], radar=rp, seed=3, statics=(wall,))
+        ghosts = []
+        for _ in range(20):
+            for s in w.step(0.0, 0.0).scans:
+                g = (s.actor == -1) & (s.y_seq > 6.5)
+                ghosts.append((s.x_seq[g], s.y_seq[g], s.vr_compensated[g], s.label_id[g],
+                               s.time_s))
+        found[prob] = ghosts
+    assert sum(len(g[0]) for g in found[0.0]) == 0
+    n = 0
+    for x, y, vrc, lab, t in found[1.0]:
+        if not len(x):
+            continue
+        n += len(x)
+        px = 8.0 + 1.4 * t  # the pedestrian's centre then
+        assert np.all(np.abs(y - 10.0) < 0.8) and np.all(np.abs(x - px) < 0.8)
+        assert np.all(lab == 11)
+        # mirrored velocity (1.4, 0) seen from the front-left sensors: vr_comp > 0 (receding)
+        assert np.median(vrc) > 0.3
+    assert n > 10
