@@ -57,7 +57,9 @@ class SetCounts:
             if arr.shape[0] != n:
                 raise ValueError(f"mask {name} has length {arr.shape[0]}, expected {n}")
         A, B, F, C = masks["A"], masks["B"], masks["F"], masks["C"]
-        cnt = np.count_nonzero
+        def cnt(mask: np.ndarray) -> int:  # a Python int: counts stay JSON-serialisable
+            return int(np.count_nonzero(mask))
+
         self.R += n
         self.F += cnt(F)
         self.A += cnt(A)

@@ -49,3 +49,13 @@ def test_update_rejects_bad_masks():
                  C=np.array([T, F_]))
     with pytest.raises(TypeError, match="needs mask C"):
         s.update(A=np.array([T]), B=np.array([T]), F=np.array([T]))
+
+
+def test_counts_are_plain_ints_for_json():
+    import json
+
+    s = SetCounts()
+    m = np.array([T, F_])
+    s.update(A=m, B=m, F=m, C=m)
+    d = json.loads(json.dumps(s.as_dict()))
+    assert d["AB"] == 1 and type(s.AB) is int
