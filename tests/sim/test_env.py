@@ -22,6 +22,12 @@ def test_registered_on_import_and_check_env_passes_without_warnings():
         with warnings.catch_warnings():
             warnings.simplefilter("error")
             check_env(env.unwrapped, skip_render_check=False)
+            # and through gym.make's own checker wrappers
+            env.reset(seed=0)
+            for _ in range(3):
+                env.step(env.action_space.sample())
+            if mode:
+                env.render()
         env.close()
 
 
