@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from sim_fixtures import bare_world, standing
 
 from sim import (
@@ -301,3 +303,29 @@ def test_multipath_ghosts_appear_mirrored_behind_a_wall():
         # mirrored velocity (1.4, 0) seen from the front-left sensors: vr_comp > 0 (receding)
         assert np.median(vrc) > 0.3
     assert n > 10
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.floats(-15, 15), st.floats(-2.5, 2.5), st.floats(-math.pi, math.pi),
+       st.floats(0.0, 6.0), st.floats(-0.5, 0.5), st.integers(0, 2**31 - 1))
+def test_scan_invariants_anywhere_in_the_lot(x, y, yaw, v, steer, seed):
+    from sim import lively_lot
+
+    sc = lively_lot(np.random.default_rng(seed), n_parked=20)
+    sc = Scenario(layout=sc.layout, vrus=sc.vrus, free_spots=sc.free_spots, n_parked=20,
+                  ego_start=(x, y, yaw, v))
+    w = World(sc, seed=seed)
+    fov = math.radians(60.0)
+    for _ in range(3):
+        for s in w.step(0.0, steer).scans:
+            assert np.all(s.timestamp == s.timestamp_us) and np.all(s.sensor_id == s.sensor)
+            assert np.all(np.abs(s.azimuth_sc) < fov + 0.05)
+            assert np.all((s.range_sc >= 0) & (s.range_sc < 100.5))
+            vru = s.actor >= 0
+            assert np.all(np.isin(s.label_id[vru], (5, 7, 8)))
+            assert np.all(s.track_id[vru] != b"")
+            assert np.all(s.label_id[~vru] == 11) and np.all(s.track_id[~vru] == b"")
+            tid = np.array([t.encode() for t in w.track_ids], dtype="S36")
+            assert np.all(s.track_id[vru] == tid[s.actor[vru]])
+            for f in ("rcs", "vr", "vr_compensated", "x_seq", "y_seq"):
+                assert np.all(np.isfinite(getattr(s, f)))
