@@ -125,13 +125,19 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
     out.mkdir(parents=True, exist_ok=True)
     if not rows:
         raise ValueError("the results store holds no episodes")
-    stacks = list(dict.fromkeys(r["stack"] for r in rows))
+    # one column per perception stack, or per stack and planner when planners vary
+    several_planners = len({r["planner"] for r in rows}) > 1
+
+    def label(r: dict[str, Any]) -> str:
+        return f"{r['stack']} / {r['planner']}" if several_planners else r["stack"]
+
+    stacks = list(dict.fromkeys(label(r) for r in rows))
     scen = list(dict.fromkeys(r["scenario"] for r in rows))
     by_stack: dict[str, list] = defaultdict(list)
     by_cell: dict[tuple[str, str], list] = defaultdict(list)
     for r in rows:
-        by_stack[r["stack"]].append(r)
-        by_cell[(r["scenario"], r["stack"])].append(r)
+        by_stack[label(r)].append(r)
+        by_cell[(r["scenario"], label(r))].append(r)
     lines = ["# Closed-loop campaign report", ""]
     if source:
         lines += [f"Results: `{source}` — {len(rows)} episodes, {len(scen)} scenarios, "

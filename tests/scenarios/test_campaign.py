@@ -205,3 +205,24 @@ def test_report_tables_and_wilson_interval(tmp_path):
     assert "## Closed-loop evaluation sets" in md and "| `saferad@-10` |" in md
     with pytest.raises(ValueError, match="no episodes"):
         write_report([], tmp_path / "empty")
+
+
+def test_example_campaigns_parse():
+    from pathlib import Path
+
+    from scenarios.campaign import load_campaign
+
+    examples = sorted((Path(__file__).parents[2] / "examples").glob("*.toml"))
+    assert examples
+    for f in examples:
+        assert load_campaign(f).episodes()
+
+
+def test_report_separates_planners_when_they_vary(tmp_path):
+    c = parse_campaign({"seeds": 1, "stacks": ["oracle"], "planners": ["brake", "brake@2/3"],
+                        "scenario": [{"name": "cpra_m"}]})
+    with ResultStore(tmp_path / "r.sqlite") as s, ThreadPoolExecutor(1) as ex:
+        run_campaign(c, s, ex, progress=False)
+        rows = list(iter_results(s))
+    md = write_report(rows, tmp_path / "rep").read_text()
+    assert "| `oracle / brake` | 1 |" in md and "| `oracle / brake@2/3` | 1 |" in md
