@@ -51,6 +51,18 @@ def main() -> None:
         p10, p50, p90 = np.percentile(rcs, [10, 50, 90])
         print(f"  {d:4.0f} m: median {np.median(counts):.0f} detections/scan (mean "
               f"{np.mean(counts):.2f}); RCS p10/p50/p90 {p10:.1f} / {p50:.1f} / {p90:.1f} dBsm")
+    print("Parked car broadside ahead (RadarScenes per detection: -7 at 1 m, +5 at 10 m, "
+          "+10 at 20-30 m; 12 / 5 / 2 points at 1 / 15 / 40 m):")
+    for d in (1.0, 10.0, 25.0, 40.0):
+        counts, rcs = [], []
+        for seed in range(8):
+            car = StaticObject(PARKED_CAR, 3.8 + d + 0.9, 0.0, 1.5707963)
+            for s in _scans(_world([], quiet, (car,), seed), 20, (2, 3)):
+                m = s.label_id == 11
+                counts.append(int(m.sum()))
+                rcs += s.rcs[m].tolist()
+        print(f"  {d:4.0f} m: mean {np.mean(counts):.1f} detections/scan; RCS median "
+              f"{np.median(rcs):.1f} dBsm")
     car = StaticObject(PARKED_CAR, 10.0, -3.5, 0.0)
     for y, label in ((-5.0, "behind the car"), (-1.6, "emerged")):
         kid = VRU(CHILD, ((10.0, y), (10.0, y + 1.0)), _STAND)
