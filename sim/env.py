@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -38,7 +38,7 @@ from gymnasium import spaces
 
 from saferad import Path
 from sim.scenario import Scenario, lively_lot
-from sim.world import World
+from sim.world import TIME_ORIGIN_US, World
 
 
 @dataclass(frozen=True)
@@ -195,7 +195,7 @@ class ParkingVRUEnv(gym.Env):
             x, y = scan.in_frame_of(w.ego.pose)
             order = np.argsort(np.hypot(x, y), kind="stable")[:n]
             k = order.size
-            age = w.t - (scan.timestamp[order] - _origin_us()) * 1e-6
+            age = w.t - (scan.timestamp[order] - TIME_ORIGIN_US) * 1e-6
             rows = np.column_stack([x[order], y[order], scan.vr[order],
                                     scan.vr_compensated[order], scan.rcs[order], age])
             lim = self.observation_space["points"].high[0]
@@ -221,12 +221,3 @@ class ParkingVRUEnv(gym.Env):
             "obstacle_contact": w.obstacle_contact,
             "n_points": sum(len(s) for s in w.latest_scans.values()),
         }
-
-    def config_dict(self) -> dict[str, Any]:
-        return asdict(self.config)
-
-
-def _origin_us() -> int:
-    from sim.world import TIME_ORIGIN_US
-
-    return TIME_ORIGIN_US

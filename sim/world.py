@@ -87,10 +87,11 @@ class _Statics:
 class World:
     """A running parking lot built from a :class:`~sim.scenario.Scenario`.
 
-    ``seed`` drives everything random (parked cars, RCS draws, radar phases and noise), so a
-    world is reproducible bit for bit. ``dt`` is the step length (s), ``physics_dt`` the
-    sub-step (s) of ego integration, contact checks and odometry (100 Hz, as RadarScenes'
-    odometry).
+    ``seed`` (an int or a ``numpy.random.Generator``, used as is) drives everything random
+    (parked cars, RCS draws, radar phases and noise), so a world is reproducible bit for
+    bit. ``dt`` is the step length (s), ``physics_dt`` the sub-step (s) of ego integration,
+    contact checks and odometry (100 Hz, as RadarScenes' odometry); ``radar=False`` skips
+    the radar entirely.
     """
 
     def __init__(self, scenario: Scenario, seed: int | np.random.Generator | None = None, *,
