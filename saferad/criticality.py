@@ -77,8 +77,9 @@ def _criticality_unchecked(x: np.ndarray, y: np.ndarray, path: Path, params: Saf
                            backend: str = "numba") -> Criticality:
     p = params
     if backend == "numba":
-        out = criticality_kernel(x, y, path.states, p.d_front, p.d_rear, p.tube_half_width,
-                                 p.insecurity_zone, p.v_max, p.t_react, p.a_brake)
+        out = criticality_kernel(x, y, path.states, path.reversing, p.d_front, p.d_rear,
+                                 p.tube_half_width, p.insecurity_zone, p.v_max, p.t_react,
+                                 p.a_brake)
     else:
         lead = path.leading_polyline(p.d_front, p.d_rear)
         direction = -1.0 if path.reversing else 1.0
@@ -169,10 +170,11 @@ def _criticality_numpy(x, y, poly, state_lead, speeds, direction, w, z, v_max, t
 
 
 @numba.njit(cache=True, nogil=True)
-def criticality_kernel(x, y, states, d_front, d_rear, w, z, v_max, t_react, a_brake):
+def criticality_kernel(x, y, states, reversing, d_front, d_rear, w, z, v_max, t_react,
+                       a_brake):
     """Compiled drive-tube criticality; returns the fields of :class:`Criticality` in order."""
-    lead = leading_points(states, d_front, d_rear)
-    direction = -1.0 if states[:, 2].sum() < 0.0 else 1.0
+    lead = leading_points(states, d_front, d_rear, reversing)
+    direction = -1.0 if reversing else 1.0
     state_lead = lead[1:]
     speeds = np.abs(states[:, 2])
     keep = np.ones(lead.shape[0], dtype=np.bool_)

@@ -28,9 +28,9 @@ class Path:
     not a state of the plan.
     """
 
-    __slots__ = ("states", "dt")
+    __slots__ = ("states", "dt", "_reversing")
 
-    def __init__(self, states: Any, dt: float = 0.2) -> None:
+    def __init__(self, states: Any, dt: float = 0.2, reversing: bool | None = None) -> None:
         arr = float_array("Path states", states, ndim=2)
         if arr.shape[0] < 1 or arr.shape[1] != len(STATE_COLUMNS):
             raise ValueError(f"Path states must have shape (N, 6) with N >= 1 and columns "
@@ -40,12 +40,16 @@ class Path:
         arr.setflags(write=False)
         self.states = arr
         self.dt = positive_float("dt", dt)
+        if reversing is not None and not isinstance(reversing, (bool, np.bool_)):
+            raise TypeError(f"reversing must be a bool or None, got {reversing!r}")
+        self._reversing = bool(arr[:, 2].sum() < 0.0) if reversing is None else bool(reversing)
 
     def __len__(self) -> int:
         return self.states.shape[0]
 
     def __repr__(self) -> str:
-        return f"Path(n={len(self)}, dt={self.dt}, v0={self.v[0]:.3g} m/s)"
+        return (f"Path(n={len(self)}, dt={self.dt}, v0={self.v[0]:.3g} m/s, "
+                f"reversing={self._reversing})")
 
     x = property(lambda self: self.states[:, 0], doc="Rear-axle x per state, VF, m.")
     y = property(lambda self: self.states[:, 1], doc="Rear-axle y per state, VF, m.")
@@ -56,8 +60,13 @@ class Path:
 
     @property
     def reversing(self) -> bool:
-        """True when the plan's net travel is backwards (sum of speeds < 0) [decided]."""
-        return bool(self.states[:, 2].sum() < 0.0)
+        """Whether the plan leads with the rear bumper.
+
+        Given at construction by whoever plans (a reversing plan that brakes to a standstill
+        keeps its direction); by default inferred from the net travel, ``sum(v) < 0``
+        [decided].
+        """
+        return self._reversing
 
     def leading_polyline(self, d_front: float, d_rear: float) -> np.ndarray:
         """Vertices of the leading polyline, shape (N + 1, 2), VF, m (SPEC 3).
@@ -65,7 +74,7 @@ class Path:
         Vertex 0 is the ego's current leading point, vertex k the leading point of state k:
         the front-bumper centre when driving forward, the rear-bumper centre when reversing.
         """
-        return leading_points(self.states, float(d_front), float(d_rear))
+        return leading_points(self.states, float(d_front), float(d_rear), self._reversing)
 
     @classmethod
     def constant_motion(cls, v0: float, yaw_rate: float, n: int = 15, dt: float = 0.2,
@@ -91,14 +100,15 @@ class Path:
             states[:, 5] = w * t
         states[:, 2] = v0
         states[:, 4] = math.atan(wheelbase * w / v0) if v0 != 0.0 else 0.0
-        return cls(states, dt=dt)
+        return cls(states, dt=dt, reversing=v0 < 0.0)
 
 
 @numba.njit(cache=True, nogil=True)
-def leading_points(states: np.ndarray, d_front: float, d_rear: float) -> np.ndarray:
+def leading_points(states: np.ndarray, d_front: float, d_rear: float, reversing: bool
+                   ) -> np.ndarray:
     """Leading polyline of a plan's ``states`` (see :meth:`Path.leading_polyline`)."""
     n = states.shape[0]
-    offset = -d_rear if states[:, 2].sum() < 0.0 else d_front  # reversing: rear bumper
+    offset = -d_rear if reversing else d_front
     out = np.empty((n + 1, 2))
     out[0, 0] = offset
     out[0, 1] = 0.0

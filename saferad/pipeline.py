@@ -133,16 +133,16 @@ class Pipeline:
         if path is None:
             if drive_tube:
                 raise ValueError("the drive_tube metric needs a planned path, got None")
-            states = _NO_PATH
+            states, reversing = _NO_PATH, False
         elif not isinstance(path, Path):
             raise TypeError(f"path must be a saferad.Path, got {type(path).__name__}")
         else:
-            states = path.states
+            states, reversing = path.states, path.reversing
         t = self._cycle
         posteriori = self.treatment == "posteriori"
         cx, cy, birth = self._regions.state
         out = cycle_kernel(cloud.x, cloud.y, cloud.vr, cloud.vr_comp, cloud.rcs, states,
-                           drive_tube, posteriori, px, py, yaw, cx, cy, birth,
+                           reversing, drive_tube, posteriori, px, py, yaw, cx, cy, birth,
                            self._regions.radii, t, self._crit_cfg, self._filter_cfg,
                            self.params.eps, self.params.min_pts)
         (crit_parts, critical, in_region, kept, labels, summaries, region_x, region_y,
@@ -157,14 +157,15 @@ class Pipeline:
 
 
 @numba.njit(cache=True, nogil=True)
-def cycle_kernel(x, y, vr, vr_comp, rcs, states, drive_tube, posteriori, px, py, yaw,
+def cycle_kernel(x, y, vr, vr_comp, rcs, states, reversing, drive_tube, posteriori, px, py, yaw,
                  reg_cx, reg_cy, reg_birth, radii, cycle, crit_cfg, filter_cfg, eps, min_pts):
     """SPEC 9 steps 1-6 on one raw cloud; the regions' next state is returned, not stored."""
     n = x.shape[0]
     # 1. criticality of every raw point
     if drive_tube:
-        crit_parts = criticality_kernel(x, y, states, crit_cfg[0], crit_cfg[1], crit_cfg[2],
-                                        crit_cfg[3], crit_cfg[4], crit_cfg[5], crit_cfg[6])
+        crit_parts = criticality_kernel(x, y, states, reversing, crit_cfg[0], crit_cfg[1],
+                                        crit_cfg[2], crit_cfg[3], crit_cfg[4], crit_cfg[5],
+                                        crit_cfg[6])
     else:
         v = velocity_kernel(vr_comp, crit_cfg[8], crit_cfg[9])
         z = np.zeros(n)

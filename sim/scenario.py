@@ -85,7 +85,8 @@ class EgoSpec:
     """The ego car: RadarScenes-sized (SPEC 1: W 1.9, rear axle to front 3.8, to rear 1.0 m),
     wheelbase 2.9 m (SPEC 11), steering lock ``max_steer`` 0.6 rad (≈34 deg, a typical
     passenger car [K]), ``accel_range`` (-6, 2) m/s^2 (strong braking / gentle parking-lot
-    acceleration [K]), ``max_speed`` 30 km/h (SPEC 4 v_max), ``allow_reverse`` False."""
+    acceleration [K]; mirrored when reversing), ``max_speed`` 30 km/h (SPEC 4 v_max),
+    ``allow_reverse`` False."""
 
     width: float = 1.9
     d_front: float = 3.8

@@ -286,13 +286,19 @@ class World:
 
     # -- stepping --------------------------------------------------------------------------
     def step(self, accel: float, steer: float) -> StepResult:
-        """Advance ``dt`` seconds with a constant command: ``accel`` (m/s^2) and ``steer``
-        (rad), both clipped to the ego's limits. Returns the scans of the step."""
+        """Advance ``dt`` seconds with a constant command: ``accel`` (m/s^2, on the signed
+        speed) and ``steer`` (rad), both clipped to the ego's limits; ``accel_range`` is
+        (braking, propulsion) driving forward and mirrored when reversing. Returns the scans
+        of the step."""
         accel, steer = float(accel), float(steer)
         if not (math.isfinite(accel) and math.isfinite(steer)):
             raise ValueError(f"accel and steer must be finite, got {accel}, {steer}")
         spec = self.ego_spec
-        accel = min(max(accel, spec.accel_range[0]), spec.accel_range[1])
+        lo, hi = spec.accel_range
+        v = self.ego.v
+        if v < 0.0 or (v == 0.0 and accel < 0.0 and spec.allow_reverse):
+            lo, hi = -hi, -lo  # reversing: braking is a positive acceleration, up to |min|
+        accel = min(max(accel, lo), hi)
         steer = min(max(steer, -spec.max_steer), spec.max_steer)
         t0 = self.t
         t1 = t0 + self.dt

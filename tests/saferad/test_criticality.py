@@ -189,3 +189,17 @@ def test_bad_inputs_are_clear_errors():
         point_criticality(np.zeros(3), np.zeros(3), path, backend="cuda")
     with pytest.raises(ValueError, match="vr_comp has 1 non-finite"):
         velocity_criticality(np.array([np.inf]))
+
+
+def test_a_reversing_plan_that_stops_keeps_leading_with_the_rear():
+    # braking to a standstill while reversing: every state at v = 0, yet the rear leads
+    states = np.zeros((15, 6))
+    states[:, 0] = -0.3
+    stopped = Path(states, reversing=True)
+    assert stopped.reversing and not Path(states).reversing  # inferred: forward
+    lead = stopped.leading_polyline(3.8, 1.0)
+    assert lead[0] == pytest.approx([-1.0, 0.0]) and lead[1] == pytest.approx([-1.3, 0.0])
+    c = point_criticality(np.array([-2.0, 5.0]), np.array([0.0, 0.0]), stopped)
+    assert list(c.in_scope) == [True, False]
+    with pytest.raises(TypeError, match="reversing must be a bool"):
+        Path(states, reversing="yes")

@@ -217,3 +217,22 @@ def test_pillars_are_static_reflectors():
             d = np.hypot(s.x_seq[:, None] - px, s.y_seq[:, None] - py).min(axis=1)
             near += int((d < 0.6).sum())
     assert near > 5  # pillars answer the radar
+
+
+def test_reversing_brakes_as_hard_as_driving_forward():
+    """accel_range (-6, 2) is (braking, propulsion): mirrored when the ego reverses."""
+    import math
+
+    from sim import EgoSpec, Scenario, World
+
+    sc = Scenario(ego=EgoSpec(allow_reverse=True), ego_start=(0.0, 0.0, 0.0, -2.0),
+                  vrus=(), occupancy=0.0)
+    w = World(sc, seed=0, dt=0.1, radar=False)
+    w.step(6.0, 0.0)  # braking while reversing: +6 allowed
+    assert w.ego.accel == 6.0 and w.ego.v == pytest.approx(-1.4)
+    w.step(-6.0, 0.0)  # propulsion backwards is limited to 2
+    assert w.ego.accel == -2.0 and w.ego.v == pytest.approx(-1.6)
+    fwd = World(Scenario(ego_start=(0.0, 0.0, 0.0, 2.0), vrus=(), occupancy=0.0), seed=0,
+                dt=0.1, radar=False)
+    fwd.step(6.0, 0.0)
+    assert fwd.ego.accel == 2.0 and math.isclose(fwd.ego.v, 2.2)
