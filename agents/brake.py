@@ -1,13 +1,20 @@
 """A planner that brakes for clusters in its drive tube, and the never-braking baseline.
 
 Each perception cycle :class:`ClusterBrakePlanner` takes the cluster summaries (vehicle
-frame) and the plan it published for that cycle. A cluster is an obstacle when any of nine
-samples of its extent box (corners, edge midpoints, centre) lies ahead of the leading edge
-and within ``ego_width / 2 + tube_margin`` of the plan's leading polyline (the same geometry
-as SAFERad's criticality, SPEC 3). The planner needs ``a_req = v^2 / (2 (d - gap))`` to stop
-``gap`` before the nearest obstacle at path distance ``d``; it brakes when ``a_req`` reaches
-``a_trigger``, at up to ``a_max``, with the deceleration ramped at ``jerk`` and an exact stop
-(no creeping backwards), and releases after the tube has been clear for ``release_time``.
+frame). Obstacles are looked for in the tube of the route the ego means to drive — the
+follower's nominal plan, not the braking plan it publishes, which stops short of them. A
+cluster is an obstacle when any of nine samples of its extent box (corners, edge midpoints,
+centre) lies ahead of the leading edge and within ``ego_width / 2 + tube_margin`` of the
+plan's leading polyline (the same geometry as SAFERad's criticality, SPEC 3). Stopping
+``gap`` before the nearest obstacle at path distance ``d`` needs ``a_req = v^2 / (2 (d -
+gap))``. The planner brakes when ``a_req`` reaches ``a_trigger`` or the obstacle is within
+``gap + hold_margin`` (so a stopped ego stays stopped), at up to ``a_max``, with the
+deceleration ramped at ``jerk`` and an exact stop (never creeping backwards). It releases
+once the tube has held no obstacle at all for ``release_time``.
+
+Confirmation (k of n): an obstacle triggers braking when, in at least k of the last n
+cycles, an obstacle was seen within ``confirm_radius`` (world frame) of where the nearest
+one is now.
 """
 
 from __future__ import annotations
@@ -41,8 +48,14 @@ class BrakeParams:
         Rate at which the deceleration may change, m/s^3.
     release_time : float, default 0.5
         The tube must be clear this long before braking is released, s.
+    hold_margin : float, default 2.0
+        An obstacle closer than ``stop_gap + hold_margin`` along the path always brakes
+        (and holds a stopped ego), m.
     confirm_k, confirm_n : int, default 1, 1
-        An obstacle triggers braking when one was seen in k of the last n cycles.
+        An obstacle triggers braking when it was seen in k of the last n cycles.
+    confirm_radius : float, default 1.5
+        How far (m, world frame) an earlier sighting may lie from the obstacle now to count
+        as the same one.
     geometry : SaferadParams
         Ego width and bumper offsets (the same as the perception's).
     """
@@ -53,12 +66,15 @@ class BrakeParams:
     a_max: float = 6.0
     jerk: float = 15.0
     release_time: float = 0.5
+    hold_margin: float = 2.0
     confirm_k: int = 1
     confirm_n: int = 1
+    confirm_radius: float = 1.5
     geometry: SaferadParams = field(default_factory=SaferadParams)
 
     def __post_init__(self) -> None:
-        for name in ("tube_margin", "stop_gap", "a_trigger", "release_time"):
+        for name in ("tube_margin", "stop_gap", "a_trigger", "release_time", "hold_margin",
+                     "confirm_radius"):
             positive_float(name, getattr(self, name), allow_zero=True)
         for name in ("a_max", "jerk"):
             positive_float(name, getattr(self, name))
@@ -95,8 +111,9 @@ class BrakeState:
     decel: float = 0.0  # current commanded deceleration, m/s^2
     target: float = 0.0  # deceleration it ramps towards, m/s^2
     clear_for: float = 0.0  # s the tube has been clear while braking
-    seen: deque = field(default_factory=deque)
+    seen: deque = field(default_factory=deque)  # world (x, y) of the nearest obstacle, or None
     events: int = 0  # brake events started
+    nearest: float = math.inf  # path distance of the nearest obstacle last cycle, m
 
 
 class ClusterBrakePlanner:
@@ -115,36 +132,56 @@ class ClusterBrakePlanner:
         return self.state.braking
 
     def plan(self, ego: EgoLike) -> Path:
-        """The plan to publish this cycle: the follower's, braking at the target rate when
-        the planner brakes."""
-        st = self.state
+        """The plan to publish this cycle: the follower's, braking (ramped at the jerk
+        limit towards the target deceleration) when the planner brakes."""
+        st, p = self.state, self.params
         if st.braking:
-            return self.follower.plan(ego, decel=max(st.target, st.decel, 1e-3))
+            return self.follower.plan(ego, decel=max(st.target, 1e-3), decel_now=st.decel,
+                                      jerk=p.jerk)
         return self.follower.plan(ego)
 
     def act(self, ego: EgoLike, clusters: ClusterSummaries, plan: Path, dt: float) -> Command:
-        """The command for the next ``dt`` s after perceiving ``clusters`` with ``plan``."""
+        """The command for the next ``dt`` s after perceiving ``clusters``; ``plan`` is the
+        plan published for this cycle (the nominal one unless the planner was braking)."""
         p, st = self.params, self.state
         dt = positive_float("dt", dt)
-        d = obstacle_distance(clusters, plan, p)
+        nominal = self.follower.plan(ego) if st.braking else plan
+        d = obstacle_distance(clusters, nominal, p)
         nearest = float(d.min()) if d.size else math.inf
-        st.seen.append(math.isfinite(nearest))
+        st.nearest = nearest
+        if math.isfinite(nearest):
+            i = int(np.argmin(d))
+            c, s = math.cos(ego.yaw), math.sin(ego.yaw)
+            cx, cy = clusters.centroid_x[i], clusters.centroid_y[i]
+            st.seen.append((ego.x + c * cx - s * cy, ego.y + s * cx + c * cy))
+        else:
+            st.seen.append(None)
         while len(st.seen) > p.confirm_n:
             st.seen.popleft()
-        confirmed = math.isfinite(nearest) and sum(st.seen) >= p.confirm_k
+        confirmed = False
+        if math.isfinite(nearest):
+            wx, wy = st.seen[-1]
+            r2 = p.confirm_radius ** 2
+            hits = sum(1 for q in st.seen
+                       if q is not None and (q[0] - wx) ** 2 + (q[1] - wy) ** 2 <= r2)
+            confirmed = hits >= p.confirm_k
         speed = abs(ego.v)
         if confirmed:
             free = nearest - p.stop_gap
             a_req = p.a_max if free <= 0 else min(p.a_max, speed * speed / (2 * free))
-            if st.braking or a_req >= p.a_trigger:
+            if st.braking or a_req >= p.a_trigger or free <= p.hold_margin:
                 if not st.braking:
                     st.events += 1
                 st.braking, st.clear_for = True, 0.0
-                st.target = max(a_req, p.a_trigger) if speed > 0 else st.target
+                st.target = max(a_req, p.a_trigger) if speed > 0 else max(st.target,
+                                                                           p.a_trigger)
         elif st.braking:
-            st.clear_for += dt
-            if st.clear_for >= p.release_time:
-                st.braking, st.decel, st.target, st.clear_for = False, 0.0, 0.0, 0.0
+            if math.isfinite(nearest):  # something in the tube, not yet confirmed: not clear
+                st.clear_for = 0.0
+            else:
+                st.clear_for += dt
+                if st.clear_for >= p.release_time:
+                    st.braking, st.decel, st.target, st.clear_for = False, 0.0, 0.0, 0.0
         steer = self.follower.steer(ego.x, ego.y, ego.yaw, ego.v)
         if not st.braking:
             return Command(self.follower.nominal_accel(ego.x, ego.y, ego.v), steer)

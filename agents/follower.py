@@ -129,15 +129,24 @@ class PathFollower:
         return self.route.length - self.route.project(ego.x, ego.y) <= tolerance
 
     # -- the plan ---------------------------------------------------------------------------
-    def plan(self, ego: EgoLike, decel: float | None = None) -> Path:
+    def plan(self, ego: EgoLike, decel: float | None = None, *, decel_now: float | None = None,
+             jerk: float | None = None) -> Path:
         """The plan from the current state (VF of the ego now, see :class:`saferad.Path`).
 
-        With ``decel`` (m/s^2, > 0) the plan brakes at that rate to a standstill and stays
-        there; otherwise it follows the nominal speed controller.
+        With ``decel`` (m/s^2, > 0) the plan brakes to a standstill and stays there: at
+        ``decel`` throughout, or, given the deceleration applied now (``decel_now``) and a
+        ``jerk`` limit (m/s^3), ramping from one to the other as the brakes will. Otherwise
+        it follows the nominal speed controller. The plan leads with the rear bumper on a
+        reversing route, also once it has braked to a standstill.
         """
         p = self.params
         if decel is not None:
             decel = positive_float("decel", decel)
+            if (decel_now is None) != (jerk is None):
+                raise ValueError("decel_now and jerk go together")
+            if jerk is not None:
+                decel_now = positive_float("decel_now", decel_now, allow_zero=True)
+                jerk = positive_float("jerk", jerk)
         x, y, yaw, v = (finite_float("ego.x", ego.x), finite_float("ego.y", ego.y),
                         finite_float("ego.yaw", ego.yaw), finite_float("ego.v", ego.v))
         x0, y0, yaw0 = x, y, yaw
@@ -147,7 +156,12 @@ class PathFollower:
             if decel is None:
                 a = self.nominal_accel(x, y, v)
             else:
-                a = -math.copysign(decel, v) if v != 0.0 else 0.0
+                rate = decel
+                if jerk is not None:  # mean deceleration over this step of the ramp
+                    t_mid = (k + 0.5) * p.dt
+                    rate = min(decel, decel_now + jerk * t_mid) if decel_now < decel else \
+                        max(decel, decel_now - jerk * t_mid)
+                a = -math.copysign(rate, v) if v != 0.0 else 0.0
             x, y, yaw, v, a_eff = advance(x, y, yaw, v, a, math.tan(delta) / p.wheelbase, p.dt)
             states[k] = (x, y, v, a_eff, delta, yaw)
         # into the vehicle frame of the ego now
@@ -155,7 +169,7 @@ class PathFollower:
         dx, dy = states[:, 0] - x0, states[:, 1] - y0
         states[:, 0], states[:, 1] = c * dx + s * dy, -s * dx + c * dy
         states[:, 5] = np.unwrap(states[:, 5] - yaw0)
-        return Path(states, dt=p.dt)
+        return Path(states, dt=p.dt, reversing=self.route.reverse)
 
 
 def advance(x: float, y: float, yaw: float, v: float, a: float, kappa: float, h: float

@@ -24,14 +24,14 @@ import os
 import tomllib
 import traceback
 from collections.abc import Iterable
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import BrokenExecutor, Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 from typing import Any
 
 from tqdm import tqdm
 
-from scenarios.catalogue import get_scenario, resolve_params
+from scenarios.catalogue import build_scenario, get_scenario, resolve_params
 from scenarios.stacks import make_planner, parse_stack
 from scenarios.store import EpisodeKey, ResultStore, canonical_params
 
@@ -98,6 +98,9 @@ def parse_campaign(data: dict[str, Any], where: str = "campaign") -> Campaign:
         if not isinstance(table, dict) or "name" not in table:
             raise ValueError(f"{where}: [[scenario]] #{i + 1} needs a name")
         name = table["name"]
+        if not isinstance(name, str):
+            raise ValueError(f"{where}: [[scenario]] #{i + 1}: name must be one string, got "
+                             f"{name!r} (write one table per scenario)")
         get_scenario(name)
         axes = {k: (v if isinstance(v, list) else [v]) for k, v in table.items() if k != "name"}
         for k, values in axes.items():
@@ -105,7 +108,9 @@ def parse_campaign(data: dict[str, Any], where: str = "campaign") -> Campaign:
                 raise ValueError(f"{where}: scenario {name!r} parameter {k} has an empty list")
         keys = list(axes)
         for combo in itertools.product(*(axes[k] for k in keys)):
-            grid.append((name, resolve_params(name, dict(zip(keys, combo, strict=True)))))
+            params = resolve_params(name, dict(zip(keys, combo, strict=True)))
+            build_scenario(name, params)  # cross-parameter checks fail here, not mid-run
+            grid.append((name, params))
     for dup in {(n, canonical_params(p)) for n, p in grid if grid.count((n, p)) > 1}:
         raise ValueError(f"{where}: scenario {dup[0]} with {dup[1]} appears twice")
     return Campaign(tuple(grid), tuple(dict.fromkeys(stacks)), tuple(dict.fromkeys(planners)),
@@ -165,9 +170,20 @@ def run_campaign(campaign: Campaign, store: ResultStore, executor: Executor, *,
     bar = tqdm(total=len(keys), initial=counts["skipped"], unit="ep", disable=not progress,
                desc="episodes", smoothing=0.1, mininterval=0.5)
     try:
-        futures = [executor.submit(run_key, k) for k in todo]
+        futures = {executor.submit(run_key, k): k for k in todo}
         for fut in as_completed(futures):
-            key, status, result, error = fut.result()
+            try:
+                key, status, result, error = fut.result()
+            except BrokenExecutor as exc:
+                # a worker process died (killed, out of memory): which episode did it is
+                # unknown, so the unfinished ones stay missing and a re-run resumes them
+                missing = len(todo) - counts["ran"]
+                raise RuntimeError(f"a worker process died ({exc!r}); {missing} episodes "
+                                   "were not recorded: run the command again to resume") \
+                    from None
+            except Exception as exc:  # noqa: BLE001 - e.g. a distributed worker lost
+                key, status, result = futures[fut], "failed", None
+                error = f"the executor failed to run the episode: {exc!r}"
             store.record(key, status, result=result, error=error, replace=retry_failed)
             counts["ran"] += 1
             counts["failed"] += status == "failed"

@@ -26,6 +26,7 @@ from sim import (
     CHILD,
     CYCLIST,
     GROUP,
+    PARKED_CAR,
     PEDESTRIAN,
     RADARSCENES_MOUNTINGS,
     REAR_MOUNTINGS,
@@ -35,6 +36,7 @@ from sim import (
     RadarParams,
     Scenario,
     SpeedProfile,
+    StaticObject,
     TargetClass,
 )
 
@@ -140,6 +142,14 @@ P_OCC = Param(0.5, 0.0, 1.0, "", "share of the other bays occupied by parked car
 P_OVERLAP = Param(0.5, 0.1, 0.9, "", "impact position across the ego's edge, from the right")
 
 
+def distance_covered(t: float, speed: float, accel: float) -> float:
+    """Distance (m) covered in ``t`` s from standstill, accelerating at ``accel`` up to
+    ``speed`` (the inverse of :func:`time_to_cover`)."""
+    if t <= speed / accel:
+        return 0.5 * accel * t * t
+    return speed * t - speed * speed / (2 * accel)
+
+
 def time_to_cover(s: float, speed: float, accel: float) -> float:
     """Time (s) to cover ``s`` m from standstill, accelerating at ``accel`` up to ``speed``."""
     ramp = speed * speed / (2 * accel)
@@ -168,42 +178,59 @@ def _parked(rng: np.random.Generator, occupancy: float, keep_free: set[int],
     return tuple(sorted(set(chosen.tolist()) | set(must_park)))
 
 
+DEST_DEPTH = 3.0  # m into a free bay across the aisle where a crossing VRU comes to rest
+
+
+def _bays(side: int, x0: float, x1: float) -> set[int]:
+    """First-row bays on ``side`` (-1 right, +1 left) overlapping world x in [x0, x1]."""
+    w, half = LAYOUT.spot_width, LAYOUT.aisle_length / 2
+    lo = max(0, int(math.floor((x0 + half) / w)))
+    hi = min(LAYOUT.spots_per_row - 1, int(math.floor((x1 + half) / w)))
+    return {LAYOUT.spot_index(side, 0, i) for i in range(lo, hi + 1)}
+
+
 def _crossing_vru(kind: TargetClass, side: int, x_line: float, y_impact: float,
-                  start_offset: float, speed: float, accel_dist: float, t_impact: float,
-                  beyond: float = 8.0) -> tuple[VRU, float]:
+                  start_offset: float, speed: float, accel_dist: float, t_impact: float
+                  ) -> tuple[VRU, float]:
     """A VRU crossing the aisle along x = ``x_line`` from ``side`` (-1 right, +1 left),
     starting ``start_offset`` m beyond the ego's near edge, reaching ``y_impact`` at
-    ``t_impact``; returns the VRU and its start time (may be negative)."""
+    ``t_impact`` and coming to rest ``DEST_DEPTH`` m into the bay across the aisle (keep it
+    free); returns the VRU and its start time (may be negative: already walking at t = 0)."""
     edge = LANE_Y + side * EGO.width / 2
     y0 = edge + side * start_offset
-    y1 = y_impact - side * beyond
+    y1 = -side * (LAYOUT.aisle_width / 2 + DEST_DEPTH)
     accel = speed * speed / (2 * accel_dist)
     t_start = t_impact - time_to_cover(abs(y_impact - y0), speed, accel)
     return VRU.walking(kind, [(x_line, y0), (x_line, y1)], speed, accel=accel,
                        t_start=t_start), t_start
 
 
-def _forward_setup(name, params, vru_list, t_impact, v_ego, rng, keep_free=(), must_park=()
-                   ) -> EpisodeSetup:
+def _forward_setup(name, params, vru_list, t_impact, v_ego, rng, keep_free=(), must_park=(),
+                   statics=()) -> EpisodeSetup:
     """The ego drives the lane in +x so that its front reaches X_IMPACT at ``t_impact``."""
     x0 = X_IMPACT - EGO.d_front - v_ego * t_impact
     x_end = X_IMPACT + v_ego * v_ego / (2 * 1.5) + 12.0  # past the impact before it slows
     world = Scenario(layout=LAYOUT, ego=EGO, ego_start=(x0, LANE_Y, 0.0, v_ego), goal_x=x_end,
                      parked_spots=_parked(rng, params["occupancy"], set(keep_free),
                                           set(must_park)),
-                     vrus=tuple(vru_list))
+                     vrus=tuple(vru_list), statics=tuple(statics))
     route = Route([[x0, LANE_Y], [x_end, LANE_Y]])
     return EpisodeSetup(name, params, world, route, v_ego, _duration(route, v_ego), t_impact)
 
 
-def _near_bays(x: float) -> set[int]:
-    """The first-row bays at world x on the right (near) and left (far) sides."""
-    i = _bay(x)
-    return {LAYOUT.spot_index(-1, 0, i), LAYOUT.spot_index(1, 0, i)}
+def _obstruction(side: int, x_line: float, gap: float) -> tuple[list[StaticObject], set[int]]:
+    """Two cars parked nose-in on ``side`` with ``gap`` m between them, centred on the VRU's
+    line (Euro NCAP CPNCO: 1 m), and the bays they cover (kept free of other cars)."""
+    y = side * (LAYOUT.aisle_width / 2 + LAYOUT.spot_depth / 2)
+    off = gap / 2 + PARKED_CAR.width / 2
+    cars = [StaticObject(PARKED_CAR, x_line + dx, y, side * math.pi / 2) for dx in (-off, off)]
+    span = off + PARKED_CAR.width / 2 + 0.2
+    return cars, _bays(side, x_line - span, x_line + span)
 
 
 def _crossing(name, params, rng, kind, side, speed_kmh, start_offset, accel_dist,
-              obstructed=False):
+              gap: float | None = None):
+    """A VRU crossing from ``side``; ``gap`` (m) obstructs it between two parked cars."""
     v_ego = params["ego_speed"] * KMH
     speed = speed_kmh * KMH
     y_imp = LANE_Y - EGO.width / 2 + params["overlap"] * EGO.width
@@ -214,16 +241,16 @@ def _crossing(name, params, rng, kind, side, speed_kmh, start_offset, accel_dist
     t_impact = max(time_to_cover(walk, speed, accel) + LEAD_TIME, 2.0)
     vru, _ = _crossing_vru(kind, side, x_line, y_imp, start_offset, speed, accel_dist,
                            t_impact)
-    i = _bay(x_line)
-    s = -1 if side < 0 else 1
-    if obstructed:  # parked cars in the bays either side of the VRU's line
-        boundary = round((x_line + LAYOUT.aisle_length / 2) / LAYOUT.spot_width)
-        must = {LAYOUT.spot_index(s, 0, boundary - 1), LAYOUT.spot_index(s, 0, boundary)}
-        free = set()
+    clear = kind.width / 2 + 0.3
+    free = _bays(-side, x_line - clear, x_line + clear)  # where it comes to rest
+    statics: list[StaticObject] = []
+    if gap is None:
+        free |= _bays(side, x_line - clear, x_line + clear)
     else:
-        must, free = set(), {LAYOUT.spot_index(s, 0, i)}
+        statics, covered = _obstruction(side, x_line, gap)
+        free |= covered
     return _forward_setup(name, params, [vru], t_impact, v_ego, rng, keep_free=free,
-                          must_park=must)
+                          statics=statics)
 
 
 # -- the catalogue ------------------------------------------------------------------------
@@ -249,10 +276,11 @@ def _cpfa(p, rng):
            ego_speed=P_EGO, vru_speed=Param(5.0, 3.0, 8.0, "km/h", "child speed"),
            overlap=P_OVERLAP,
            start_offset=Param(4.0, 3.0, 6.0, "m", "start distance beyond the ego's near edge"),
+           gap=Param(1.0, 0.8, 3.0, "m", "gap between the two obstructing parked cars"),
            occupancy=P_OCC)
 def _cpnco(p, rng):
     return _crossing("cpnco", p, rng, CHILD, -1, p["vru_speed"], p["start_offset"], 1.0,
-                     obstructed=True)
+                     gap=p["gap"])
 
 
 @_register("group_crossing", "pedestrian group crossing from the near side",
@@ -278,10 +306,11 @@ def _cbna(p, rng):
            ego_speed=P_EGO, vru_speed=Param(10.0, 8.0, 15.0, "km/h", "cyclist speed"),
            overlap=P_OVERLAP,
            start_offset=Param(8.0, 5.0, 12.0, "m", "start distance beyond the near edge"),
+           gap=Param(2.0, 1.5, 4.0, "m", "gap between the two obstructing parked cars"),
            occupancy=P_OCC)
 def _cbnao(p, rng):
     return _crossing("cbnao", p, rng, CYCLIST, -1, p["vru_speed"], p["start_offset"], 2.0,
-                     obstructed=True)
+                     gap=p["gap"])
 
 
 def _along(name, p, rng, kind, speed_kmh, time_to_impact):
@@ -293,7 +322,7 @@ def _along(name, p, rng, kind, speed_kmh, time_to_impact):
     y = LANE_Y - EGO.width / 2 + p["overlap"] * EGO.width
     accel = 1.0
     t = time_to_impact
-    s_vru = v * t - v * v / (2 * accel)  # accelerating from standstill at t = 0
+    s_vru = distance_covered(t, v, accel)  # accelerating from standstill at t = 0
     rear0 = X_IMPACT - s_vru  # the VRU's rear edge at t = 0 so it is at X_IMPACT at t
     x0c = rear0 + kind.length / 2
     vru = VRU.walking(kind, [(x0c, y), (x0c + 80.0, y)], v, accel=accel)
@@ -363,8 +392,8 @@ def _reverse_setup(name, p, vrus, t_impact, v, rng) -> EpisodeSetup:
            occupancy=P_OCC)
 def _cpra_s(p, rng):
     v = p["ego_speed"] * KMH
-    # facing -y, the ego's right edge is at +x: overlap measured from there
-    x = REV_X + EGO.width / 2 - p["overlap"] * EGO.width
+    # facing -y, the ego's right edge is at -x: overlap measured from there
+    x = REV_X - EGO.width / 2 + p["overlap"] * EGO.width
     y = REV_BUMPER0 + p["distance"] + PEDESTRIAN.width / 2
     return _reverse_setup("cpra_s", p, [_standing(PEDESTRIAN, x, y, 0.0)], p["distance"] / v,
                           v, rng)
@@ -377,7 +406,7 @@ def _cpra_s(p, rng):
            occupancy=P_OCC)
 def _cpra_m(p, rng):
     v, vp = p["ego_speed"] * KMH, p["vru_speed"] * KMH
-    t_impact = max(p["distance"] / v, LEAD_TIME)
+    t_impact = p["distance"] / v  # the pedestrian may already be walking at t = 0
     y_line = REV_BUMPER0 + p["distance"] + PEDESTRIAN.width / 2
     # walks in +x along the crossing line, starting 4 m beyond the ego's -x side
     x_imp = REV_X - EGO.width / 2 + p["overlap"] * EGO.width
@@ -410,7 +439,7 @@ def _cpta(p, rng):
     t_impact = s_imp / v
     y_imp = LANE_Y - EGO.width / 2 + p["overlap"] * EGO.width
     vru, t_start = _crossing_vru(PEDESTRIAN, -1, x_line, y_imp, 4.0, vp, 1.0, t_impact)
-    free = {LAYOUT.spot_index(-1, 0, _bay(x_line))}
+    free = _bays(-1, x_line - 0.6, x_line + 0.6) | _bays(1, x_line - 0.6, x_line + 0.6)
     world = Scenario(layout=LAYOUT, ego=EGO, ego_start=(cx - r, cy - lead, math.pi / 2, v),
                      goal_x=x_line + 30.0, parked_spots=_parked(rng, p["occupancy"], free),
                      vrus=(vru,))

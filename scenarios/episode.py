@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
@@ -35,6 +35,7 @@ from scenarios.stacks import Perception, make_planner, parse_stack
 from sim import RadarScan, World
 
 CYCLE_TIME = 0.0735  # s, the radar cycle of the simulator's sensors
+JUDGE_STATES = 40  # states of 0.2 s: the 8 s horizon over which brake events are judged
 
 
 @dataclass
@@ -64,7 +65,8 @@ class EpisodeResult:
 
     ``pet_s`` is the smallest post-encroachment time over the VRUs (NaN if none crossed the
     ego's path); ``false_brakes`` counts brake events during which no VRU ever conflicted
-    with the plan the ego would have driven without braking (the follower's nominal plan);
+    with the plan the ego would have driven without braking (the follower's nominal plan,
+    over 8 s); ``distance_m`` is the length of the path driven;
     ``set_counts`` holds SPEC 10's counts over all cycles (None for
     ground-truth stacks).
     """
@@ -131,6 +133,10 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
     world = World(setup.world, seed=np.random.default_rng([seed, 0xE915]), dt=cycle_time)
     follower = PathFollower(setup.route, setup.target_speed)
     agent = make_planner(planner, follower)
+    # judges brake events: the unbraked plan over a long horizon, so braking early for a
+    # slower VRU ahead counts as justified once the ego would have reached it
+    judge = PathFollower(setup.route, setup.target_speed,
+                         replace(follower.params, n_states=JUDGE_STATES))
     perception = Perception(spec, saferad_params)
     ego_spec = setup.world.ego
     counts = SetCounts() if perception.pipeline is not None else None
@@ -138,7 +144,7 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
     min_gap, min_ttc, max_decel = math.inf, math.inf, 0.0
     time_to_goal = math.nan
     event_justified: list[bool] = []  # per brake event: did a VRU ever conflict during it
-    start = (world.ego.x, world.ego.y)
+    driven = 0.0
     times, ego_poses, vru_boxes = [], [], []
     records: list[CycleRecord] | None = [] if trace else None
     scans: list[RadarScan] = []
@@ -160,17 +166,14 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
         if counts is not None:
             counts.update(result, b_mask)
         # 5. act
-        events_before, published_braking = agent.state.events, agent.braking
+        events_before = agent.state.events
         cmd = agent.act(ego, clusters, plan, cycle_time) if spec.kind != "blind" else \
             follower.command(ego)
         if agent.state.events > events_before:
             event_justified.append(False)
         if agent.braking and not event_justified[-1]:
-            # justified once a VRU conflicts with the plan the ego would drive unbraked:
-            # this cycle's plan if it was published before braking, else the nominal one
-            nominal = conflicts if not published_braking else world.conflicts(
-                follower.plan(ego))
-            event_justified[-1] = bool(nominal.in_conflict.any())
+            # justified once a VRU conflicts with the plan the ego would drive unbraked
+            event_justified[-1] = bool(world.conflicts(judge.plan(ego)).in_conflict.any())
         # metrics at this moment
         if truth.distance.size:
             min_gap = min(min_gap, truth.min_distance)
@@ -196,6 +199,9 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
             break
         step = world.step(cmd.accel, cmd.steer)
         scans = step.scans
+        xs = np.concatenate(([ego.x], step.odometry["x"]))
+        ys = np.concatenate(([ego.y], step.odometry["y"]))
+        driven += float(np.hypot(np.diff(xs), np.diff(ys)).sum())
         applied = world.ego.accel
         max_decel = max(max_decel, -applied * math.copysign(1.0, ego.v) if ego.v else 0.0)
 
@@ -215,7 +221,6 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
             pet = 0.0
         elif np.isfinite(per_vru).any():
             pet = float(np.nanmin(per_vru))
-    x, y = world.ego.x, world.ego.y
     return EpisodeResult(
         scenario=setup.name, params=dict(setup.params), stack=spec.name, planner=planner,
         seed=seed, contact=contact is not None,
@@ -224,6 +229,6 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
         min_gap_m=float(min_gap), min_ttc_s=float(min_ttc), pet_s=pet,
         max_decel_mps2=float(max_decel), brake_events=agent.state.events,
         false_brakes=event_justified.count(False), time_to_goal_s=time_to_goal,
-        distance_m=float(math.hypot(x - start[0], y - start[1])), duration_s=world.t,
+        distance_m=driven, duration_s=world.t,
         cycles=cycles, set_counts=counts.as_dict() if counts is not None else None,
         wall_time_s=time.perf_counter() - wall0, trace=records)

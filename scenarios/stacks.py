@@ -7,7 +7,10 @@ default threshold is -10 dBsm):
 * ``rcs`` — the conventional cascade (SPEC 6) at the given RCS threshold.
 * ``saferad`` — posteriori criticality regions, drive-tube metric (the paper's method).
 * ``saferad-velocity`` — the same regions with the velocity metric (the paper's comparison).
-* ``oracle`` — a ground-truth adapter: one cluster per VRU, its true footprint (upper bound).
+* ``oracle`` — a ground-truth adapter: one cluster per VRU, its true footprint. Perfect
+  perception, the upper bound of what perception can give the planner; the planner is
+  reactive (it brakes for what is in its tube), so a VRU that enters the tube too late for
+  a stop still meets the ego.
 * ``blind`` — perceives nothing, so no planner brakes (lower bound).
 
 Every stack hands the planner the same ``saferad.ClusterSummaries`` (vehicle frame).
@@ -32,7 +35,7 @@ STACKS: dict[str, str] = {
     "rcs": "conventional cascade at the RCS threshold",
     "saferad": "posteriori criticality regions, drive-tube metric",
     "saferad-velocity": "posteriori criticality regions, velocity metric",
-    "oracle": "true VRU footprints as clusters (upper bound)",
+    "oracle": "true VRU footprints as clusters (perfect perception)",
     "blind": "no perception, never brakes (lower bound)",
 }
 THRESHOLDED = ("rcs", "saferad", "saferad-velocity")
@@ -48,8 +51,11 @@ class StackSpec:
 
     @property
     def name(self) -> str:
-        """Canonical spelling, e.g. ``saferad@-10``."""
-        return self.kind if self.rcs_thresh is None else f"{self.kind}@{self.rcs_thresh:g}"
+        """Canonical spelling, e.g. ``saferad@-10`` (the threshold exactly, no rounding)."""
+        if self.rcs_thresh is None:
+            return self.kind
+        text = repr(float(self.rcs_thresh))
+        return f"{self.kind}@{text[:-2] if text.endswith('.0') else text}"
 
 
 def parse_stack(text: str) -> StackSpec:

@@ -118,3 +118,79 @@ def test_brake_params_validation():
         BrakeParams(confirm_k=3, confirm_n=2)
     with pytest.raises(ValueError, match="a_max must be positive"):
         BrakeParams(a_max=0)
+
+
+def closed_loop(route, v0, obstacle_world, steps, *, remove_at=None, **params):
+    """The planner in a loop with the follower's own kinematics and a perfect detector of
+    one box obstacle (x_min, x_max, y_min, y_max; world). Returns per-step (x, y, v, braking)."""
+    import math
+
+    from agents.follower import advance
+
+    f = PathFollower(route, abs(v0))
+    p = ClusterBrakePlanner(f, BrakeParams(**params))
+    e = SimpleNamespace(x=route.points[0, 0], y=route.points[0, 1],
+                        yaw=route.heading_at(0.0) + (math.pi if route.reverse else 0.0), v=v0)
+    out = []
+    for k in range(steps):
+        plan = p.plan(e)
+        if remove_at is not None and k >= remove_at:
+            cl = clusters()
+        else:
+            x0, x1, y0, y1 = obstacle_world
+            cx = np.array([x0, x1, x1, x0]) - e.x
+            cy = np.array([y0, y0, y1, y1]) - e.y
+            c, s = math.cos(e.yaw), math.sin(e.yaw)
+            vx, vy = c * cx + s * cy, -s * cx + c * cy
+            cl = clusters((vx.min(), vx.max(), vy.min(), vy.max()))
+        cmd = p.act(e, cl, plan, DT)
+        x, y, yaw, v, _ = advance(e.x, e.y, e.yaw, e.v, cmd.accel,
+                                  math.tan(cmd.steer) / 2.9, DT)
+        e = SimpleNamespace(x=x, y=y, yaw=yaw, v=v)
+        out.append((x, y, v, p.braking))
+    return np.array(out), p
+
+
+def test_stops_once_before_a_standing_obstacle_holds_and_drives_on_when_it_leaves():
+    # obstacle 20 m ahead of the front bumper (x 23.8..24.3), ego at 5 m/s
+    route = Route.straight((0, 0), 0.0, 200)
+    traj, p = closed_loop(route, 5.0, (23.8, 24.3, -0.3, 0.3), 200, remove_at=150)
+    stop = traj[:150]
+    assert p.state.events == 1  # one brake event, no brake/release cycling
+    front_gap = 23.8 - (stop[:, 0].max() + 3.8)
+    assert 0.5 <= front_gap <= 1.0 + 1e-6  # stopped about stop_gap before it
+    assert np.all(np.diff(stop[:, 0]) >= -1e-12)  # never backwards
+    stopped = stop[np.argmax(stop[:, 2] == 0.0):]
+    assert np.all(stopped[:, 2] == 0.0) and np.ptp(stopped[:, 0]) == 0.0  # no creeping
+    assert traj[-1, 2] > 0.5 and not traj[-1, 3]  # released after it left
+
+
+def test_reversing_stops_before_an_obstacle_behind_and_stays_stopped():
+    route = Route.straight((0, 0), np.pi, 30, reverse=True)  # ego faces +x, reverses to -x
+    traj, p = closed_loop(route, -2.0, (-9.0, -8.5, -0.3, 0.3), 120, a_max=6.0)
+    assert p.state.events == 1
+    rear_gap = (traj[:, 0].min() - 1.0) - (-8.5)
+    assert 0.5 <= rear_gap <= 1.0 + 1e-6
+    assert np.all(np.diff(traj[:, 0]) <= 1e-12)  # never forwards
+    assert traj[-1, 2] == 0.0 and traj[-1, 3]  # holding while it stays
+
+
+def test_braking_plan_follows_the_jerk_ramp():
+    f = PathFollower(Route.straight((0, 0), 0.0, 200), 5.0)
+    p = f.plan(ego(v=5.0), decel=4.0, decel_now=1.0, jerk=10.0)
+    # mean deceleration over step k (0.2 s): min(4, 1 + 10 (k + 0.5) 0.2) = 2, 4, 4, ...
+    np.testing.assert_allclose(np.diff(np.concatenate(([5.0], p.v)))[:3] / 0.2,
+                               [-2.0, -4.0, -4.0])
+    with pytest.raises(ValueError, match="go together"):
+        f.plan(ego(v=5.0), decel=4.0, jerk=10.0)
+
+
+def test_confirmation_needs_the_same_obstacle():
+    p = planner(confirm_k=2, confirm_n=3, confirm_radius=1.0)
+    e = ego()
+    plan = p.plan(e)
+    p.act(e, clusters((9.8, 10.2, -0.2, 0.2)), plan, DT)
+    p.act(e, clusters((14.8, 15.2, -0.2, 0.2)), plan, DT)  # another one, 5 m further
+    assert not p.braking
+    p.act(e, clusters((14.9, 15.3, -0.2, 0.2)), plan, DT)  # the second, seen again
+    assert p.braking

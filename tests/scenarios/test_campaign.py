@@ -60,6 +60,9 @@ def test_grid_expansion_and_seeds():
     ({**SMALL, "scenario": [{"ego_speed": 10}]}, "needs a name"),
     ({**SMALL, "scenario": [{"name": "cpna"}, {"name": "cpna", "ego_speed": 20}]},
      "appears twice"),
+    ({**SMALL, "scenario": [{"name": ["cpna", "cpfa"]}]}, "name must be one string"),
+    ({**SMALL, "scenario": [{"name": "cbla", "ego_speed": 15, "vru_speed": 20}]},
+     "ego_speed must exceed"),
 ])
 def test_bad_campaigns_are_clear_errors(data, match):
     with pytest.raises(ValueError, match=match):
@@ -80,16 +83,54 @@ def test_results_do_not_depend_on_workers_and_resume_runs_nothing(tmp_path):
         assert results_of(two) == serial
 
 
-def test_a_failing_episode_is_recorded_and_the_campaign_goes_on(tmp_path):
-    c = parse_campaign({"seeds": 1, "stacks": ["blind"],
-                        "scenario": [{"name": "cbla", "ego_speed": 15, "vru_speed": 20},
-                                     {"name": "cpra_m"}]})
+def test_a_failing_episode_is_recorded_and_the_campaign_goes_on(tmp_path, monkeypatch):
+    import scenarios.episode
+
+    real = scenarios.episode.run_episode
+
+    def flaky(scenario, stack, planner, seed, **kw):
+        if seed == 1:
+            raise ZeroDivisionError("a scenario bug")
+        return real(scenario, stack, planner, seed, **kw)
+
+    monkeypatch.setattr(scenarios.episode, "run_episode", flaky)
+    c = parse_campaign({"seeds": 3, "stacks": ["blind"], "scenario": [{"name": "cpra_m"}]})
     with ResultStore(tmp_path / "r.sqlite") as store, ThreadPoolExecutor(1) as ex:
         counts = run_campaign(c, store, ex, progress=False)
-        assert counts["failed"] == 1 and counts["ran"] == 2
-        rows = {r.key.scenario: r for r in store.rows()}
-    assert rows["cbla"].status == "failed" and "must exceed" in rows["cbla"].error
-    assert rows["cpra_m"].status == "ok"
+        assert counts["failed"] == 1 and counts["ran"] == 3
+        rows = {r.key.seed: r for r in store.rows()}
+        assert rows[1].status == "failed" and "ZeroDivisionError: a scenario bug" in rows[1].error
+        assert rows[0].status == rows[2].status == "ok"
+        monkeypatch.setattr(scenarios.episode, "run_episode", real)
+        assert run_campaign(c, store, ex, progress=False)["ran"] == 0  # failed stays failed
+        again = run_campaign(c, store, ex, retry_failed=True, progress=False)
+        assert again["ran"] == 1 and again["failed"] == 0
+        assert {r.status for r in store.rows()} == {"ok"} and store.count() == 3
+
+
+def test_a_dead_worker_leaves_its_episodes_missing_for_the_resume(tmp_path):
+    from concurrent.futures import Future
+    from concurrent.futures.process import BrokenProcessPool
+
+    class DyingExecutor(ThreadPoolExecutor):
+        """Runs the first episode, then behaves as a pool whose worker was killed."""
+
+        def submit(self, fn, *args):
+            if getattr(self, "_done_one", False):
+                f = Future()
+                f.set_exception(BrokenProcessPool("a child process terminated abruptly"))
+                return f
+            self._done_one = True
+            return super().submit(fn, *args)
+
+    c = parse_campaign({"seeds": 3, "stacks": ["blind"], "scenario": [{"name": "cpra_m"}]})
+    with ResultStore(tmp_path / "r.sqlite") as store:
+        with DyingExecutor(1) as ex, pytest.raises(RuntimeError, match="run the command again"):
+            run_campaign(c, store, ex, progress=False)
+        assert store.failed_keys() == set()  # nothing recorded as failed for a dead worker
+        with ThreadPoolExecutor(1) as ex:
+            counts = run_campaign(c, store, ex, progress=False)
+        assert counts["skipped"] + counts["ran"] == 3 and store.count() == 3
 
 
 def test_store_never_duplicates_and_checks_its_schema(tmp_path):

@@ -49,7 +49,8 @@ def test_oracle_stops_before_contact_and_its_plan_brakes(cpna_runs):
 @pytest.mark.parametrize("stack", ["rcs@-10", "saferad@-10"])
 def test_perception_stacks_brake_exactly_as_their_clusters_dictate(cpna_runs, stack):
     """Mechanism, not a tuned outcome: braking starts in the first cycle that has a cluster
-    in the tube needing at least a_trigger; no such cluster, no braking."""
+    in the tube needing at least a_trigger (or closer than the hold margin); no such
+    cluster, no braking. Until the first braking the published plan is the nominal one."""
     r = cpna_runs[stack]
     p = BrakeParams()
     first_needed = None
@@ -58,7 +59,7 @@ def test_perception_stacks_brake_exactly_as_their_clusters_dictate(cpna_runs, st
         if d.size and np.isfinite(d).any():
             free = d.min() - p.stop_gap
             a_req = p.a_max if free <= 0 else c.ego_speed**2 / (2 * free)
-            if a_req >= p.a_trigger:
+            if a_req >= p.a_trigger or free <= p.hold_margin:
                 first_needed = i
                 break
     first_braking = next((i for i, c in enumerate(r.trace) if c.braking), None)

@@ -72,3 +72,9 @@ def test_footprint_clusters_in_the_vehicle_frame():
     c = footprint_clusters(fp, (10.0, 1.0, math.pi / 2))  # ego at (10, 1) facing +y
     assert (c.x_min[0], c.x_max[0]) == pytest.approx((0.0, 1.0))
     assert (c.y_min[0], c.y_max[0]) == pytest.approx((-1.0, 0.0))
+
+
+def test_stack_names_keep_the_threshold_exactly():
+    assert parse_stack("saferad@-10.1234567").name == "saferad@-10.1234567"
+    assert parse_stack("rcs@-10.0000001").name != parse_stack("rcs@-10").name
+    assert parse_stack("rcs@-10.0").name == "rcs@-10"
