@@ -1,7 +1,7 @@
 """``saferad demo``: the main job on embedded defaults.
 
 1. A closed-loop campaign (``scenarios/data/demo_campaign.toml``: every catalogue scenario,
-   stacks ``rcs@-10``, ``saferad@-10``, ``oracle``, ``blind``, five seeds) into
+   stacks ``rcs@-10``, ``saferad@-10``, ``oracle``, ``blind``, ten seeds) into
    ``OUT/results.sqlite`` — resumable — and its report ``OUT/report.md`` with plots.
 2. The pipeline at a glance: one cycle of a generated pedestrian crossing, conventional vs
    SAFERad, as ``OUT/pipeline_birdseye.png`` with SPEC 10's figures in
