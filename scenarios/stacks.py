@@ -1,7 +1,9 @@
 """Perception stacks and planners by name, in one registry each.
 
 A stack is written ``name`` or ``name@rcs_thresh`` (``rcs@-10``, ``saferad@-15``; the
-default threshold is -10 dBsm):
+default threshold is -10 dBsm), optionally followed by overrides of ``SaferadParams`` fields
+in brackets, to measure the extensions of SPEC 7 and 13: ``saferad@-10[min_pts=3]``,
+``saferad@-10[region_lifts=rcs+static]``.
 
 * ``none`` — no filter but the box; DBSCAN on every point in the box.
 * ``rcs`` — the conventional cascade (SPEC 6) at the given RCS threshold.
@@ -23,6 +25,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -42,27 +45,88 @@ THRESHOLDED = ("rcs", "saferad", "saferad-velocity")
 DEFAULT_RCS = -10.0
 
 
+def _number(value: float) -> str:
+    text = repr(float(value))
+    return text[:-2] if text.endswith(".0") else text
+
+
 @dataclass(frozen=True)
 class StackSpec:
-    """A parsed stack name: ``kind`` from :data:`STACKS`, RCS threshold (dBsm) if it has one."""
+    """A parsed stack name: ``kind`` from :data:`STACKS`, RCS threshold (dBsm) if it has one,
+    and optional overrides of :class:`saferad.SaferadParams` fields (``overrides``, sorted
+    ``(field, value)`` pairs; ``region_lifts`` as a sorted tuple of criteria)."""
 
     kind: str
     rcs_thresh: float | None = None
+    overrides: tuple[tuple[str, Any], ...] = ()
 
     @property
     def name(self) -> str:
-        """Canonical spelling, e.g. ``saferad@-10`` (the threshold exactly, no rounding)."""
-        if self.rcs_thresh is None:
-            return self.kind
-        text = repr(float(self.rcs_thresh))
-        return f"{self.kind}@{text[:-2] if text.endswith('.0') else text}"
+        """Canonical spelling, e.g. ``saferad@-10`` or ``saferad@-10[min_pts=3]`` (values
+        exactly, no rounding)."""
+        text = self.kind if self.rcs_thresh is None else f"{self.kind}@{_number(self.rcs_thresh)}"
+        if self.overrides:
+            items = [f"{k}={'+'.join(v)}" if k == "region_lifts" else f"{k}={_number(v)}"
+                     for k, v in self.overrides]
+            text += "[" + ",".join(items) + "]"
+        return text
+
+    def params(self, base: SaferadParams | None = None) -> SaferadParams:
+        """``base`` (SPEC defaults) with the threshold and the overrides applied."""
+        base = base or SaferadParams()
+        changes: dict[str, Any] = dict(self.overrides)
+        if "region_lifts" in changes:
+            changes["region_lifts"] = frozenset(changes["region_lifts"])
+        if self.rcs_thresh is not None:
+            changes["rcs_thresh"] = self.rcs_thresh
+        return base.replace(**changes)
+
+
+OVERRIDE_RE = re.compile(r"^(?P<head>[^\[]+)(?:\[(?P<body>[^\]]*)\])?$")
+#: SaferadParams fields a stack name may override (numbers, and region_lifts as a+b).
+OVERRIDABLE = ("crit_thresh", "eps", "min_pts", "static_vr_min", "doppler_vr_max",
+               "tube_safety_margin", "insecurity_zone", "t_react", "a_brake", "v_max",
+               "region_lifts")
+
+
+def _parse_overrides(text: str, body: str) -> tuple[tuple[str, Any], ...]:
+    out: dict[str, Any] = {}
+    for item in filter(None, (i.strip() for i in body.split(","))):
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or key not in OVERRIDABLE:
+            raise ValueError(f"stack {text!r}: override {item!r} must be FIELD=VALUE with "
+                             f"FIELD one of {', '.join(OVERRIDABLE)}")
+        if key == "region_lifts":
+            out[key] = tuple(sorted({c.strip() for c in value.split("+") if c.strip()}))
+        else:
+            try:
+                out[key] = int(value) if key == "min_pts" else float(value)
+            except ValueError:
+                raise ValueError(f"stack {text!r}: {key} needs a number, got {value!r}") \
+                    from None
+    spec = tuple(sorted(out.items()))
+    try:  # validate now, with SaferadParams' own messages
+        StackSpec("saferad", DEFAULT_RCS, spec).params()
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"stack {text!r}: {exc}") from None
+    return spec
 
 
 def parse_stack(text: str) -> StackSpec:
-    """``"saferad@-15"`` -> StackSpec("saferad", -15.0); clear errors for anything else."""
+    """``"saferad@-15"`` -> StackSpec("saferad", -15.0); ``"saferad@-10[min_pts=3,
+    region_lifts=rcs+static]"`` also overrides parameters; clear errors for anything else."""
     if not isinstance(text, str):
         raise ValueError(f"a stack is a string like 'saferad@-10', got {text!r}")
-    kind, _, thresh = text.strip().partition("@")
+    m = OVERRIDE_RE.match(text.strip())
+    if m is None:
+        raise ValueError(f"stack {text!r}: write NAME, NAME@RCS or NAME@RCS[FIELD=VALUE,...]")
+    overrides: tuple[tuple[str, Any], ...] = ()
+    if m.group("body") is not None:
+        overrides = _parse_overrides(text, m.group("body"))
+    kind, _, thresh = m.group("head").strip().partition("@")
+    if overrides and kind not in THRESHOLDED:
+        raise ValueError(f"stack {kind!r} takes no parameter overrides (got {text!r})")
     if kind not in STACKS:
         raise ValueError(f"unknown stack {kind!r}; valid: {', '.join(STACKS)}")
     if kind not in THRESHOLDED:
@@ -70,7 +134,7 @@ def parse_stack(text: str) -> StackSpec:
             raise ValueError(f"stack {kind!r} takes no RCS threshold (got {text!r})")
         return StackSpec(kind)
     if not thresh:
-        return StackSpec(kind, DEFAULT_RCS)
+        return StackSpec(kind, DEFAULT_RCS, overrides)
     try:
         value = float(thresh)
     except ValueError:
@@ -78,7 +142,7 @@ def parse_stack(text: str) -> StackSpec:
                          "of dBsm") from None
     if not math.isfinite(value):
         raise ValueError(f"stack {text!r}: the RCS threshold must be finite")
-    return StackSpec(kind, value)
+    return StackSpec(kind, value, overrides)
 
 
 class Perception:
@@ -93,11 +157,10 @@ class Perception:
             only_box = base.replace(static_vr_min=0.0, doppler_vr_max=1e9, rcs_thresh=-1e9)
             self.pipeline = Pipeline(only_box, treatment="none")
         elif spec.kind == "rcs":
-            self.pipeline = Pipeline(base.replace(rcs_thresh=spec.rcs_thresh), treatment="none")
+            self.pipeline = Pipeline(spec.params(base), treatment="none")
         elif spec.kind in ("saferad", "saferad-velocity"):
             metric = "drive_tube" if spec.kind == "saferad" else "velocity"
-            self.pipeline = Pipeline(base.replace(rcs_thresh=spec.rcs_thresh),
-                                     treatment="posteriori", metric=metric)
+            self.pipeline = Pipeline(spec.params(base), treatment="posteriori", metric=metric)
 
     def step(self, cloud: PointCloud, pose: tuple[float, float, float], plan: Path,
              vru_footprints: np.ndarray) -> tuple[CycleResult | None, ClusterSummaries]:

@@ -78,3 +78,26 @@ def test_stack_names_keep_the_threshold_exactly():
     assert parse_stack("saferad@-10.1234567").name == "saferad@-10.1234567"
     assert parse_stack("rcs@-10.0000001").name != parse_stack("rcs@-10").name
     assert parse_stack("rcs@-10.0").name == "rcs@-10"
+
+
+def test_stack_parameter_overrides():
+    s = parse_stack("saferad@-15[region_lifts=static+rcs, min_pts=3]")
+    assert s.name == "saferad@-15[min_pts=3,region_lifts=rcs+static]"  # canonical order
+    p = s.params()
+    assert (p.rcs_thresh, p.min_pts, p.region_lifts) == (-15.0, 3, frozenset({"rcs", "static"}))
+    assert parse_stack(s.name) == s  # the canonical name parses back to the same stack
+    assert parse_stack("rcs@-10[eps=0.8]").params().eps == 0.8
+    for bad, match in [("saferad@-10[min_pts=0]", "min_pts must be >= 1"),
+                       ("oracle[min_pts=3]", "takes no parameter overrides"),
+                       ("saferad@-10[colour=1]", "FIELD one of crit_thresh"),
+                       ("saferad@-10[region_lifts=rcs+x]", "unknown criteria"),
+                       ("saferad@-10[min_pts=3", "write NAME")]:
+        with pytest.raises(ValueError, match=match):
+            parse_stack(bad)
+
+
+def test_an_override_reaches_the_pipeline():
+    from scenarios.stacks import Perception
+
+    perc = Perception(parse_stack("saferad@-10[min_pts=2]"))
+    assert perc.pipeline.params.min_pts == 2 and perc.pipeline.treatment == "posteriori"
