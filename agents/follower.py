@@ -1,7 +1,7 @@
 """Route following by pure pursuit, and the 15-state plan the follower intends to drive.
 
-The ego model is the kinematic bicycle about the rear axle: ``x' = v cos(yaw)``,
-``y' = v sin(yaw)``, ``yaw' = v tan(steer) / L``, the same as the simulator's. The plan is
+The ego model is the kinematic bicycle about the rear axle (:mod:`saferad.kinematics`, the
+same as the simulator's). The plan is
 that model rolled out with the follower's own controller for ``n_states`` steps of ``dt``,
 expressed in the ego's current vehicle frame (``saferad.Path``); when the follower is told to
 brake, the plan carries that deceleration down to a standstill.
@@ -18,6 +18,7 @@ import numpy as np
 from agents.route import Route
 from saferad import Path
 from saferad._validation import finite_float, positive_float, positive_int
+from saferad.kinematics import advance
 
 
 class EgoLike(Protocol):
@@ -162,32 +163,12 @@ class PathFollower:
                     rate = min(decel, decel_now + jerk * t_mid) if decel_now < decel else \
                         max(decel, decel_now - jerk * t_mid)
                 a = -math.copysign(rate, v) if v != 0.0 else 0.0
-            x, y, yaw, v, a_eff = advance(x, y, yaw, v, a, math.tan(delta) / p.wheelbase, p.dt)
-            states[k] = (x, y, v, a_eff, delta, yaw)
+            v_before = v
+            x, y, yaw, v = advance(x, y, yaw, v, a, math.tan(delta) / p.wheelbase, p.dt)
+            states[k] = (x, y, v, (v - v_before) / p.dt, delta, yaw)
         # into the vehicle frame of the ego now
         c, s = math.cos(yaw0), math.sin(yaw0)
         dx, dy = states[:, 0] - x0, states[:, 1] - y0
         states[:, 0], states[:, 1] = c * dx + s * dy, -s * dx + c * dy
         states[:, 5] = np.unwrap(states[:, 5] - yaw0)
         return Path(states, dt=p.dt, reversing=self.route.reverse)
-
-
-def advance(x: float, y: float, yaw: float, v: float, a: float, kappa: float, h: float
-            ) -> tuple[float, float, float, float, float]:
-    """Kinematic bicycle over ``h`` s at constant acceleration ``a`` and curvature ``kappa``,
-    exact on the circle; a speed reaching zero stops there (no reversing through zero).
-    Returns the new pose, speed and the mean acceleration actually applied."""
-    v1 = v + a * h
-    if v * v1 < 0.0:  # stops inside the step
-        ds = -v * v / (2.0 * a)
-        v1 = 0.0
-    else:
-        ds = 0.5 * (v + v1) * h
-    dpsi = kappa * ds
-    if abs(dpsi) < 1e-9:
-        x += ds * math.cos(yaw)
-        y += ds * math.sin(yaw)
-    else:
-        x += (math.sin(yaw + dpsi) - math.sin(yaw)) / kappa
-        y += (math.cos(yaw) - math.cos(yaw + dpsi)) / kappa
-    return x, y, yaw + dpsi, v1, (v1 - v) / h

@@ -16,7 +16,8 @@ import time
 from concurrent.futures import wait
 from pathlib import Path
 
-from scenarios.campaign import local_executor, parse_campaign, run_campaign
+from saferad.parallel import local_executor
+from scenarios.campaign import parse_campaign, run_campaign
 from scenarios.store import ResultStore
 
 

@@ -20,11 +20,10 @@ from __future__ import annotations
 
 import hashlib
 import json
-import multiprocessing
 import os
 import time
 from collections.abc import Iterable, Sequence
-from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, Future, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
@@ -33,6 +32,7 @@ import numpy as np
 
 from saferad import Pipeline, PointCloud, SaferadParams, SetCounts, velocity_criticality
 from saferad.evaluation import COUNT_KEYS
+from saferad.parallel import local_executor
 from saferad.pipeline import METRICS, TREATMENTS
 from saferad.radarscenes import (
     FRAME_MODES,
@@ -321,12 +321,6 @@ def _code_hash() -> str:
     return _CODE_HASH
 
 
-def _worker_init() -> None:
-    """One BLAS/OpenMP thread per worker process: the parallelism is across sequences."""
-    from threadpoolctl import threadpool_limits
-    threadpool_limits(1)
-
-
 def _evaluate_and_cache(folder: str, cache_file: str, key: str,
                         configs: tuple[ReplayConfig, ...], frames_mode: str,
                         params: SaferadParams, reach_params: ReachabilityParams, share: bool
@@ -338,12 +332,6 @@ def _evaluate_and_cache(folder: str, cache_file: str, key: str,
         json.dump({"key": key, "result": doc}, fh)
     os.replace(tmp, cache_file)  # atomic: a killed run never leaves half a cache file
     return doc
-
-
-def default_executor(workers: int) -> Executor:
-    """A spawn-context process pool, one BLAS thread per worker."""
-    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_worker_init)
 
 
 def run_replay(data_dir: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
@@ -405,7 +393,7 @@ def run_replay(data_dir: str | os.PathLike[str], out_dir: str | os.PathLike[str]
 
     args = (configs, frames_mode, params, reach_params, share)
     own = executor is None and workers > 1
-    pool = default_executor(workers) if own else executor
+    pool = local_executor(workers) if own else executor
     try:
         if pool is None:
             for name, folder, cache_file, key in pending:

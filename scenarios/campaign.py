@@ -12,19 +12,19 @@ A campaign file is TOML::
     overlap = 0.25                 # a single value
 
 Unknown keys, unknown scenarios or parameters, values outside their ranges: errors, never
-silently ignored. Episodes run through any ``concurrent.futures.Executor``: a local process
-pool (spawn, one BLAS/OpenMP thread per worker) or Dask. Every episode depends only on its
+silently ignored. Episodes run through any ``concurrent.futures.Executor``
+(:mod:`saferad.parallel`: a local process pool, spawn, one BLAS/OpenMP thread per worker;
+or Dask). Every episode depends only on its
 key, so results never depend on worker count or completion order.
 """
 
 from __future__ import annotations
 
 import itertools
-import os
 import tomllib
 import traceback
 from collections.abc import Iterable
-from concurrent.futures import BrokenExecutor, Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import BrokenExecutor, Executor, as_completed
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 from typing import Any
@@ -134,25 +134,6 @@ def run_key(key: EpisodeKey) -> tuple[EpisodeKey, str, dict[str, Any] | None, st
         return key, "ok", r.summary(), None
     except Exception:  # noqa: BLE001 - any failure of one episode is data, not a crash
         return key, "failed", None, traceback.format_exc(limit=20)
-
-
-def _limit_threads() -> None:
-    """Pool initializer: one BLAS/OpenMP thread per worker process."""
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ[var] = "1"
-    try:
-        from threadpoolctl import threadpool_limits
-
-        threadpool_limits(1)
-    except ImportError:  # pragma: no cover - threadpoolctl ships with scikit-learn
-        pass
-
-
-def local_executor(workers: int) -> Executor:
-    import multiprocessing
-
-    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(
-        "spawn"), initializer=_limit_threads)
 
 
 def run_campaign(campaign: Campaign, store: ResultStore, executor: Executor, *,

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from saferad.kinematics import advance
 from sim.actors import PARKED_CAR, PILLAR, WALL, ActorSet, ActorStates, TargetClass
 from sim.geometry import box_corners, box_distance, boxes_overlap
 from sim.radar import RadarParams, ScanRequests, Targets, simulate_scans
@@ -331,7 +332,7 @@ class World:
         for i, tg in enumerate(grid):
             h = tg - tp
             if h > 0:
-                x, y, yaw, v = _advance(x, y, yaw, v, accel, kappa, h, v_lo, spec.max_speed)
+                x, y, yaw, v = advance(x, y, yaw, v, accel, kappa, h, v_lo, spec.max_speed)
             states[i] = (x, y, yaw, v, v * kappa)
             tp = tg
         self.ego = EgoState(float(x), float(y), float(yaw), float(v), float(v * kappa), accel,
@@ -414,28 +415,3 @@ class World:
             self._road = build_road(self)
         sync_road(self._road, self)
         return self._road
-
-
-def _advance(x: float, y: float, yaw: float, v: float, a: float, kappa: float, h: float,
-             v_lo: float, v_hi: float) -> tuple[float, float, float, float]:
-    """Kinematic bicycle about the rear axle over ``h`` s at constant acceleration and
-    curvature ``kappa`` (1/m), exact on the circle; speed clipped to ``[v_lo, v_hi]`` and
-    stopped (not reversed) at a zero crossing."""
-    v1 = v + a * h
-    if v > 0 > v1 or v < 0 < v1:  # stops inside the sub-step
-        ds = -v * v / (2 * a)
-        v1 = 0.0
-    else:
-        v1c = min(max(v1, v_lo), v_hi)
-        ds = 0.5 * (v + v1c) * h if v1c == v1 else (
-            # reaches the limit part-way: ramp, then hold
-            (v1c * v1c - v * v) / (2 * a) + v1c * (h - (v1c - v) / a) if a != 0 else v1c * h)
-        v1 = v1c
-    dpsi = kappa * ds
-    if abs(dpsi) < 1e-9:
-        x += ds * math.cos(yaw)
-        y += ds * math.sin(yaw)
-    else:
-        x += (math.sin(yaw + dpsi) - math.sin(yaw)) / kappa
-        y += (math.cos(yaw) - math.cos(yaw + dpsi)) / kappa
-    return x, y, yaw + dpsi, v1

@@ -6,7 +6,8 @@ import argparse
 import os
 import sys
 
-from scenarios.campaign import iter_results, load_campaign, local_executor, run_campaign
+from saferad.parallel import open_executor
+from scenarios.campaign import iter_results, load_campaign, run_campaign
 from scenarios.store import ResultStore
 
 
@@ -59,34 +60,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    if args.workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    if args.scheduler and args.executor != "dask":
-        raise ValueError("--scheduler goes with --executor dask")
     campaign = load_campaign(args.file)
     n = len(campaign.episodes())
-    with ResultStore(args.out) as store:
-        if args.executor == "local":
-            with local_executor(args.workers) as ex:
-                counts = run_campaign(campaign, store, ex, retry_failed=args.retry_failed)
-        else:
-            counts = _run_dask(campaign, store, args)
+    with ResultStore(args.out) as store, \
+            open_executor(args.executor, args.workers, args.scheduler) as ex:
+        counts = run_campaign(campaign, store, ex, retry_failed=args.retry_failed)
     print(f"{n} episodes: {counts['skipped']} already stored, {counts['ran']} run, "
           f"{counts['failed']} failed -> {args.out}", file=sys.stderr)
     return 0
-
-
-def _run_dask(campaign, store, args) -> dict[str, int]:
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError:
-        raise ValueError("the dask executor needs dask[distributed]: pip install "
-                         "'saferad-testbed[dask]'") from None
-    if args.scheduler:
-        with Client(args.scheduler) as client:
-            return run_campaign(campaign, store, client.get_executor(pure=False),
-                                retry_failed=args.retry_failed)
-    with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
-        return run_campaign(campaign, store, client.get_executor(pure=False),
-                            retry_failed=args.retry_failed)

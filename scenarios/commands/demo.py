@@ -42,7 +42,8 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     pipeline_figure(out, args.seed, args.cycles)
 
-    from scenarios.campaign import iter_results, load_campaign, local_executor, run_campaign
+    from saferad.parallel import local_executor
+    from scenarios.campaign import iter_results, load_campaign, run_campaign
     from scenarios.report import write_report
     from scenarios.store import ResultStore
 

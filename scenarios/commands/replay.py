@@ -49,41 +49,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from saferad.parallel import open_executor
     from saferad.replay import config_grid, run_replay
     from saferad.replay_report import write_report
 
-    if args.workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    if args.scheduler and args.executor != "dask":
-        raise ValueError("--scheduler goes with --executor dask")
     configs = config_grid(args.rcs, args.crit, args.metric, args.treatment)
     kwargs = dict(sequences=args.sequences, configs=configs, frames_mode=args.frames,
                   progress=not args.no_progress)
-    if args.executor == "local":
-        if args.workers == 1:
-            result = run_replay(args.data_dir, args.out, **kwargs)  # in this process
-        else:
-            # the campaigns' kind of pool (spawn, one BLAS thread per worker), without the
-            # simulator imports scenarios.campaign's initializer would cost every worker
-            from saferad.replay import default_executor
-
-            with default_executor(args.workers) as ex:
-                result = run_replay(args.data_dir, args.out, executor=ex, **kwargs)
+    if args.executor == "local" and args.workers == 1 and not args.scheduler:
+        result = run_replay(args.data_dir, args.out, **kwargs)  # in this process
     else:
-        try:
-            from distributed import Client, LocalCluster
-        except ImportError:
-            raise ValueError("the dask executor needs dask[distributed]: pip install "
-                             "'saferad-testbed[dask]'") from None
-        if args.scheduler:
-            with Client(args.scheduler) as client:
-                result = run_replay(args.data_dir, args.out,
-                                    executor=client.get_executor(pure=False), **kwargs)
-        else:
-            with LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True,
-                              dashboard_address=None) as cluster, Client(cluster) as client:
-                result = run_replay(args.data_dir, args.out,
-                                    executor=client.get_executor(pure=False), **kwargs)
+        with open_executor(args.executor, args.workers, args.scheduler) as ex:
+            result = run_replay(args.data_dir, args.out, executor=ex, **kwargs)
     doc = result.to_json()
     report = write_report(doc, args.out)
     print(f"{doc['sequences_total']} sequences, {doc['detections']:,} detections, "

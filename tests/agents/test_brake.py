@@ -125,7 +125,7 @@ def closed_loop(route, v0, obstacle_world, steps, *, remove_at=None, **params):
     one box obstacle (x_min, x_max, y_min, y_max; world). Returns per-step (x, y, v, braking)."""
     import math
 
-    from agents.follower import advance
+    from saferad.kinematics import advance
 
     f = PathFollower(route, abs(v0))
     p = ClusterBrakePlanner(f, BrakeParams(**params))
@@ -144,8 +144,7 @@ def closed_loop(route, v0, obstacle_world, steps, *, remove_at=None, **params):
             vx, vy = c * cx + s * cy, -s * cx + c * cy
             cl = clusters((vx.min(), vx.max(), vy.min(), vy.max()))
         cmd = p.act(e, cl, plan, DT)
-        x, y, yaw, v, _ = advance(e.x, e.y, e.yaw, e.v, cmd.accel,
-                                  math.tan(cmd.steer) / 2.9, DT)
+        x, y, yaw, v = advance(e.x, e.y, e.yaw, e.v, cmd.accel, math.tan(cmd.steer) / 2.9, DT)
         e = SimpleNamespace(x=x, y=y, yaw=yaw, v=v)
         out.append((x, y, v, p.braking))
     return np.array(out), p

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from agents import FollowerParams, PathFollower, Route
-from agents.follower import advance
+from saferad.kinematics import advance
 
 
 def ego(x=0.0, y=0.0, yaw=0.0, v=0.0):
@@ -53,8 +53,8 @@ def test_pure_pursuit_in_reverse():
     delta = f.steer(0.0, 1.0, 0.0, -1.5)
     assert delta < 0
     # check by integration: a short reverse step with this steer reduces |y|
-    x, y, yaw, v, _ = advance(0.0, 1.0, 0.0, -1.5, 0.0, math.tan(delta) / 2.9, 0.5)
-    x, y, yaw, v, _ = advance(x, y, yaw, v, 0.0, math.tan(delta) / 2.9, 0.5)
+    x, y, yaw, v = advance(0.0, 1.0, 0.0, -1.5, 0.0, math.tan(delta) / 2.9, 0.5)
+    x, y, yaw, v = advance(x, y, yaw, v, 0.0, math.tan(delta) / 2.9, 0.5)
     assert abs(y) < 1.0
 
 
@@ -94,15 +94,6 @@ def test_reverse_plan_has_negative_speeds_and_leads_backwards():
     p = f.plan(ego(v=-1.5))
     assert p.reversing and np.all(p.v < 0)
     assert np.all(np.diff(p.x) < 0)  # moving backwards in its own frame
-
-
-def test_advance_is_exact_on_a_circle():
-    # 5 m of arc on a 10 m circle from the origin heading +x
-    x, y, yaw, v, a = advance(0.0, 0.0, 0.0, 5.0, 0.0, 0.1, 1.0)
-    assert (x, y, yaw) == pytest.approx((10 * math.sin(0.5), 10 * (1 - math.cos(0.5)), 0.5))
-    # braking through zero stops there
-    x, y, yaw, v, a = advance(0.0, 0.0, 0.0, 1.0, -4.0, 0.0, 1.0)
-    assert v == 0.0 and x == pytest.approx(1.0 / 8.0)
 
 
 def test_params_validation():

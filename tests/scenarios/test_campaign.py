@@ -14,7 +14,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
-from scenarios.campaign import iter_results, local_executor, parse_campaign, run_campaign
+from saferad.parallel import local_executor
+from scenarios.campaign import iter_results, parse_campaign, run_campaign
 from scenarios.export import COLUMNS, export
 from scenarios.report import wilson, write_report
 from scenarios.store import ResultStore, canonical_params
