@@ -444,7 +444,9 @@ def simulate_scans(params: RadarParams, targets: Targets, req: ScanRequests,
     r_m = np.maximum(r_d + z[0] * np.maximum(p.range_noise_floor, p.range_res / root), 0.0)
     az_m = az_d + z[1] * np.maximum(math.radians(p.az_noise_floor_deg), az_res / root)
     vr_m = vr_true + z[2] * np.hypot(p.vr_noise, md)
-    rcs_m = (p.rcs_ref + 10.0 * np.log10(power) - p.snr_ref_db
+    # RCS from the absolute received power: interference raises the floor SNR is measured
+    # against, not the power a target returns, so it is added back here
+    rcs_m = (p.rcs_ref + 10.0 * np.log10(power) - p.snr_ref_db + p.interference_db
              + 40.0 * np.log10(np.maximum(r_m, p.min_range) / p.range_ref)
              + z[3] * p.rcs_noise_db)
 
@@ -456,7 +458,7 @@ def simulate_scans(params: RadarParams, targets: Targets, req: ScanRequests,
     f_az = rng.uniform(-fov, fov, nf)
     f_vr = rng.uniform(-p.clutter_vr_max, p.clutter_vr_max, nf)
     f_pow = thresh + rng.exponential(1.0, nf)
-    f_rcs = (p.rcs_ref + 10.0 * np.log10(f_pow) - p.snr_ref_db
+    f_rcs = (p.rcs_ref + 10.0 * np.log10(f_pow) - p.snr_ref_db + p.interference_db
              + 40.0 * np.log10(f_r / p.range_ref))
 
     scan = np.concatenate([s_i, fs])

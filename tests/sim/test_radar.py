@@ -329,3 +329,23 @@ def test_scan_invariants_anywhere_in_the_lot(x, y, yaw, v, steer, seed):
             assert np.all(s.track_id[vru] == tid[s.actor[vru]])
             for f in ("rcs", "vr", "vr_compensated", "x_seq", "y_seq"):
                 assert np.all(np.isfinite(getattr(s, f)))
+
+
+def test_interference_lowers_snr_not_the_reported_rcs():
+    """A strong target's RCS estimate comes from absolute power: 10 dB of interference
+    must not shift it (it only raises the noise floor)."""
+    from sim import PARKED_CAR, RadarParams, StaticObject
+    from sim_fixtures import bare_world
+
+    medians = []
+    for interference in (0.0, 10.0):
+        car = StaticObject(PARKED_CAR, 12.0, 0.0, 0.0)
+        w = bare_world(statics=(car,), radar=RadarParams(interference_db=interference,
+                                                         ground_rate=0.0), seed=4)
+        rcs = []
+        for _ in range(30):
+            for s in w.step(0.0, 0.0).scans:  # the car's returns (not clutter, not noise)
+                on_car = (np.abs(s.x_seq - 12.0) < 2.6) & (np.abs(s.y_seq) < 1.2)
+                rcs.append(s.rcs[on_car])
+        medians.append(float(np.median(np.concatenate(rcs))))
+    assert abs(medians[1] - medians[0]) < 1.5, medians
