@@ -344,6 +344,9 @@ def _scan_table_checked(name: str, meta: Any, n_rows: int, n_odo: int) -> ScanTa
                 name, file, f"scenes[{ts[i - 1]}].next_timestamp",
                 f"scans out of order: next scan {cur} is not after {ts[i - 1]}")
         where = f"scenes[{cur}]"
+        if not isinstance(scene, dict):
+            raise RadarScenesFormatError(name, file, where,
+                                         f"must be an object, got {type(scene).__name__}")
         for key in ("sensor_id", "radar_indices", "odometry_index", "next_timestamp"):
             if key not in scene:
                 raise RadarScenesFormatError(name, file, f"{where}.{key}", "key missing")

@@ -36,6 +36,7 @@ from saferad.parallel import local_executor
 from saferad.pipeline import METRICS, TREATMENTS
 from saferad.radarscenes import (
     FRAME_MODES,
+    RadarScenesFormatError,
     build_frames,
     list_sequences,
     read_sequence,
@@ -71,7 +72,15 @@ class ReplayConfig:
 
     @property
     def key(self) -> str:
-        return f"{self.metric}/{self.treatment}/rcs{self.rcs_thresh:g}/crit{self.crit_thresh:g}"
+        return f"{self.metric}/{self.treatment}/rcs{self.rcs_thresh!r}/crit{self.crit_thresh!r}"
+
+    @property
+    def order(self) -> tuple:
+        """Canonical position in a grid: metric (drive tube first), treatment (none first),
+        RCS threshold falling (0, -5, ...), criticality threshold rising."""
+        return (("drive_tube", "velocity").index(self.metric),
+                ("none", "posteriori").index(self.treatment), -self.rcs_thresh,
+                self.crit_thresh)
 
     def params(self, base: SaferadParams) -> SaferadParams:
         return base.replace(rcs_thresh=self.rcs_thresh, crit_thresh=self.crit_thresh)
@@ -80,14 +89,15 @@ class ReplayConfig:
 def config_grid(rcs: Iterable[float] = DEFAULT_RCS, crit: Iterable[float] = DEFAULT_CRIT,
                 metrics: Iterable[str] = METRICS, treatments: Iterable[str] = TREATMENTS
                 ) -> tuple[ReplayConfig, ...]:
-    """Every combination, in a fixed order (metric, treatment, rcs, crit)."""
+    """Every combination, in the canonical order (:attr:`ReplayConfig.order`), whatever the
+    order of the arguments — so caches and ``results.json`` do not depend on it."""
     grid = tuple(ReplayConfig(m, t, r, c) for m in metrics for t in treatments for r in rcs
                  for c in crit)
     if not grid:
         raise ValueError("the configuration grid is empty")
     if len({c.key for c in grid}) != len(grid):
         raise ValueError("the configuration grid has duplicate entries")
-    return grid
+    return tuple(sorted(grid, key=lambda c: c.order))
 
 
 # ------------------------------------------------------------------------ one sequence
@@ -297,7 +307,10 @@ def _fingerprint(folder: FsPath, configs: Sequence[ReplayConfig], frames_mode: s
     """Changes when anything that decides a sequence's result changes (inputs or settings)."""
     stats = []
     for name in ("radar_data.h5", "scenes.json"):
-        st = (folder / name).stat()
+        path = folder / name
+        if not path.is_file():
+            raise RadarScenesFormatError(folder.name, name, "-", "file missing")
+        st = path.stat()
         stats.append((name, st.st_size, st.st_mtime_ns))
     doc = {"v": CACHE_VERSION, "code": _code_hash(), "files": stats, "frames": frames_mode,
            "share": share,
@@ -351,7 +364,7 @@ def run_replay(data_dir: str | os.PathLike[str], out_dir: str | os.PathLike[str]
 
     if frames_mode not in FRAME_MODES:
         raise ValueError(f"frames must be one of {list(FRAME_MODES)}, got {frames_mode!r}")
-    configs = tuple(config_grid() if configs is None else configs)
+    configs = tuple(sorted(config_grid() if configs is None else configs, key=lambda c: c.order))
     params = SaferadParams() if params is None else params
     reach_params = ReachabilityParams() if reach_params is None else reach_params
     root = resolve_data_dir(data_dir)

@@ -228,6 +228,7 @@ def test_scans_out_of_order(tmp_path):
     (lambda m: m["scenes"]["141000"].__setitem__("next_timestamp", None), "scenes"),
     (lambda m: m["scenes"]["1000"].__setitem__("next_timestamp", 7.1e4),
      "scenes[1000].next_timestamp"),
+    (lambda m: m["scenes"].__setitem__("71000", 5), "scenes[71000]: must be an object"),
 ])
 def test_malformed_scenes_json_names_the_field(tmp_path, edit, where):
     radar, odo, table = records(four_scans())

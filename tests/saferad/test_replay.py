@@ -201,7 +201,7 @@ def test_resume_uses_the_cache_and_workers_do_not_change_results(data_dir, tmp_p
 def test_config_grid_and_validation():
     grid = config_grid()
     assert len(grid) == 2 * 2 * 4 * 2
-    assert grid[0] == ReplayConfig("drive_tube", "posteriori", 0.0, 0.1)
+    assert grid[0] == ReplayConfig("drive_tube", "none", 0.0, 0.1)  # canonical order
     with pytest.raises(ValueError, match="metric"):
         ReplayConfig("ttc", "none", 0.0, 0.1)
     with pytest.raises(ValueError, match="crit_thresh"):
@@ -303,3 +303,29 @@ def test_ratios_without_B_are_null_in_results_json(data_dir, tmp_path):
         assert c["B"] == 0 and c["recall"] is None and c["A"] == 2 and c["precision"] == 0.0
         assert c["f1"] is None
     assert doc["sequences_used"] == 0
+
+
+def test_grid_order_does_not_matter(data_dir, tmp_path):
+    a = config_grid(rcs=(-10.0, 0.0), crit=(0.35, 0.1), treatments=("posteriori", "none"))
+    b = config_grid(rcs=(0.0, -10.0), crit=(0.1, 0.35), treatments=("none", "posteriori"))
+    assert a == b
+    assert [c.rcs_thresh for c in a[:4]] == [0.0, 0.0, -10.0, -10.0]  # the paper's order
+    assert a[0].treatment == "none" and a[0].metric == "drive_tube"
+    run_replay(data_dir, tmp_path / "out", configs=a, progress=False)
+    cache = tmp_path / "out" / "cache" / "sequence_1.json"
+    before = cache.stat().st_mtime_ns
+    run_replay(data_dir, tmp_path / "out", configs=tuple(reversed(b)), progress=False)
+    assert cache.stat().st_mtime_ns == before  # the cache still holds for another order
+
+
+def test_missing_file_is_a_format_error(data_dir, tmp_path):
+    import shutil
+
+    from saferad.radarscenes import RadarScenesFormatError
+
+    copy = tmp_path / "copy"
+    shutil.copytree(data_dir, copy)
+    (copy / "sequence_2" / "radar_data.h5").unlink()
+    with pytest.raises(RadarScenesFormatError, match="sequence_2: radar_data.h5"):
+        run_replay(copy, tmp_path / "out", configs=config_grid(rcs=(-10.0,), crit=(0.1,)),
+                   progress=False)

@@ -335,7 +335,6 @@ def test_interference_lowers_snr_not_the_reported_rcs():
     """A strong target's RCS estimate comes from absolute power: 10 dB of interference
     must not shift it (it only raises the noise floor)."""
     from sim import PARKED_CAR, RadarParams, StaticObject
-    from sim_fixtures import bare_world
 
     medians = []
     for interference in (0.0, 10.0):
