@@ -24,6 +24,7 @@ from __future__ import annotations
 import json
 import os
 import uuid as uuidlib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 
@@ -285,6 +286,11 @@ def export_radarscenes(recordings: list[Recording], out: str | os.PathLike,
     seqs = {f"sequence_{k}": write_sequence(rec, data, k, labels)
             for k, rec in enumerate(recordings, start=1)}
     mountings = {m.sensor_id: m for rec in recordings for m in rec.mountings}
+    extra = sorted(i for i in mountings if not 1 <= i <= 4)
+    if extra:
+        warnings.warn(f"exporting radar ids {extra} (rear radars): the official radar_scenes "
+                      "reader iterates per sensor and its viewer draws only ids 1-4",
+                      UserWarning, stacklevel=2)
     sensors = {f"radar_{i}": {"id": i, "x": m.x, "y": m.y, "yaw": m.yaw}
                for i, m in sorted(mountings.items())}
     with open(data / "sensors.json", "w") as f:

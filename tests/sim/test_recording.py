@@ -1,9 +1,6 @@
 from __future__ import annotations
 
-import importlib
 import json
-import subprocess
-import sys
 
 import h5py
 import numpy as np
@@ -17,16 +14,9 @@ from sim.recording import Recorder, export_radarscenes, record_episode
 
 @pytest.fixture(scope="module")
 def radar_scenes():
-    """The official reader; installed with --no-deps if missing, skipped if pip cannot."""
-    try:
-        return importlib.import_module("radar_scenes.sequence")
-    except ImportError:
-        proc = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
-                               "radar-scenes>=1.0"], capture_output=True, timeout=120)
-        if proc.returncode != 0:
-            pytest.skip("radar-scenes is not installed and pip cannot reach it")
-        importlib.invalidate_caches()
-        return importlib.import_module("radar_scenes.sequence")
+    """The official reader (``make test`` installs it with --no-deps); skipped if absent."""
+    return pytest.importorskip("radar_scenes.sequence",
+                               reason="radar-scenes is not installed (make test installs it)")
 
 
 @pytest.fixture(scope="module")
