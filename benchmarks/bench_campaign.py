@@ -28,9 +28,10 @@ def campaign(seeds: int):
                      {"name": "cpra_m"}, {"name": "benign"}]})
 
 
-def measure(workers: int, seeds: int, folder: Path) -> tuple[float, float, int, dict]:
+def measure(workers: int, seeds: int, folder: Path, tag: str = ""
+            ) -> tuple[float, float, int, dict]:
     c = campaign(seeds)
-    with ResultStore(folder / f"w{workers}.sqlite") as store:
+    with ResultStore(folder / f"w{workers}{tag}.sqlite") as store:
         t0 = time.perf_counter()
         with local_executor(workers) as ex:
             wait([ex.submit(int, 0) for _ in range(workers)])  # start every worker
@@ -48,18 +49,23 @@ def measure(workers: int, seeds: int, folder: Path) -> tuple[float, float, int, 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=6)
+    ap.add_argument("--rounds", type=int, default=2,
+                    help="rounds, alternating which worker count goes first (default 2)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        rows = {}
-        for workers in (1, 2):
-            start, run, n, results = measure(workers, args.seeds, Path(tmp))
-            rows[workers] = (start, run, n, results)
-            print(f"{workers} worker(s): {n} episodes in {run:.1f} s "
-                  f"-> {n / run:.2f} episodes/s (pool start-up {start:.2f} s)")
-    (s1, r1, _, res1), (s2, r2, _, res2) = rows[1], rows[2]
-    print(f"speed-up with 2 workers: {r1 / r2:.2f}x (target >= 1.8x); including start-up "
-          f"{(s1 + r1) / (s2 + r2):.2f}x")
-    print("results identical across worker counts:", res1 == res2)
+        rows: dict[int, list] = {1: [], 2: []}
+        for k in range(args.rounds):
+            for workers in ((1, 2) if k % 2 == 0 else (2, 1)):
+                start, run, n, results = measure(workers, args.seeds, Path(tmp), f"r{k}")
+                rows[workers].append((start, run, n, results))
+                print(f"round {k + 1}, {workers} worker(s): {n} episodes in {run:.1f} s "
+                      f"-> {n / run:.2f} episodes/s (pool start-up {start:.2f} s)")
+    # the fastest round of each: the one least disturbed by other load on the machine
+    (s1, r1, _, res1), (s2, r2, _, res2) = (min(rows[w], key=lambda r: r[1]) for w in (1, 2))
+    print(f"speed-up with 2 workers (best rounds): {r1 / r2:.2f}x (target >= 1.8x); "
+          f"including start-up {(s1 + r1) / (s2 + r2):.2f}x")
+    same = all(r[3] == rows[1][0][3] for w in (1, 2) for r in rows[w])
+    print("results identical across worker counts and rounds:", same)
 
 
 if __name__ == "__main__":
