@@ -16,8 +16,6 @@ import numpy as np
 
 from saferad._validation import float_array, positive_float, positive_int, require_finite
 
-NOISE = -1
-
 
 def dbscan(x: np.ndarray, y: np.ndarray, eps: float = 1.0, min_pts: int = 4) -> np.ndarray:
     """Cluster labels of points ``(x, y)`` (m); ``-1`` marks noise. Shape (n,), int64.

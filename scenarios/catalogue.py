@@ -87,10 +87,6 @@ class ScenarioDef:
 CATALOGUE: dict[str, ScenarioDef] = {}
 
 
-def scenario_names() -> list[str]:
-    return list(CATALOGUE)
-
-
 def get_scenario(name: str) -> ScenarioDef:
     """The catalogue entry ``name``, or a ValueError listing the valid names."""
     if name not in CATALOGUE:

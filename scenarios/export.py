@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -54,7 +53,3 @@ def export(store: ResultStore, out: str | FsPath, fmt: str) -> int:
     else:
         raise ValueError(f"format must be 'csv' or 'parquet', got {fmt!r}")
     return len(rows)
-
-
-def params_of(row: dict[str, Any]) -> dict[str, float]:
-    return json.loads(row["params"])
