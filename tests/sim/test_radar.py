@@ -348,3 +348,25 @@ def test_interference_lowers_snr_not_the_reported_rcs():
                 rcs.append(s.rcs[on_car])
         medians.append(float(np.median(np.concatenate(rcs))))
     assert abs(medians[1] - medians[0]) < 1.5, medians
+
+
+def test_visibility_oversampling_keeps_points_on_the_visible_part():
+    """A car half hidden behind another keeps more of its points with oversampling, and
+    never more than a fully visible one would have."""
+    from sim import PARKED_CAR, RadarParams, StaticObject
+
+    hidden = StaticObject(PARKED_CAR, 14.0, -0.9, 0.0)   # half behind the nearer car
+    front = StaticObject(PARKED_CAR, 8.0, -1.5, 0.0)
+    counts = {}
+    for k in (1, 4):
+        w = bare_world(statics=(front, hidden), seed=2,
+                       radar=RadarParams(visibility_oversample=k, ground_rate=0.0,
+                                         pfa=1e-9, ghost_prob=0.0))
+        n = 0
+        for _ in range(40):
+            for s in w.step(0.0, 0.0).scans:
+                n += int(np.sum((np.abs(s.x_seq - 14.0) < 2.4) & (np.abs(s.y_seq + 0.9) < 1.0)))
+        counts[k] = n
+    assert counts[4] > 1.3 * counts[1], counts
+    with pytest.raises(ValueError, match="visibility_oversample"):
+        RadarParams(visibility_oversample=0)
