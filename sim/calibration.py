@@ -1,18 +1,21 @@
 """Radar calibration figures (issue #3's closing note): ``python -m sim.calibration``.
 
 Prints, from the simulator itself: Monte Carlo vs closed-form Pd over an SNR grid, adult
-pedestrian detections per scan and detected RCS at 5-20 m, the occluded child, and the
-noise false-alarm rate against Pfa x cells. The pass/fail checks live in
-``tests/sim/test_radar.py``; this module only reports the numbers.
+pedestrian detections per scan and detected RCS at 5-20 m, the occluded child, the
+noise false-alarm rate against Pfa x cells, and the detections per scan of the default
+lot. The pass/fail checks live in ``tests/sim/test_radar.py``; this module only reports the
+numbers.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 
 from sim.actors import CHILD, PARKED_CAR, PEDESTRIAN, VRU, SpeedProfile
 from sim.radar import RadarParams, detection_probability, monte_carlo_pd
-from sim.scenario import LotLayout, Scenario, StaticObject
+from sim.scenario import LotLayout, Scenario, StaticObject, lively_lot
 from sim.world import World
 
 _STAND = SpeedProfile((1e6,), (0.0,))
@@ -74,6 +77,18 @@ def main() -> None:
     n = [len(s) for s in _scans(_world([], rp, seed=1), 200)]
     print(f"Noise false alarms in an empty lot: {np.mean(n):.3f} per scan over {len(n)} scans; "
           f"Pfa x cells = {rp.pfa * rp.n_cells:.4f}")
+    print("Detections per scan in the default lively lot (20 parked cars, ego driving the "
+          "aisle; RadarScenes: ~95 standing, ~205 moving in city streets):")
+    for k in (1, 3):
+        counts = []
+        for seed in range(3):
+            lot = replace(lively_lot(np.random.default_rng(seed), n_parked=20),
+                          radar=RadarParams(visibility_oversample=k))
+            w = World(lot, seed=seed)
+            for _ in range(60):
+                counts += [len(s) for s in w.step(0.5, 0.0).scans]
+        print(f"  visibility_oversample {k}: mean {np.mean(counts):.1f}, median "
+              f"{np.median(counts):.0f} over {len(counts)} scans")
 
 
 if __name__ == "__main__":
