@@ -221,47 +221,51 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
     return md
 
 
-def _plots(out: FsPath, scen: list[str], stacks: list[str], by_cell: dict,
-           sets: dict[str, dict]) -> list[FsPath]:
-    paths = []
+def _grouped_bars(path: FsPath, scen: list[str], stacks: list[str], values: dict,
+                  ylabel: str, title: str, errors: dict | None = None,
+                  ylim: tuple[float, float] | None = None) -> FsPath:
+    """Bars per scenario (groups) and stack (colours); ``values[(scenario, stack)]`` and
+    optional ``errors[(scenario, stack)] = (below, above)``."""
     width = 0.8 / max(1, len(stacks))
     x = np.arange(len(scen))
     fig = new_figure(width=max(7.0, 0.9 * len(scen) + 3), height=4.5)
     ax = fig.subplots()
     for i, s in enumerate(stacks):
-        rates, err_lo, err_hi = [], [], []
-        for sc in scen:
+        yerr = None
+        if errors is not None:
+            yerr = [[errors[(sc, s)][0] for sc in scen], [errors[(sc, s)][1] for sc in scen]]
+        ax.bar(x + (i - (len(stacks) - 1) / 2) * width, [values[(sc, s)] for sc in scen],
+               width, label=s, yerr=yerr, capsize=2 if yerr else 0)
+    ax.set_xticks(x, scen, rotation=30, ha="right")
+    ax.set_ylabel(ylabel)
+    if ylim:
+        ax.set_ylim(*ylim)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    fig.savefig(path, dpi=100)
+    return path
+
+
+def _plots(out: FsPath, scen: list[str], stacks: list[str], by_cell: dict,
+           sets: dict[str, dict]) -> list[FsPath]:
+    rates, errors, impacts = {}, {}, {}
+    for sc in scen:
+        for s in stacks:
             m = summarize(by_cell.get((sc, s), []))
             r = m["contact_rate"]
-            rates.append(0.0 if _nan(r) else r)
-            err_lo.append(0.0 if _nan(r) else max(0.0, r - m["ci"][0]))
-            err_hi.append(0.0 if _nan(r) else max(0.0, m["ci"][1] - r))
-        ax.bar(x + (i - (len(stacks) - 1) / 2) * width, rates, width, label=s,
-               yerr=[err_lo, err_hi], capsize=2)
-    ax.set_xticks(x, scen, rotation=30, ha="right")
-    ax.set_ylabel("contact rate (95 % CI)")
-    ax.set_ylim(0, 1.05)
-    ax.legend(fontsize=8)
-    ax.set_title("Contact rate per scenario and perception stack")
-    paths.append(out / "contact_rate.png")
-    fig.savefig(paths[-1], dpi=100)
-
-    fig = new_figure(width=max(7.0, 0.9 * len(scen) + 3), height=4.5)
-    ax = fig.subplots()
-    for i, s in enumerate(stacks):
-        means = []
-        for sc in scen:
+            rates[(sc, s)] = 0.0 if _nan(r) else r
+            errors[(sc, s)] = (0.0, 0.0) if _nan(r) else (max(0.0, r - m["ci"][0]),
+                                                        max(0.0, m["ci"][1] - r))
             cell = [r for r in by_cell.get((sc, s), []) if r["status"] == "ok"]
-            means.append(float(np.mean([r["impact_speed_mps"] * 3.6 for r in cell]))
-                         if cell else 0.0)
-        ax.bar(x + (i - (len(stacks) - 1) / 2) * width, means, width, label=s)
-    ax.set_xticks(x, scen, rotation=30, ha="right")
-    ax.set_ylabel("mean impact speed, km/h (0 = avoided)")
-    ax.legend(fontsize=8)
-    ax.set_title("Impact speed per scenario and stack (all episodes)")
-    paths.append(out / "impact_speed.png")
-    fig.savefig(paths[-1], dpi=100)
-
+            impacts[(sc, s)] = (float(np.mean([r["impact_speed_mps"] * 3.6 for r in cell]))
+                                if cell else 0.0)
+    paths = [
+        _grouped_bars(out / "contact_rate.png", scen, stacks, rates, "contact rate (95 % CI)",
+                      "Contact rate per scenario and perception stack", errors, (0, 1.05)),
+        _grouped_bars(out / "impact_speed.png", scen, stacks, impacts,
+                      "mean impact speed, km/h (0 = avoided)",
+                      "Impact speed per scenario and stack (all episodes)"),
+    ]
     if sets:
         fig = new_figure(width=7.0, height=4.0)
         ax = fig.subplots()
