@@ -1,4 +1,4 @@
-"""SAFERad: safety-aware, criticality-driven radar point filtering (see SPEC.md).
+"""SAFERad: safety-aware, criticality-driven radar point filtering (see docs/algorithm.md).
 
 The algorithm library: point clouds, planned paths, criticality, the filter cascade,
 criticality regions, DBSCAN clustering, the per-cycle pipeline and the evaluation sets.

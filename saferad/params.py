@@ -1,4 +1,4 @@
-"""Every tunable number of the SAFERad algorithm, with the defaults of SPEC.md.
+"""Every tunable number of the SAFERad algorithm, with the defaults of docs/algorithm.md.
 
 One frozen dataclass, validated on construction. Nothing else in :mod:`saferad` hard-codes
 an algorithm constant.
