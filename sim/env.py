@@ -16,9 +16,18 @@ map), steering ``u * max_steer``. Reward per step: metres of progress along the 
 ``harsh_brake_weight * max(0, -a - harsh_brake)``, minus ``contact_penalty + impact speed``
 on VRU contact (``obstacle_penalty`` on touching a car or wall), plus ``goal_bonus``.
 ``terminated`` on contact or goal, ``truncated`` after ``episode_seconds``. ``info`` holds
-ground truth: ``in_conflict`` (track ids in conflict with the constant-motion plan),
-``min_distance``, ``contact``, ``impact_speed``, ``contact_track_id``, ``obstacle_contact``,
-``t``, ``n_points``.
+ground truth, units in the key names: ``t_s`` (s), ``in_conflict`` (track ids in conflict
+with the constant-motion plan), ``min_distance_m`` (m, ego footprint to the nearest VRU),
+``contact``, ``impact_speed_mps`` (m/s, 0 without contact), ``contact_track_id``,
+``obstacle_contact``, ``n_points``.
+
+Registered ids (``import sim``): ``saferad/ParkingVRU-v0`` — the lively lot, or a catalogue
+scenario by name (``gymnasium.make("saferad/ParkingVRU-v0", scenario="cpna",
+params={"ego_speed": 10})``) — and one id per catalogue scenario (``saferad/CPNA-v0`` …,
+:data:`sim.SCENARIO_IDS`). Their entry point is :func:`scenarios.gym_env.make_env`, named as a
+string: gymnasium imports the top layer only when an env is made, so ``sim`` never imports
+``scenarios`` (the layers stay one-way). ``ParkingVRUEnv(...)`` itself needs nothing above
+``sim``.
 
 Seeding: ``reset(seed=s)`` seeds one generator that draws the scenario (by default
 :func:`sim.scenario.lively_lot`) and drives the world, so an episode with its radar noise is
@@ -116,20 +125,34 @@ class ParkingVRUEnv(gym.Env):
     # -- gymnasium API ---------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        self.world = World(self._make_scenario(self.np_random), seed=self.np_random,
+                           dt=self.config.dt, radar=self.config.radar)
+        self._steps = 0
+        self._overlay = {}
+        return self._observe(), self._info()
+
+    def _make_scenario(self, rng: np.random.Generator) -> Scenario:
+        """The scenario of the next episode, drawn from ``rng`` (a subclass may override)."""
         c = self.config
-        rng = self.np_random
         if c.scenario is not None:
             scenario = c.scenario(rng)
             if not isinstance(scenario, Scenario):
                 raise ValueError("config.scenario must return a sim.Scenario")
-        else:
-            scenario = lively_lot(rng, n_pedestrians=c.n_pedestrians, n_groups=c.n_groups,
-                                  n_children=c.n_children, n_cyclists=c.n_cyclists,
-                                  n_parked=c.n_parked, horizon=c.episode_seconds * 0.7)
-        self.world = World(scenario, seed=rng, dt=c.dt, radar=c.radar)
-        self._steps = 0
-        self._overlay = {}
-        return self._observe(), self._info()
+            return scenario
+        return lively_lot(rng, n_pedestrians=c.n_pedestrians, n_groups=c.n_groups,
+                          n_children=c.n_children, n_cyclists=c.n_cyclists,
+                          n_parked=c.n_parked, horizon=c.episode_seconds * 0.7)
+
+    def _progress(self, x0: float, y0: float) -> float:
+        """Metres of progress of the step that moved the ego from ``(x0, y0)``: along the
+        aisle (+x) here; a subclass may measure along a route."""
+        return self.world.ego.x - x0
+
+    def _goal_reached(self) -> bool:
+        return self.world.ego.x >= self.world.scenario.goal_x
+
+    def _episode_seconds(self) -> float:
+        return self.config.episode_seconds
 
     def step(self, action):
         if self.world is None:
@@ -142,11 +165,12 @@ class ParkingVRUEnv(gym.Env):
         lo, hi = w.ego_spec.accel_range
         accel = a[0] * hi if a[0] >= 0 else a[0] * -lo
         steer = a[1] * w.ego_spec.max_steer
-        x0 = w.ego.x
+        x0, y0 = w.ego.x, w.ego.y
         res = w.step(accel, steer)
         self._steps += 1
-        reward = (w.ego.x - x0) - c.harsh_brake_weight * max(0.0, -w.ego.accel - c.harsh_brake)
-        goal = w.ego.x >= w.scenario.goal_x
+        reward = (self._progress(x0, y0)
+                  - c.harsh_brake_weight * max(0.0, -w.ego.accel - c.harsh_brake))
+        goal = self._goal_reached()
         if res.contact is not None:
             reward -= c.contact_penalty + res.contact.impact_speed
         if res.obstacle_contact:
@@ -154,7 +178,7 @@ class ParkingVRUEnv(gym.Env):
         if goal:
             reward += c.goal_bonus
         terminated = bool(w.crashed or w.obstacle_contact or goal)
-        truncated = bool(not terminated and w.t >= c.episode_seconds - 1e-9)
+        truncated = bool(not terminated and w.t >= self._episode_seconds() - 1e-9)
         return self._observe(), float(reward), terminated, truncated, self._info()
 
     def render(self):
@@ -212,11 +236,11 @@ class ParkingVRUEnv(gym.Env):
         conflicts = w.conflicts(self.current_plan())
         contact = w.contact
         return {
-            "t": w.t,
+            "t_s": w.t,
             "in_conflict": conflicts.conflict_track_ids,
-            "min_distance": w.min_distance(),
+            "min_distance_m": w.min_distance(),
             "contact": contact is not None,
-            "impact_speed": contact.impact_speed if contact else 0.0,
+            "impact_speed_mps": contact.impact_speed if contact else 0.0,
             "contact_track_id": contact.track_id if contact else "",
             "obstacle_contact": w.obstacle_contact,
             "n_points": sum(len(s) for s in w.latest_scans.values()),

@@ -94,13 +94,13 @@ def test_contact_terminates_with_penalty_and_ground_truth():
     env = ParkingVRUEnv({"scenario": _ped_ahead})
     _, info = env.reset(seed=0)
     assert info["in_conflict"]  # driving on at 3 m/s reaches it within 3 s
-    assert info["min_distance"] == pytest.approx(9.0 - 0.25 - 3.8)
+    assert info["min_distance_m"] == pytest.approx(9.0 - 0.25 - 3.8)
     for _ in range(40):
         _, r, te, tr, info = env.step(np.array([0.0, 0.0], dtype=np.float32))
         if te:
             break
     assert te and not tr and info["contact"]
-    assert info["impact_speed"] == pytest.approx(3.0)
+    assert info["impact_speed_mps"] == pytest.approx(3.0)
     assert info["contact_track_id"] == env.world.track_ids[0]
     assert r < -10.0
 
