@@ -3,7 +3,10 @@
 Metric definitions (written into every report):
 
 * **contact rate** — share of episodes with ego-VRU contact, with a 95 % Wilson interval;
-* **impact speed** — ego speed at first contact (km/h), mean over contacts;
+* **impact speed** — ego speed at first contact (km/h), in two named definitions: the
+  *mean over contacts* (the tables' "impact km/h") and the *mean over all episodes* with an
+  avoided episode counting 0 (the second impact-speed plot), which mixes how often and how
+  hard;
 * **outcome bands** (Euro NCAP style, on the ego's impact speed against its initial speed):
   *avoided* (no contact), *reduced >= 50 %*, *reduced < 50 %*, *not reduced* (impact at
   >= 95 % of the initial speed); and the 2026 CA-FC colour score at parking speeds
@@ -13,8 +16,14 @@ Metric definitions (written into every report):
   per km driven;
 * **time to goal** — mean time to reach the route's end, over the episodes that did (the
   price of caution), and the share that did;
-* **closed-loop sets** — SPEC 10's A, B, C, F summed over every cycle of every episode of a
-  stack (B: detections of VRUs in conflict with the plan).
+* **closed-loop sets** — the evaluation sets A (critical), B (detections of VRUs in conflict
+  with the plan), F (kept by the filter), C (clustered), summed over every cycle of every
+  episode of a stack. Each stack drives its own episodes, so the rows compare *different
+  samples of cycles*: the cycles column gives each row's sample;
+* **filter rate** — |F| / |R|, the share of all raw radar points that pass the filter
+  (kept, not removed); higher means more points reach clustering, VRU and noise alike;
+* **n** on a bar — the number of episodes behind it (contacts for the impact speed over
+  contacts, cycles for the sets); a bar of height 0 is drawn as a thick line on the axis.
 """
 
 from __future__ import annotations
@@ -30,7 +39,6 @@ import numpy as np
 
 from saferad import SetCounts
 from saferad.evaluation import COUNT_KEYS
-from saferad.plotting import new_figure
 
 NEAR_MISS_TTC = 1.0  # s
 NEAR_MISS_GAP = 0.5  # m
@@ -91,6 +99,8 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "contact_rate": len(contacts) / n if n else math.nan, "ci": (lo, hi),
         "impact_kmh": (float(np.mean([r["impact_speed_mps"] for r in contacts])) * 3.6
                        if contacts else math.nan),
+        "impact_kmh_all": (float(np.mean([r["impact_speed_mps"] if r["contact"] else 0.0
+                                          for r in ok])) * 3.6 if ok else math.nan),
         "bands": bands,
         "ncap": float(np.mean([ncap_points(r) for r in ok])) if ok else math.nan,
         "near_miss_rate": len(near) / n if n else math.nan,
@@ -144,7 +154,8 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
                   f"{len(stacks)} stacks.", ""]
 
     lines += ["## Per stack", ""]
-    hdr = ["stack", "episodes", "contact rate [95 % CI]", "impact km/h", *BANDS, "NCAP score",
+    hdr = ["stack", "episodes", "contact rate [95 % CI]", "impact km/h (mean over contacts)",
+           *BANDS, "NCAP score",
            "near miss", "false brakes / km", "time to goal s (reached)"]
     body = []
     summaries = {s: summarize(by_stack[s]) for s in stacks}
@@ -159,8 +170,9 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
     lines += _table(hdr, body)
 
     lines += ["## Per scenario and stack", ""]
-    hdr = ["scenario", "stack", "episodes", "contact rate [95 % CI]", "impact km/h",
-           "near miss", "min gap m (median)", "false brakes / km", "time to goal s"]
+    hdr = ["scenario", "stack", "episodes", "contact rate [95 % CI]",
+           "impact km/h (mean over contacts)", "near miss", "min gap m (median)",
+           "false brakes / km", "time to goal s"]
     body = []
     for sc in scen:
         for s in stacks:
@@ -178,24 +190,17 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
 
     lines += ["## Closed-loop evaluation sets (the paper's tables, over all cycles)", "",
               "Each stack carries its RCS threshold in its name. B = detections of VRUs in "
-              "conflict with the published plan.", ""]
+              "conflict with the published plan. Filter rate = |F| / |R|, the share of raw "
+              "points that pass the filter. Each stack drives its own episodes, so the rows "
+              "compare different samples of cycles (the cycles column).", ""]
     hdr = ["stack", "cycles", "filter rate", "recall", "precision", "F1", "B∖F (filtered out)",
            "B∩C (clustered)", "B∩F∖C", "B points", "C points"]
     body = []
-    sets: dict[str, dict] = {}
     for s in stacks:
-        total = SetCounts()
-        have = False
-        for r in by_stack[s]:
-            sc_ = r.get("set_counts")
-            if r["status"] == "ok" and sc_:
-                total = total + SetCounts(**{k: int(sc_[k]) for k in COUNT_KEYS},
-                                          cycles=int(sc_["cycles"]))
-                have = True
-        if not have:
+        total = set_totals(by_stack[s])
+        if total is None:
             continue
         d = total.as_dict()
-        sets[s] = d
         body.append([f"`{s}`", str(d["cycles"]), _pct(d["filter_rate"]), _pct(d["recall"]),
                      _pct(d["precision"]), _pct(d["f1"]), _pct(d["share_B_notF"]),
                      _pct(d["share_BC"]), _pct(d["share_BF_notC"]), str(d["B"]), str(d["C"])])
@@ -210,8 +215,12 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
                          f"seed {r['seed']}: {last[0]}")
         lines.append("")
 
-    plots = _plots(out, scen, stacks, by_cell, sets)
-    lines += ["## Plots", ""] + [f"![{p.stem}]({p.name})" for p in plots] + [""]
+    plots = _plots(out, rows, label)
+    lines += ["## Plots (per grid point)", ""] + [f"![{p.stem}]({p.name})" for p in plots] + [""]
+    extras = [f"[{name}]({name})" for name in ("index.html", "pipeline_birdseye.png",
+                                              "pipeline_summary.txt") if (out / name).exists()]
+    if extras:
+        lines += ["Beside this report: " + ", ".join(extras) + ".", ""]
     lines += ["## Metric definitions", ""] + [
         line[2:] if line.startswith("  ") else line
         for line in (__doc__ or "").split("Metric definitions (written into every report):")[1]
@@ -221,64 +230,77 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
     return md
 
 
-def _grouped_bars(path: FsPath, scen: list[str], stacks: list[str], values: dict,
-                  ylabel: str, title: str, errors: dict | None = None,
-                  ylim: tuple[float, float] | None = None) -> FsPath:
-    """Bars per scenario (groups) and stack (colours); ``values[(scenario, stack)]`` and
-    optional ``errors[(scenario, stack)] = (below, above)``."""
-    width = 0.8 / max(1, len(stacks))
-    x = np.arange(len(scen))
-    fig = new_figure(width=max(7.0, 0.9 * len(scen) + 3), height=4.5)
-    ax = fig.subplots()
-    for i, s in enumerate(stacks):
-        yerr = None
-        if errors is not None:
-            yerr = [[errors[(sc, s)][0] for sc in scen], [errors[(sc, s)][1] for sc in scen]]
-        ax.bar(x + (i - (len(stacks) - 1) / 2) * width, [values[(sc, s)] for sc in scen],
-               width, label=s, yerr=yerr, capsize=2 if yerr else 0)
-    ax.set_xticks(x, scen, rotation=30, ha="right")
-    ax.set_ylabel(ylabel)
-    if ylim:
-        ax.set_ylim(*ylim)
-    ax.legend(fontsize=8)
-    ax.set_title(title)
-    fig.savefig(path, dpi=100)
-    return path
+def grid_labels(rows: list[dict[str, Any]]) -> dict[tuple[str, str], str]:
+    """A short label per grid point ``(scenario, params JSON)``: the scenario name and the
+    parameters that vary between that scenario's grid points in these rows."""
+    points = list(dict.fromkeys((r["scenario"], r["params"]) for r in rows))
+    by_scen: dict[str, list[dict[str, float]]] = defaultdict(list)
+    for sc, p in points:
+        by_scen[sc].append(json.loads(p))
+    labels = {}
+    for sc, p in points:
+        params = json.loads(p)
+        varying = [k for k in sorted(params)
+                   if len({json.dumps(q.get(k)) for q in by_scen[sc]}) > 1]
+        labels[(sc, p)] = sc + "".join(f" {k}={params[k]:g}" for k in varying)
+    return labels
 
 
-def _plots(out: FsPath, scen: list[str], stacks: list[str], by_cell: dict,
-           sets: dict[str, dict]) -> list[FsPath]:
-    rates, errors, impacts = {}, {}, {}
-    for sc in scen:
-        for s in stacks:
-            m = summarize(by_cell.get((sc, s), []))
-            r = m["contact_rate"]
-            rates[(sc, s)] = 0.0 if _nan(r) else r
-            errors[(sc, s)] = (0.0, 0.0) if _nan(r) else (max(0.0, r - m["ci"][0]),
-                                                        max(0.0, m["ci"][1] - r))
-            cell = [r for r in by_cell.get((sc, s), []) if r["status"] == "ok"]
-            impacts[(sc, s)] = (float(np.mean([r["impact_speed_mps"] * 3.6 for r in cell]))
-                                if cell else 0.0)
-    paths = [
-        _grouped_bars(out / "contact_rate.png", scen, stacks, rates, "contact rate (95 % CI)",
-                      "Contact rate per scenario and perception stack", errors, (0, 1.05)),
-        _grouped_bars(out / "impact_speed.png", scen, stacks, impacts,
-                      "mean impact speed, km/h (0 = avoided)",
-                      "Impact speed per scenario and stack (all episodes)"),
-    ]
-    if sets:
-        fig = new_figure(width=7.0, height=4.0)
-        ax = fig.subplots()
-        names = list(sets)
-        xs = np.arange(len(names))
-        ax.bar(xs - 0.2, [100 * (sets[n]["share_BC"] if not _nan(sets[n]["share_BC"]) else 0)
-                          for n in names], 0.4, label="B∩C / B (clustered)")
-        ax.bar(xs + 0.2, [100 * sets[n]["filter_rate"] for n in names], 0.4,
-               label="|F| / |R| (filter rate)")
-        ax.set_xticks(xs, names, rotation=20, ha="right")
-        ax.set_ylabel("%")
-        ax.legend(fontsize=8)
-        ax.set_title("Closed-loop sets per stack")
-        paths.append(out / "sets.png")
-        fig.savefig(paths[-1], dpi=100)
+def plot_data(rows: list[dict[str, Any]], label) -> dict[str, Any]:
+    """What the plots show, per grid point (``groups``) and ``label(row)`` (``series``):
+    contact rates with their interval half-widths, impact speeds in both definitions,
+    episode and contact counts, and the closed-loop sets with their cycle counts."""
+    names = grid_labels(rows)
+    cells: dict[tuple[str, str], list] = defaultdict(list)
+    for r in rows:
+        cells[(names[(r["scenario"], r["params"])], label(r))].append(r)
+    d: dict[str, Any] = {k: {} for k in ("rates", "errors", "episodes", "contacts",
+                                         "impact_contacts", "impact_all", "share_bc",
+                                         "filter_rate", "cycles")}
+    for key, cell in cells.items():
+        m = summarize(cell)
+        d["episodes"][key], d["contacts"][key] = m["episodes"], m["contacts"]
+        d["impact_contacts"][key] = m["impact_kmh"]
+        if m["episodes"]:
+            d["rates"][key] = m["contact_rate"]
+            d["errors"][key] = (m["contact_rate"] - m["ci"][0], m["ci"][1] - m["contact_rate"])
+            d["impact_all"][key] = m["impact_kmh_all"]
+        total = set_totals(cell)
+        if total is not None:
+            t = total.as_dict()
+            d["share_bc"][key], d["filter_rate"][key] = t["share_BC"], t["filter_rate"]
+            d["cycles"][key] = t["cycles"]
+    d["groups"] = list(dict.fromkeys(names.values()))
+    d["series"] = list(dict.fromkeys(label(r) for r in rows))
+    return d
+
+
+def set_totals(rows: list[dict[str, Any]]) -> SetCounts | None:
+    """The evaluation sets summed over the episodes of ``rows`` (None without a pipeline)."""
+    total, have = SetCounts(), False
+    for r in rows:
+        sc = r.get("set_counts")
+        if r["status"] == "ok" and sc:
+            total = total + SetCounts(**{k: int(sc[k]) for k in COUNT_KEYS},
+                                      cycles=int(sc["cycles"]))
+            have = True
+    return total if have else None
+
+
+def _plots(out: FsPath, rows: list[dict[str, Any]], label) -> list[FsPath]:
+    from scenarios import report_plots as rp
+
+    d = plot_data(rows, label)
+    g, s = d["groups"], d["series"]
+    figs = {"contact_rate.png": rp.contact_rate_figure(g, s, d["rates"], d["errors"],
+                                                       d["episodes"]),
+            "impact_speed.png": rp.impact_speed_figure(g, s, d["impact_contacts"],
+                                                       d["impact_all"], d["contacts"],
+                                                       d["episodes"])}
+    if d["cycles"]:
+        figs["sets.png"] = rp.sets_figure(g, s, d["share_bc"], d["filter_rate"], d["cycles"])
+    paths = []
+    for name, fig in figs.items():
+        fig.savefig(out / name, dpi=100)
+        paths.append(out / name)
     return paths

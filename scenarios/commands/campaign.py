@@ -29,7 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     exp.add_argument("store", help="results store (SQLite)")
     exp.add_argument("--format", choices=("csv", "parquet"), default="csv")
     exp.add_argument("--out", required=True, help="output file")
-    rep = sub.add_parser("report", help="Markdown report with tables and PNG plots")
+    rep = sub.add_parser("report", help="HTML report (index.html) and Markdown report "
+                                        "(report.md) with tables and plots")
     rep.add_argument("store", help="results store (SQLite)")
     rep.add_argument("--out", required=True, help="output folder")
 
@@ -50,12 +51,14 @@ def run(args: argparse.Namespace) -> int:
             n = export(store, args.out, args.format)
         print(f"wrote {n} episodes to {args.out}")
         return 0
+    from scenarios.html_report import write_html_report
     from scenarios.report import write_report
 
     with _existing_store(args.store) as store:
         rows = list(iter_results(store))
     md = write_report(rows, args.out, source=args.store)
-    print(f"wrote {md}")
+    page = write_html_report(rows, args.out, source=args.store)
+    print(f"wrote {page} and {md}")
     return 0
 
 

@@ -2,7 +2,9 @@
 
 1. A closed-loop campaign (``scenarios/data/demo_campaign.toml``: every catalogue scenario,
    stacks ``rcs@-10``, ``saferad@-10``, ``oracle``, ``blind``, ten seeds) into
-   ``OUT/results.sqlite`` — resumable — and its report ``OUT/report.md`` with plots.
+   ``OUT/results.sqlite`` — resumable — and its reports ``OUT/index.html`` (one page:
+   sortable tables per grid point, inline plots, per-episode drill-down) and
+   ``OUT/report.md`` with PNG plots.
 2. The pipeline at a glance: one cycle of a generated pedestrian crossing, conventional vs
    SAFERad, as ``OUT/pipeline_birdseye.png`` with SPEC 10's figures in
    ``OUT/pipeline_summary.txt``.
@@ -44,6 +46,7 @@ def run(args: argparse.Namespace) -> int:
 
     from saferad.parallel import local_executor
     from scenarios.campaign import iter_results, load_campaign, run_campaign
+    from scenarios.html_report import write_html_report
     from scenarios.report import write_report
     from scenarios.store import ResultStore
 
@@ -58,9 +61,11 @@ def run(args: argparse.Namespace) -> int:
             counts = run_campaign(campaign, store, ex)
         rows = list(iter_results(store))
     md = write_report(rows, out, source=str(out / "results.sqlite"))
+    page = write_html_report(rows, out, source=str(out / "results.sqlite"))
     print(f"campaign: {counts['total']} episodes ({counts['skipped']} already stored, "
           f"{counts['ran']} run, {counts['failed']} failed)")
-    print(f"wrote {md}, {out / 'pipeline_birdseye.png'}, {out / 'pipeline_summary.txt'}")
+    print(f"wrote {page}, {md}, {out / 'pipeline_birdseye.png'}, "
+          f"{out / 'pipeline_summary.txt'}")
     return 0
 
 
