@@ -53,9 +53,10 @@ def plot_cycle(ax: Axes, cloud: PointCloud, result: CycleResult | None,
         ax.scatter(cloud.x, cloud.y, c="0.5", s=10, label="radar points", zorder=2)
         cl = clusters if clusters is not None else ClusterSummaries.empty()
     else:
-        for x, y, r in zip(result.region_x, result.region_y, result.region_radius,
-                           strict=True):
-            ax.add_patch(Circle((x, y), r, fill=False, ec="tab:red", ls="--", lw=0.8))
+        for i, (x, y, r) in enumerate(zip(result.region_x, result.region_y,
+                                          result.region_radius, strict=True)):
+            ax.add_patch(Circle((x, y), r, fill=False, ec="tab:red", ls="--", lw=0.8,
+                                label="criticality region" if i == 0 else None))
         crit = result.crit
         kept = result.kept
         cmap = matplotlib.colormaps["plasma"]
@@ -72,7 +73,8 @@ def plot_cycle(ax: Axes, cloud: PointCloud, result: CycleResult | None,
         ax.add_patch(Rectangle((cl.x_min[i] - pad, cl.y_min[i] - pad),
                                cl.x_max[i] - cl.x_min[i] + 2 * pad,
                                cl.y_max[i] - cl.y_min[i] + 2 * pad,
-                               fill=False, ec="tab:green", lw=1.5))
+                               fill=False, ec="tab:green", lw=1.5,
+                               label="cluster (numbered)" if i == 0 else None))
         ax.annotate(str(i), (cl.x_max[i] + 0.2, cl.y_max[i] + 0.2), color="tab:green",
                     fontsize=8)
     ax.set_xlim(extent[0], extent[1])

@@ -57,6 +57,8 @@ class CycleRecord:
     static_footprints: np.ndarray
     truth: np.ndarray
     vru_in_conflict: np.ndarray
+    gap_m: float = math.inf  # ego footprint to the nearest VRU footprint, m
+    ttc_s: float = math.inf  # time to collision at constant velocities, s (inf: none)
 
 
 @dataclass
@@ -175,13 +177,16 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
             # justified once a VRU conflicts with the plan the ego would drive unbraked
             event_justified[-1] = bool(world.conflicts(judge.plan(ego)).in_conflict.any())
         # metrics at this moment
+        gap = ttc = math.inf
         if truth.distance.size:
-            min_gap = min(min_gap, truth.min_distance)
+            gap = truth.min_distance
+            min_gap = min(min_gap, gap)
             eb = ego_box(ego.x, ego.y, ego.yaw, ego_spec.d_front, ego_spec.d_rear,
                          ego_spec.width)
             vb = (truth.x, truth.y, truth.heading, world.actors.length / 2,
                   world.actors.width / 2)
-            min_ttc = min(min_ttc, time_to_collision(eb, ego.v, vb, truth.vx, truth.vy))
+            ttc = time_to_collision(eb, ego.v, vb, truth.vx, truth.vy)
+            min_ttc = min(min_ttc, ttc)
             vru_boxes.append(vb[:3])
         times.append(world.t)
         ego_poses.append(ego.pose)
@@ -191,7 +196,7 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
             records.append(CycleRecord(world.t, ego.pose, ego.v, ego.accel, agent.braking,
                                        cloud, result, clusters, plan, truth.footprints,
                                        truth.static_footprints, b_mask,
-                                       conflicts.in_conflict))
+                                       conflicts.in_conflict, float(gap), float(ttc)))
         cycles += 1
         done = (world.contact is not None or world.t >= setup.duration - 1e-9
                 or not math.isnan(time_to_goal))

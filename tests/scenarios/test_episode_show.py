@@ -1,0 +1,93 @@
+"""``saferad episode show``: a stored episode re-run bit for bit, with its drill-down."""
+
+from __future__ import annotations
+
+import json
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+from scenarios.campaign import parse_campaign, run_campaign
+from scenarios.cli import main
+from scenarios.drilldown import compare, episode_key, time_series
+from scenarios.render import frame_title
+from scenarios.store import ResultStore
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
+    path = tmp_path_factory.mktemp("show") / "r.sqlite"
+    c = parse_campaign({"seeds": [2], "stacks": ["blind", "saferad@-10"],
+                        "scenario": [{"name": "cpra_s", "distance": 3.0}]})
+    with ResultStore(path) as s, ThreadPoolExecutor(1) as ex:
+        run_campaign(c, s, ex, progress=False)
+    return path
+
+
+def _show(store, out, every=10):
+    return main(["episode", "show", str(store), "--scenario", "cpra_s", "--stack", "blind",
+                 "--seed", "2", "--param", "distance=3", "--every", str(every),
+                 "--out", str(out)])
+
+
+def test_show_reproduces_the_stored_episode_and_writes_its_drill_down(store, tmp_path):
+    from PIL import Image
+
+    assert _show(store, tmp_path / "d") == 0
+    rec = json.loads((tmp_path / "d" / "summary.json").read_text())
+    assert rec["identical"] and rec["differing_fields"] == []
+    with ResultStore(store) as s:
+        stored = next(r.result for r in s.rows() if r.key.stack == "blind")
+    assert rec["rerun"]["impact_speed_mps"] == stored["impact_speed_mps"]
+    assert rec["rerun"]["contact"] and rec["key"]["params"]["distance"] == 3.0
+    with Image.open(tmp_path / "d" / "birdseye.gif") as im:
+        assert im.n_frames == 5  # cycles 0, 10, 20, 30 and the last (contact), 37
+    for name in ("timeseries.png", "birdseye.png"):
+        img = np.asarray(Image.open(tmp_path / "d" / name).convert("L"), dtype=float)
+        assert img.shape[0] > 300 and img.std() > 10, name
+    svg = (tmp_path / "d" / "timeseries.svg").read_text()
+    assert svg.lstrip().startswith("<?xml") and "gap to VRU" in svg and "TTC" in svg
+
+
+def test_a_store_that_disagrees_is_reported_field_by_field(store, tmp_path, capsys):
+    # a copy of the store whose blind episode claims another impact speed
+    bad = tmp_path / "bad.sqlite"
+    with ResultStore(store) as s, ResultStore(bad) as b:
+        for row in s.rows():
+            result = dict(row.result)
+            if row.key.stack == "blind":
+                result["impact_speed_mps"] += 1e-9
+            b.record(row.key, row.status, result=result)
+    assert _show(bad, tmp_path / "d", every=100) == 1
+    assert "differs from the store in impact_speed_mps" in capsys.readouterr().err
+    rec = json.loads((tmp_path / "d" / "summary.json").read_text())
+    assert rec["identical"] is False and rec["differing_fields"] == ["impact_speed_mps"]
+
+
+def test_missing_key_is_a_one_line_error_naming_what_the_store_has(store, capsys):
+    assert main(["episode", "show", str(store), "--scenario", "cpra_s", "--stack", "rcs@-10",
+                 "--seed", "2", "--param", "distance=3", "--out", "unused"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "no stored episode" in err
+    assert "stacks ['blind', 'saferad@-10']" in err
+
+
+def test_time_series_and_titles_follow_the_episode():
+    from scenarios.drilldown import rerun
+
+    key = episode_key("cpra_s", "blind", "brake", 2, {"distance": 3.0, "ego_speed": 4.0})
+    r = rerun(key)
+    s = time_series(r)
+    # blind never brakes: constant 4 km/h backwards into a pedestrian 3 m behind the bumper
+    assert np.allclose(s["speed_kmh"], 4.0) and not s["braking"].any()
+    assert np.allclose(s["decel_mps2"], 0.0)
+    assert s["gap_m"][0] == pytest.approx(3.0, abs=1e-6)
+    assert r.contact and r.contact_time_s == pytest.approx(3.0 / (4.0 / 3.6), abs=0.08)
+    assert np.all(np.diff(s["gap_m"]) < 0)
+    titles = [frame_title(r, c) for c in r.trace]
+    assert all("CONTACT" not in t for t in titles[:-1])  # not before it happens
+    assert "CONTACT at 4.0 km/h" in titles[-1]
+    fresh = r.summary()
+    assert compare(json.loads(json.dumps(fresh)), fresh) == []
+    assert compare({**fresh, "min_gap_m": 0.1}, fresh) == ["min_gap_m"]
