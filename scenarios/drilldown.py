@@ -178,3 +178,24 @@ def _finite(value: Any) -> Any:
     if isinstance(value, float) and not math.isfinite(value):
         return None
     return value
+
+
+def pick_episodes(rows: list[dict[str, Any]], n: int) -> list[dict[str, Any]]:
+    """Up to ``n`` episodes worth a look first: per perception stack with a pipeline (in
+    the rows' order), its contact with the highest impact speed (ties: the first)."""
+    picked: dict[str, dict[str, Any]] = {}
+    for r in rows:
+        if r["status"] != "ok" or not r["contact"] or r.get("set_counts") is None:
+            continue
+        best = picked.get(r["stack"])
+        if best is None or r["impact_speed_mps"] > best["impact_speed_mps"]:
+            picked[r["stack"]] = r
+    return list(picked.values())[:n]
+
+
+def show_row(store: ResultStore, row: dict[str, Any], out: str | FsPath,
+             every: int = 2) -> dict[str, Any]:
+    """Re-run a stored episode given as a report row; write its drill-down into ``out``."""
+    key = EpisodeKey(row["scenario"], row["params"], row["stack"], row["planner"],
+                     int(row["seed"]))
+    return write_drilldown(rerun(key), key, stored_result(store, key), out, every=every)

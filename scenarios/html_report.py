@@ -321,7 +321,8 @@ def _episodes(ok, labels, source, out: FsPath) -> list[str]:
             "<tr>" + _text(labels[(r["scenario"], r["params"])]) + _text(_label(r))
             + _cell(r["seed"], "d")
             + f'<td class="l {"bad" if r["contact"] else "ok"}">{_e(outcome)}</td>'
-            + _text(outcome_band(r)) + _cell(r["impact_speed_mps"], ".1f", 3.6)
+            + _text(outcome_band(r))
+            + _cell(r["impact_speed_mps"] if r["contact"] else math.nan, ".1f", 3.6)
             + _cell(r["min_gap_m"], ".2f") + _cell(r["min_ttc_s"], ".2f")
             + _cell(r["false_brakes"], "d") + _cell(r["time_to_goal_s"])
             + f'<td class="l"><details><summary>show</summary>{"".join(detail)}'

@@ -129,8 +129,10 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
     return out + [""]
 
 
-def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = "") -> FsPath:
-    """Write ``report.md`` and its PNG plots into ``out``; returns the Markdown path."""
+def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = "",
+                 html: bool = False) -> FsPath:
+    """Write ``report.md`` and its PNG plots into ``out``; returns the Markdown path.
+    ``html``: link the HTML report (``index.html``) written beside it."""
     out = FsPath(out)
     out.mkdir(parents=True, exist_ok=True)
     if not rows:
@@ -217,8 +219,10 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
 
     plots = _plots(out, rows, label)
     lines += ["## Plots (per grid point)", ""] + [f"![{p.stem}]({p.name})" for p in plots] + [""]
-    extras = [f"[{name}]({name})" for name in ("index.html", "pipeline_birdseye.png",
-                                              "pipeline_summary.txt") if (out / name).exists()]
+    extras = ["[index.html](index.html) (the HTML report: per grid point, drill-down per "
+              "episode)"] if html else []
+    extras += [f"[{name}]({name})" for name in ("pipeline_birdseye.png", "pipeline_summary.txt")
+               if (out / name).exists()]
     if extras:
         lines += ["Beside this report: " + ", ".join(extras) + ".", ""]
     lines += ["## Metric definitions", ""] + [

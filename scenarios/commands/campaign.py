@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
 
     with _existing_store(args.store) as store:
         rows = list(iter_results(store))
-    md = write_report(rows, args.out, source=args.store)
+    md = write_report(rows, args.out, source=args.store, html=True)
     page = write_html_report(rows, args.out, source=args.store)
     print(f"wrote {page} and {md}")
     return 0

@@ -4,7 +4,9 @@
    stacks ``rcs@-10``, ``saferad@-10``, ``oracle``, ``blind``, ten seeds) into
    ``OUT/results.sqlite`` — resumable — and its reports ``OUT/index.html`` (one page:
    sortable tables per grid point, inline plots, per-episode drill-down) and
-   ``OUT/report.md`` with PNG plots.
+   ``OUT/report.md`` with PNG plots. The report's drill-down is filled in for
+   ``--drilldowns`` episodes (per stack its hardest contact, re-run bit for bit:
+   ``OUT/episodes/<episode>/``); any other is one ``saferad episode show`` away.
 2. The pipeline at a glance: one cycle of a generated pedestrian crossing, conventional vs
    SAFERad, as ``OUT/pipeline_birdseye.png`` with SPEC 10's figures in
    ``OUT/pipeline_summary.txt``.
@@ -33,6 +35,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the pipeline figure")
     parser.add_argument("--cycles", type=int, default=70,
                         help="cycles of the pipeline figure's sequence (default: 70)")
+    parser.add_argument("--drilldowns", type=int, default=2,
+                        help="episodes re-run with animation and time series for the HTML "
+                             "report: per stack its hardest contact (default: 2)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -40,13 +45,16 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--cycles must be >= 1, got {args.cycles}")
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    if args.drilldowns < 0:
+        raise ValueError(f"--drilldowns must be >= 0, got {args.drilldowns}")
     out = FsPath(args.out)
     out.mkdir(parents=True, exist_ok=True)
     pipeline_figure(out, args.seed, args.cycles)
 
     from saferad.parallel import local_executor
     from scenarios.campaign import iter_results, load_campaign, run_campaign
-    from scenarios.html_report import write_html_report
+    from scenarios.drilldown import pick_episodes, show_row
+    from scenarios.html_report import episode_slug, write_html_report
     from scenarios.report import write_report
     from scenarios.store import ResultStore
 
@@ -60,7 +68,13 @@ def run(args: argparse.Namespace) -> int:
         with local_executor(args.workers) as ex:
             counts = run_campaign(campaign, store, ex)
         rows = list(iter_results(store))
-    md = write_report(rows, out, source=str(out / "results.sqlite"))
+        md = write_report(rows, out, source=str(out / "results.sqlite"), html=True)
+        for row in pick_episodes(rows, args.drilldowns):
+            rec = show_row(store, row, out / "episodes" / episode_slug(row))
+            if not rec["identical"]:
+                raise RuntimeError(f"the re-run of {row['scenario']} {row['stack']} seed "
+                                   f"{row['seed']} differs from the store in "
+                                   f"{rec['differing_fields']}")
     page = write_html_report(rows, out, source=str(out / "results.sqlite"))
     print(f"campaign: {counts['total']} episodes ({counts['skipped']} already stored, "
           f"{counts['ran']} run, {counts['failed']} failed)")

@@ -37,8 +37,11 @@ def test_demo_runs_a_campaign_and_writes_the_report(tmp_path):
                      '[[scenario]]\nname = "cpra_m"\n')
     out = tmp_path / "out"
     assert main(["demo", "--out", str(out), "--campaign", str(small), "--workers", "1",
-                 "--cycles", "40"]) == 0
+                 "--cycles", "40", "--drilldowns", "0"]) == 0
     report = (out / "report.md").read_text()
+    page = (out / "index.html").read_text()
+    assert 'id="outcomes"' in page and 'href="pipeline_birdseye.png"' in page
+    assert "[index.html](index.html)" in report
     assert "| `saferad@-10` | 1 |" in report and "| `blind` | 1 |" in report
     for png in ("contact_rate.png", "impact_speed.png", "sets.png", "pipeline_birdseye.png"):
         img = mpimg.imread(out / png)
@@ -46,7 +49,8 @@ def test_demo_runs_a_campaign_and_writes_the_report(tmp_path):
     summary = (out / "pipeline_summary.txt").read_text()
     assert "conventional (no regions)" in summary and "B not clustered:" in summary
     # a second run resumes: nothing left to run
-    assert main(["demo", "--out", str(out), "--campaign", str(small), "--workers", "1"]) == 0
+    assert main(["demo", "--out", str(out), "--campaign", str(small), "--workers", "1",
+                 "--drilldowns", "0"]) == 0
 
 
 def test_render_writes_one_gif_per_stack(tmp_path):

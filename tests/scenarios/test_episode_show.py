@@ -91,3 +91,18 @@ def test_time_series_and_titles_follow_the_episode():
     fresh = r.summary()
     assert compare(json.loads(json.dumps(fresh)), fresh) == []
     assert compare({**fresh, "min_gap_m": 0.1}, fresh) == ["min_gap_m"]
+
+
+def test_pick_episodes_takes_each_pipeline_stacks_hardest_contact():
+    from scenarios.drilldown import pick_episodes
+
+    def row(stack, seed, impact, sets=True):
+        return {"stack": stack, "seed": seed, "status": "ok", "contact": impact > 0,
+                "impact_speed_mps": impact, "set_counts": {"B": 1} if sets else None}
+
+    rows = [row("rcs@-10", 0, 2.0), row("rcs@-10", 1, 3.0), row("rcs@-10", 2, 3.0),
+            row("oracle", 0, 9.0, sets=False), row("saferad@-10", 0, 0.0),
+            row("saferad@-10", 1, 1.0), row("blind", 0, 5.0, sets=False)]
+    picked = pick_episodes(rows, 5)
+    assert [(r["stack"], r["seed"]) for r in picked] == [("rcs@-10", 1), ("saferad@-10", 1)]
+    assert pick_episodes(rows, 1) == picked[:1] and pick_episodes(rows, 0) == []

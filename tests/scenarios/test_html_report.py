@@ -4,7 +4,6 @@ inline SVG, the drill-down commands, and the page rendered by a real headless Ch
 from __future__ import annotations
 
 import html
-import json
 import re
 import shutil
 import subprocess
