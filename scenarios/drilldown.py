@@ -69,14 +69,15 @@ def stored_result(store: ResultStore, key: EpisodeKey) -> dict[str, Any]:
 
 
 def _same(a: Any, b: Any) -> bool:
+    """Equal as stored: exact floats (NaN equals NaN); a null in the store's JSON stands
+    for any non-finite float (NaN, inf)."""
     if isinstance(a, dict) and isinstance(b, dict):
         return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
-    missing = (None, "nan")
-    if (a is None or (isinstance(a, float) and math.isnan(a))) and \
-            (b is None or (isinstance(b, float) and math.isnan(b))):
-        return True  # a missing value: NaN in memory, NaN or null in the store's JSON
-    if isinstance(a, float) or isinstance(b, float):
-        return a not in missing and b not in missing and float(a) == float(b)
+    if a is None or b is None:
+        other = b if a is None else a
+        return other is None or (isinstance(other, float) and not math.isfinite(other))
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
     return a == b
 
 

@@ -30,7 +30,14 @@ import numpy as np
 from matplotlib import rc_context
 
 from scenarios import report_plots
-from scenarios.report import BANDS, grid_labels, outcome_band, set_totals, summarize
+from scenarios.report import (
+    BANDS,
+    grid_labels,
+    outcome_band,
+    param_text,
+    set_totals,
+    summarize,
+)
 from scenarios.report import __doc__ as REPORT_DOC
 
 #: Files of the demo the page links when they sit beside it.
@@ -96,7 +103,7 @@ def _text(value: Any, cls: str = "l") -> str:
 def episode_slug(row: dict[str, Any]) -> str:
     """The folder name of an episode's drill-down: readable and unique per store key."""
     params = json.loads(row["params"])
-    text = "_".join([row["scenario"], *(f"{k}{params[k]:g}" for k in sorted(params)),
+    text = "_".join([row["scenario"], *(f"{k}{param_text(params[k])}" for k in sorted(params)),
                      row["stack"], row["planner"], f"seed{row['seed']}"])
     return re.sub(r"[^A-Za-z0-9.=+-]+", "_", text.replace("@", "at").replace("/", "of"))
 
@@ -107,7 +114,7 @@ def show_command(row: dict[str, Any], store: str, out: str) -> str:
     args = ["saferad", "episode", "show", store, "--scenario", row["scenario"],
             "--stack", row["stack"], "--planner", row["planner"], "--seed", str(row["seed"])]
     for k in sorted(params):
-        args += ["--param", f"{k}={params[k]:g}"]
+        args += ["--param", f"{k}={param_text(params[k])}"]
     return shlex.join(args + ["--out", out])
 
 

@@ -234,6 +234,13 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
     return md
 
 
+def param_text(value: Any) -> str:
+    """A parameter value as written on the command line: numbers compactly, names as is."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return format(value, "g")
+    return str(value)
+
+
 def grid_labels(rows: list[dict[str, Any]]) -> dict[tuple[str, str], str]:
     """A short label per grid point ``(scenario, params JSON)``: the scenario name and the
     parameters that vary between that scenario's grid points in these rows."""
@@ -246,7 +253,7 @@ def grid_labels(rows: list[dict[str, Any]]) -> dict[tuple[str, str], str]:
         params = json.loads(p)
         varying = [k for k in sorted(params)
                    if len({json.dumps(q.get(k)) for q in by_scen[sc]}) > 1]
-        labels[(sc, p)] = sc + "".join(f" {k}={params[k]:g}" for k in varying)
+        labels[(sc, p)] = sc + "".join(f" {k}={param_text(params[k])}" for k in varying)
     return labels
 
 

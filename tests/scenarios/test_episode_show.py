@@ -106,3 +106,14 @@ def test_pick_episodes_takes_each_pipeline_stacks_hardest_contact():
     picked = pick_episodes(rows, 5)
     assert [(r["stack"], r["seed"]) for r in picked] == [("rcs@-10", 1), ("saferad@-10", 1)]
     assert pick_episodes(rows, 1) == picked[:1] and pick_episodes(rows, 0) == []
+
+
+def test_compare_reads_nulls_as_the_store_writes_non_finite_values():
+    fresh = {"min_ttc_s": float("inf"), "pet_s": float("nan"), "contact": False,
+             "min_gap_m": 0.25, "set_counts": {"B": 3}, "wall_time_s": 1.0}
+    stored = {"min_ttc_s": None, "pet_s": None, "contact": False, "min_gap_m": 0.25,
+              "set_counts": {"B": 3}, "wall_time_s": 9.0}
+    assert compare(stored, fresh) == []
+    assert compare({**stored, "min_gap_m": None}, fresh) == ["min_gap_m"]
+    assert compare({**stored, "set_counts": {"B": 4}}, fresh) == ["set_counts"]
+    assert compare({**stored, "contact": 0.0, "pet_s": 1.0}, fresh) == ["pet_s"]
