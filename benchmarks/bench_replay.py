@@ -2,7 +2,7 @@
 
 Generates a RadarScenes-format data set (default 2.2 M detections: 4 radars in turn,
 ~92 points per scan, a moving ego, walking pedestrians) in a temporary folder, then times
-``saferad.replay.evaluate_sequence`` (read + frame + reachability + pipeline + counts) for
+``saferad.openloop.replay.evaluate_sequence`` (read + frame + reachability + pipeline + counts) for
 
 1. one configuration (drive tube, posteriori, -10 dBsm, crit 0.1), merged frames;
 2. the same with per-scan frames;
@@ -31,6 +31,8 @@ from threadpoolctl import threadpool_limits
 
 from saferad import SaferadParams
 from saferad.criticality import point_criticality
+from saferad.openloop.reachability import reachability
+from saferad.openloop.replay import ReplayConfig, config_grid, evaluate_sequence, run_replay
 from saferad.radarscenes import (
     ODOMETRY_DTYPE,
     RADAR_DTYPE,
@@ -39,8 +41,6 @@ from saferad.radarscenes import (
     read_sequence,
     write_sequence,
 )
-from saferad.reachability import reachability
-from saferad.replay import ReplayConfig, config_grid, evaluate_sequence, run_replay
 
 MOUNT = {1: (3.663, -0.873, -1.48418552), 2: (3.86, -0.70, -0.436185662),
          3: (3.86, 0.70, 0.436185662), 4: (3.663, 0.873, 1.48418552)}

@@ -21,8 +21,7 @@ import numpy as np
 from saferad.frames import world_to_vehicle
 from saferad.path import Path
 from saferad.pointcloud import PointCloud
-
-LABEL_CAR, LABEL_PEDESTRIAN, LABEL_STATIC = 0, 7, 11
+from saferad.radarscenes.format import Label
 
 
 def _radial(x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray) -> np.ndarray:
@@ -56,7 +55,7 @@ def random_frame(n: int, rng: np.random.Generator, v_ego: float = 4.0) -> PointC
         vx = np.full(k, speed * np.cos(heading))
         vy = np.full(k, speed * np.sin(heading))
         parts.append(_cloud(x, y, vx, vy, rng.normal(-5, 6, k), v_ego, rng,
-                            np.full(k, LABEL_PEDESTRIAN), np.full(k, track), vr_noise=0.3))
+                            np.full(k, Label.PEDESTRIAN), np.full(k, track), vr_noise=0.3))
         left -= k
         track += 1
     # static points along lines at y = +-4 (parked cars) and y = +-12 (walls)
@@ -65,13 +64,13 @@ def random_frame(n: int, rng: np.random.Generator, v_ego: float = 4.0) -> PointC
     y = side + rng.normal(0, 0.3, n_static)
     z = np.zeros(n_static)
     parts.append(_cloud(x, y, z, z, rng.normal(5, 6, n_static), v_ego, rng,
-                        np.full(n_static, LABEL_STATIC), np.zeros(n_static, dtype=int)))
+                        np.full(n_static, Label.STATIC), np.zeros(n_static, dtype=int)))
     # clutter
     x = rng.uniform(-20, 60, n_clutter)
     y = rng.uniform(-20, 20, n_clutter)
     vx, vy = rng.normal(0, 1.5, n_clutter), rng.normal(0, 1.5, n_clutter)
     parts.append(_cloud(x, y, vx, vy, rng.uniform(-25, -5, n_clutter), v_ego, rng,
-                        np.full(n_clutter, LABEL_STATIC), np.zeros(n_clutter, dtype=int)))
+                        np.full(n_clutter, Label.STATIC), np.zeros(n_clutter, dtype=int)))
     return PointCloud.concatenate(parts)
 
 
@@ -123,7 +122,7 @@ def crossing_sequence(n_cycles: int = 70, seed: int = 0, *, v_ego: float = 15 / 
         sx, sy = world_to_vehicle(wx[keep], wy[keep], pose)
         z = np.zeros(sx.size)
         parts.append(_cloud(sx, sy, z, z, rng.normal(8, 5, sx.size), v_ego, rng,
-                            np.full(sx.size, LABEL_STATIC), np.zeros(sx.size, dtype=int)))
+                            np.full(sx.size, Label.STATIC), np.zeros(sx.size, dtype=int)))
         # the pedestrian: 2-6 returns of a merged multi-radar cycle, weak, micro-doppler
         k = int(rng.integers(2, 7))
         qx, qy = world_to_vehicle(np.array([px]), np.array([py]), pose)
@@ -131,7 +130,7 @@ def crossing_sequence(n_cycles: int = 70, seed: int = 0, *, v_ego: float = 15 / 
         y = qy[0] + rng.normal(0, 0.15, k)
         cloud = _cloud(x, y, np.full(k, ped_vx), np.full(k, ped_vy),
                        rng.normal(ped_rcs_db, 4, k),
-                       v_ego, rng, np.full(k, LABEL_PEDESTRIAN), np.ones(k, dtype=int))
+                       v_ego, rng, np.full(k, Label.PEDESTRIAN), np.ones(k, dtype=int))
         micro = PointCloud(cloud.x, cloud.y, cloud.vr + (md := rng.normal(0, 0.8, k)),
                            cloud.vr_comp + md, cloud.rcs, label=cloud.label,
                            track_id=cloud.track_id)
@@ -141,7 +140,7 @@ def crossing_sequence(n_cycles: int = 70, seed: int = 0, *, v_ego: float = 15 / 
         m = int(rng.poisson(clutter_rate))
         cx, cy = rng.uniform(0, 40, m), rng.uniform(-15, 15, m)
         parts.append(_cloud(cx, cy, rng.normal(0, 1.5, m), rng.normal(0, 1.5, m),
-                            rng.uniform(-25, -8, m), v_ego, rng, np.full(m, LABEL_STATIC),
+                            rng.uniform(-25, -8, m), v_ego, rng, np.full(m, Label.STATIC),
                             np.zeros(m, dtype=int)))
         full = PointCloud.concatenate(parts)
         truth = np.zeros(len(full), dtype=bool)

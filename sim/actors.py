@@ -17,8 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-#: RadarScenes raw label ids (radarscenes-format notes section 6).
-LABEL_CAR, LABEL_BICYCLE, LABEL_PEDESTRIAN, LABEL_GROUP, LABEL_STATIC = 0, 5, 7, 8, 11
+from saferad.radarscenes import Label  # RadarScenes raw label ids
 
 
 @dataclass(frozen=True)
@@ -66,29 +65,30 @@ class TargetClass:
 
 #: Adult pedestrian: 0.5 x 0.6 m (issue #3); RCS -8 +- 4 dBsm clipped [-17, -2], Swerling I,
 #: 2 points per scan, micro-Doppler 0.4 m/s (radar-model notes section 1, 7).
-PEDESTRIAN = TargetClass("pedestrian", LABEL_PEDESTRIAN, 0.5, 0.6, 1.75, -8.0, 4.0, (-17.0, -2.0),
+PEDESTRIAN = TargetClass("pedestrian", Label.PEDESTRIAN, 0.5, 0.6, 1.75, -8.0, 4.0, (-17.0, -2.0),
                          1, 2.0, aspect_db=1.0, micro_doppler=0.4)
 #: Child: 0.3 x 0.7 m (issue #3), 1.2 m tall [K]; RCS -11 +- 4 dBsm (notes: -3 dB offset), Sw I.
-CHILD = TargetClass("child", LABEL_PEDESTRIAN, 0.3, 0.7, 1.2, -11.0, 4.0, (-20.0, -5.0),
+CHILD = TargetClass("child", Label.PEDESTRIAN, 0.3, 0.7, 1.2, -11.0, 4.0, (-20.0, -5.0),
                     1, 2.0, aspect_db=1.0, micro_doppler=0.4)
 #: Pedestrian group (members not separable): 1.2 x 1.6 m [K]; RCS -3 +- 4 dBsm [K, three
 #: adults]; RadarScenes shows about 2-6 points per scan (notes section 4) -> 4.
-GROUP = TargetClass("pedestrian_group", LABEL_GROUP, 1.2, 1.6, 1.75, -3.0, 4.0, (-12.0, 3.0),
+GROUP = TargetClass("pedestrian_group", Label.PEDESTRIAN_GROUP, 1.2, 1.6, 1.75, -3.0, 4.0,
+                    (-12.0, 3.0),
                     1, 4.0, aspect_db=1.0, micro_doppler=0.4)
 #: Cyclist: 1.9 x 0.5 m (issue #3); RCS -2 +- 5 dBsm clipped [-7, 8], Swerling III, 3 points,
 #: larger side-on (aspect 5 dB [K]), pedal/wheel micro-Doppler 0.3 m/s [K].
-CYCLIST = TargetClass("cyclist", LABEL_BICYCLE, 1.9, 0.5, 1.7, -2.0, 5.0, (-7.0, 8.0),
+CYCLIST = TargetClass("cyclist", Label.BICYCLE, 1.9, 0.5, 1.7, -2.0, 5.0, (-7.0, 8.0),
                       3, 3.0, aspect_db=5.0, micro_doppler=0.3)
 #: Parked car: 4.5 x 1.8 m (issue #3); RCS +10 +- 6 dBsm, Swerling III; labelled STATIC as in
 #: RadarScenes (only moving objects are annotated). Points per scan: range-dependent, see
 #: ``RadarParams.car_points_*``; ``n_points`` is the value at 1 m.
-PARKED_CAR = TargetClass("parked_car", LABEL_STATIC, 4.5, 1.8, 1.5, 10.0, 6.0, (-5.0, 25.0),
+PARKED_CAR = TargetClass("parked_car", Label.STATIC, 4.5, 1.8, 1.5, 10.0, 6.0, (-5.0, 25.0),
                          3, 12.0, aspect_db=6.0)
 #: Wall segment (10 m, 0.3 m thick) [K]: strong specular reflector, +5 +- 3 dBsm per centre.
-WALL = TargetClass("wall", LABEL_STATIC, 10.0, 0.3, 2.5, 5.0, 3.0, (-5.0, 15.0), 3, 4.0,
+WALL = TargetClass("wall", Label.STATIC, 10.0, 0.3, 2.5, 5.0, 3.0, (-5.0, 15.0), 3, 4.0,
                    aspect_db=10.0)
 #: Concrete pillar 0.6 x 0.6 m [K]: +8 +- 3 dBsm.
-PILLAR = TargetClass("pillar", LABEL_STATIC, 0.6, 0.6, 2.5, 8.0, 3.0, (0.0, 15.0), 3, 2.0,
+PILLAR = TargetClass("pillar", Label.STATIC, 0.6, 0.6, 2.5, 8.0, 3.0, (0.0, 15.0), 3, 2.0,
                      aspect_db=3.0)
 
 VRU_CLASSES: dict[str, TargetClass] = {c.name: c for c in (PEDESTRIAN, CHILD, GROUP, CYCLIST)}

@@ -13,6 +13,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from saferad.radarscenes import Label
 from sim.actors import CHILD, PARKED_CAR, PEDESTRIAN, VRU, SpeedProfile
 from sim.radar import RadarParams, detection_probability, monte_carlo_pd
 from sim.scenario import LotLayout, Scenario, StaticObject, lively_lot
@@ -61,7 +62,7 @@ def main() -> None:
         for seed in range(8):
             car = StaticObject(PARKED_CAR, 3.8 + d + 0.9, 0.0, 1.5707963)
             for s in _scans(_world([], quiet, (car,), seed), 20, (2, 3)):
-                m = s.label_id == 11
+                m = s.label_id == Label.STATIC
                 counts.append(int(m.sum()))
                 rcs += s.rcs[m].tolist()
         print(f"  {d:4.0f} m: mean {np.mean(counts):.1f} detections/scan; RCS median "

@@ -28,21 +28,13 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 
-import h5py
 import numpy as np
 
+from saferad.radarscenes import ODOMETRY_DTYPE, RADAR_DTYPE, Label
+from saferad.radarscenes import write_sequence as write_radarscenes
 from sim.scan import RadarScan
 from sim.world import TIME_ORIGIN_US, StepResult, World
 
-#: On-disk dtypes of ``radar_data`` (format notes section 2; accepted by the reader).
-RADAR_DTYPE = np.dtype([
-    ("timestamp", "<i8"), ("sensor_id", "u1"), ("range_sc", "<f4"), ("azimuth_sc", "<f4"),
-    ("rcs", "<f4"), ("vr", "<f4"), ("vr_compensated", "<f4"), ("x_cc", "<f4"), ("y_cc", "<f4"),
-    ("x_seq", "<f4"), ("y_seq", "<f4"), ("uuid", "S36"), ("track_id", "S36"),
-    ("label_id", "u1"),
-])
-ODOMETRY_DTYPE = np.dtype([("timestamp", "<i8"), ("x_seq", "<f8"), ("y_seq", "<f8"),
-                           ("yaw_seq", "<f8"), ("vx", "<f8"), ("yaw_rate", "<f8")])
 ACTOR_DTYPE = np.dtype([("timestamp", "<i8"), ("track_id", "S36"), ("label_id", "u1"),
                         ("x_seq", "<f8"), ("y_seq", "<f8"), ("yaw_seq", "<f8"), ("vx", "<f8"),
                         ("vy", "<f8"), ("length", "<f8"), ("width", "<f8")])
@@ -64,7 +56,7 @@ def radarscenes_labels(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
     track = merged.track_id.copy()
     moving = np.concatenate(rec.moving) if rec.moving else np.zeros(len(merged), dtype=bool)
     vru = merged.actor >= 0
-    label[vru & ~moving] = 11
+    label[vru & ~moving] = Label.STATIC
     track[vru & ~moving] = b""
     for tid in np.unique(track[vru & moving]):
         idx = np.flatnonzero((track == tid) & vru & moving)
@@ -243,33 +235,11 @@ def write_sequence(rec: Recording, folder: str | os.PathLike, number: int,
         cam_of = cam_ts[np.maximum(np.searchsorted(cam_ts, ts, side="right") - 1, 0)]
     else:
         cam_of = np.asarray(ts, dtype=np.int64)
-    scenes: dict[str, dict] = {}
-    last_same: dict[int, int] = {}
-    for i, (t, sid) in enumerate(zip(ts, sensors, strict=True)):
-        prev_same = last_same.get(sid)
-        scenes[str(t)] = {
-            "sensor_id": sid,
-            "prev_timestamp": ts[i - 1] if i else None,
-            "next_timestamp": ts[i + 1] if i + 1 < len(ts) else None,
-            "prev_timestamp_same_sensor": prev_same,
-            "next_timestamp_same_sensor": None,
-            "odometry_timestamp": int(odo_ts[nearest[i]]),
-            "odometry_index": int(nearest[i]),
-            "image_name": f"{int(cam_of[i])}.jpg",
-            "radar_indices": [int(bounds[i]), int(bounds[i + 1])],
-        }
-        if prev_same is not None:
-            scenes[str(prev_same)]["next_timestamp_same_sensor"] = t
-        last_same[sid] = t
-    with h5py.File(folder / "radar_data.h5", "w") as f:
-        f.create_dataset("radar_data", data=data)
-        f.create_dataset("odometry", data=odo)
-        f.create_dataset("sim_actors", data=rec.actor_table())
-    meta = {"sequence_name": f"sequence_{number}", "category": rec.category,
-            "first_timestamp": ts[0] if ts else None, "last_timestamp": ts[-1] if ts else None,
-            "scenes": scenes}
-    with open(folder / "scenes.json", "w") as f:
-        json.dump(meta, f)
+    table = [(t, sid, bounds[i], bounds[i + 1], int(nearest[i]))
+             for i, (t, sid) in enumerate(zip(ts, sensors, strict=True))]
+    write_radarscenes(folder, data, odo, table, sequence_name=f"sequence_{number}",
+                      category=rec.category, image_names=[f"{int(c)}.jpg" for c in cam_of],
+                      extra_datasets={"sim_actors": rec.actor_table()})
     duration = (ts[-1] - ts[0]) / 1e6 if ts else 0.0
     return {"category": rec.category, "number_of_scenes": len(ts),
             "duration": round(duration, 3), "sensors": sorted(set(sensors))}

@@ -21,7 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from saferad.compare import dataset_stats, write_comparison
+    from saferad.openloop.compare import dataset_stats, write_comparison
 
     names = args.names or (None, None)
     if len(names) != 2:

@@ -49,9 +49,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from saferad.openloop.replay import config_grid, run_replay
+    from saferad.openloop.replay_report import write_report
     from saferad.parallel import open_executor
-    from saferad.replay import config_grid, run_replay
-    from saferad.replay_report import write_report
 
     configs = config_grid(args.rcs, args.crit, args.metric, args.treatment)
     kwargs = dict(sequences=args.sequences, configs=configs, frames_mode=args.frames,

@@ -1,4 +1,4 @@
-"""Data-set comparison (saferad.compare) on two hand-made data sets."""
+"""Data-set comparison (saferad.openloop.compare) on two hand-made data sets."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import math
 import pytest
 from rs_fixtures import PEDESTRIAN, Pt, Scan, write
 
-from saferad.compare import comparison_rows, dataset_stats, sequence_stats
+from saferad.openloop.compare import comparison_rows, dataset_stats, sequence_stats
 
 
 def make(root, n_ped: int, static_vr: float, static_rcs: float):

@@ -283,7 +283,7 @@ def test_reads_the_simulators_export_like_the_official_reader(tmp_path):
                                            "drop_next", "key"]),
                           st.integers(0, 3), st.integers(-2, 8)), max_size=3))
 def test_fast_scan_table_accepts_exactly_what_the_checked_walk_accepts(edits):
-    from saferad.radarscenes import _scan_table_checked, _scan_table_fast
+    from saferad.radarscenes.reader import _scan_table_checked, _scan_table_fast
 
     radar, odo, table = records(four_scans())
     meta = {"first_timestamp": table[0][0], "last_timestamp": table[-1][0], "scenes": {}}

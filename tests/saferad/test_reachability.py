@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from rs_fixtures import PEDESTRIAN, Pt, frames_of
 
 from saferad import Path
-from saferad.reachability import (
+from saferad.openloop.reachability import (
     ReachabilityParams,
     arc_through,
     constant_motion_states,

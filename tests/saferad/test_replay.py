@@ -1,4 +1,5 @@
-"""Open-loop replay over RadarScenes-format sequences (saferad.replay), counts derived by hand."""
+"""Open-loop replay over RadarScenes-format sequences (saferad.openloop.replay), counts
+derived by hand."""
 
 from __future__ import annotations
 
@@ -8,9 +9,9 @@ import numpy as np
 import pytest
 from rs_fixtures import PEDESTRIAN, Pt, Scan, records, write
 
-import saferad.replay as replay
+import saferad.openloop.replay as replay
+from saferad.openloop.replay import ReplayConfig, config_grid, evaluate_sequence, run_replay
 from saferad.radarscenes import write_sequence
-from saferad.replay import ReplayConfig, config_grid, evaluate_sequence, run_replay
 
 
 def scene(vx: float = 0.0, with_ped: bool = True) -> list[Pt]:

@@ -1,4 +1,4 @@
-"""RadarScenes-format data: read sequences with plain h5py + json, and group scans into frames.
+"""Read RadarScenes sequences with plain h5py + json (the format: :mod:`.format`).
 
 A data folder (``.../data``) holds ``sequence_<N>/radar_data.h5`` (compound datasets
 ``radar_data``, one row per detection, and ``odometry``) and ``sequence_<N>/scenes.json``
@@ -7,7 +7,8 @@ A data folder (``.../data``) holds ``sequence_<N>/radar_data.h5`` (compound data
 This module is the boundary: every problem with a file is raised here as a
 :class:`RadarScenesFormatError` naming the sequence, the file and the field. It reads each
 dataset once per sequence and works on whole-sequence columns afterwards (no per-scan h5
-access). It does not run the pipeline; :mod:`saferad.replay` does.
+access). Framing is :mod:`saferad.radarscenes.framing`; the replay
+(:mod:`saferad.openloop.replay`) runs the pipeline.
 
 Scan order is the ``next_timestamp`` chain from ``first_timestamp`` (the official reader's
 order); it must visit every scan, with strictly increasing timestamps and row ranges that
@@ -17,9 +18,7 @@ stored): the reachability tie-break depends on it.
 Decisions [decided]: the chain must end at ``last_timestamp``; every row of a scan must
 carry the scan's ``timestamp`` and ``sensor_id``; rows outside every scan's range are
 ignored (not counted as dropped); a non-finite odometry row that a scan uses is an error
-(the format notes report NaN only in ``radar_data``); merged and per-scan frames alike take
-car-frame positions from ``x_seq, y_seq`` and the reference scan's odometry row (not
-``x_cc``), so both modes share one transform.
+(the format notes report NaN only in ``radar_data``).
 """
 
 from __future__ import annotations
@@ -35,43 +34,14 @@ from typing import Any
 import h5py
 import numpy as np
 
-#: Fields of ``radar_data`` the replay needs, with the numpy kinds accepted ("i"/"u" ints,
-#: "f" floats, "S"/"O" byte or string ids).
-RADAR_FIELDS: dict[str, str] = {
-    "timestamp": "iu", "sensor_id": "iu", "rcs": "f", "vr": "f", "vr_compensated": "f",
-    "x_seq": "f", "y_seq": "f", "track_id": "SOU", "label_id": "iu",
-}
-#: Fields of ``odometry`` the replay needs.
-ODOMETRY_FIELDS: dict[str, str] = {
-    "timestamp": "iu", "x_seq": "f", "y_seq": "f", "yaw_seq": "f", "vx": "f", "yaw_rate": "f",
-}
-#: A row with NaN (or inf) in any of these is dropped before framing, and counted.
-PIPELINE_FIELDS: tuple[str, ...] = ("x_seq", "y_seq", "vr", "vr_compensated", "rcs")
-#: The 14 ``radar_data`` fields in the official order, as :func:`write_sequence` writes them.
-RADAR_DTYPE = np.dtype([
-    ("timestamp", "<i8"), ("sensor_id", "u1"), ("range_sc", "<f4"), ("azimuth_sc", "<f4"),
-    ("rcs", "<f4"), ("vr", "<f4"), ("vr_compensated", "<f4"), ("x_cc", "<f4"), ("y_cc", "<f4"),
-    ("x_seq", "<f4"), ("y_seq", "<f4"), ("uuid", "S36"), ("track_id", "S36"), ("label_id", "u1"),
-])
-ODOMETRY_DTYPE = np.dtype([
-    ("timestamp", "<i8"), ("x_seq", "<f8"), ("y_seq", "<f8"), ("yaw_seq", "<f8"),
-    ("vx", "<f8"), ("yaw_rate", "<f8"),
-])
-FRAME_MODES: tuple[str, ...] = ("merged", "per-scan")
+from saferad.radarscenes.format import (
+    ODOMETRY_FIELDS,
+    PIPELINE_FIELDS,
+    RADAR_FIELDS,
+    RadarScenesFormatError,
+)
 
 _SEQ_RE = re.compile(r"^sequence_(\d+)$")
-
-
-class RadarScenesFormatError(ValueError):
-    """Malformed RadarScenes data; the message names sequence, file and field."""
-
-    def __init__(self, sequence: str, file: str, field: str, problem: str) -> None:
-        super().__init__(f"{sequence}: {file}: {field}: {problem}")
-        self.sequence, self.file, self.field, self.problem = sequence, file, field, problem
-
-    def __reduce__(self) -> tuple[Any, tuple[str, str, str, str]]:
-        # picklable, so a worker process can hand the error back to the parent
-        return (type(self), (self.sequence, self.file, self.field, self.problem))
 
 
 # --------------------------------------------------------------------------------- data set
@@ -395,7 +365,7 @@ def _as_int(name: str, where: str, value: Any) -> int:
 def _check_rows_match_scans(name: str, scans: ScanTable, radar: Mapping[str, np.ndarray]
                             ) -> None:
     lengths = scans.end - scans.start
-    rows = _range_rows(scans.start, scans.end)
+    rows = range_rows(scans.start, scans.end)
     scan_of_row = np.repeat(np.arange(len(scans)), lengths)
     for field, expected in (("timestamp", scans.timestamp), ("sensor_id", scans.sensor_id)):
         bad = np.flatnonzero(radar[field][rows] != expected[scan_of_row])
@@ -418,7 +388,7 @@ def _check_odometry(name: str, scans: ScanTable, odometry: Mapping[str, np.ndarr
                 f"row {bad[0]} (used by a scan) is not finite; {bad.shape[0]} such rows")
 
 
-def _range_rows(start: np.ndarray, end: np.ndarray) -> np.ndarray:
+def range_rows(start: np.ndarray, end: np.ndarray) -> np.ndarray:
     """Concatenation of ``arange(start[i], end[i])`` without a Python loop."""
     lengths = end - start
     total = int(lengths.sum())
@@ -429,7 +399,7 @@ def _range_rows(start: np.ndarray, end: np.ndarray) -> np.ndarray:
 
 
 def _mark_ranges(mask: np.ndarray, start: np.ndarray, end: np.ndarray) -> None:
-    mask[_range_rows(start, end)] = True
+    mask[range_rows(start, end)] = True
 
 
 def _track_codes(track_id: np.ndarray) -> np.ndarray:
@@ -452,149 +422,3 @@ def _track_codes(track_id: np.ndarray) -> np.ndarray:
     return codes
 
 
-# ----------------------------------------------------------------------------------- frames
-@dataclass(frozen=True)
-class Frames:
-    """One cloud per cycle for a whole sequence, as flat struct-of-arrays.
-
-    Points of frame ``i`` are ``offsets[i]:offsets[i+1]`` of the point arrays, in file order.
-    Point arrays, shape (n_points,): ``x, y`` (m, car frame of the frame's reference scan),
-    ``vr, vr_comp`` (m/s), ``rcs`` (dBsm), ``label`` (RadarScenes label id), ``track``
-    (track code, -1 = none), ``row`` (row of ``radar_data``), ``frame`` (frame index).
-    Frame arrays, shape (n_frames,): ``timestamp`` (µs, reference scan), ``n_scans``,
-    ``pose_x, pose_y, pose_yaw`` (world = sequence frame, m, rad), ``vx`` (m/s),
-    ``yaw_rate`` (rad/s), all from the reference scan's odometry row.
-    """
-
-    mode: str
-    offsets: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    vr: np.ndarray
-    vr_comp: np.ndarray
-    rcs: np.ndarray
-    label: np.ndarray
-    track: np.ndarray
-    row: np.ndarray
-    frame: np.ndarray
-    timestamp: np.ndarray
-    n_scans: np.ndarray
-    pose_x: np.ndarray
-    pose_y: np.ndarray
-    pose_yaw: np.ndarray
-    vx: np.ndarray
-    yaw_rate: np.ndarray
-
-    def __len__(self) -> int:
-        return self.timestamp.shape[0]
-
-    @property
-    def n_points(self) -> int:
-        return self.x.shape[0]
-
-
-def frame_of_scans(sensor_id: np.ndarray, mode: str = "merged") -> np.ndarray:
-    """Frame index of every scan (time order).
-
-    ``"merged"``: consecutive scans share a frame while no sensor repeats; a new frame
-    starts when a sensor id recurs. ``"per-scan"``: one frame per scan.
-    """
-    if mode not in FRAME_MODES:
-        raise ValueError(f"frames must be one of {list(FRAME_MODES)}, got {mode!r}")
-    n = sensor_id.shape[0]
-    if mode == "per-scan":
-        return np.arange(n, dtype=np.int64)
-    out = np.empty(n, dtype=np.int64)
-    seen: set[int] = set()
-    frame = -1
-    for i, s in enumerate(sensor_id.tolist()):  # per scan, not per point
-        if frame < 0 or s in seen:
-            frame += 1
-            seen = set()
-        seen.add(s)
-        out[i] = frame
-    return out
-
-
-def build_frames(seq: RadarSequence, mode: str = "merged") -> Frames:
-    """Group the scans of ``seq`` into frames and express each frame's points in its car frame.
-
-    The reference of a frame is its last scan: its odometry row gives the pose (the points'
-    ``x_seq, y_seq`` are transformed into that car frame), ``vx`` and ``yaw_rate``. Rows
-    dropped for NaN are absent; a frame may be empty.
-    """
-    scans = seq.scans
-    fid_scan = frame_of_scans(scans.sensor_id, mode)
-    n_frames = int(fid_scan[-1]) + 1 if len(scans) else 0
-    last_scan = np.empty(n_frames, dtype=np.int64)
-    last_scan[fid_scan] = np.arange(len(scans))  # later scans overwrite: the last one stays
-    odo = scans.odometry_index[last_scan]
-    o = seq.odometry
-    pose_x, pose_y, pose_yaw = o["x_seq"][odo], o["y_seq"][odo], o["yaw_seq"][odo]
-
-    rows = _range_rows(scans.start, scans.end)
-    fid_row = np.repeat(fid_scan, scans.end - scans.start)
-    keep = seq.valid[rows]
-    rows, fid_row = rows[keep], fid_row[keep]
-    r = seq.radar
-    c, s = np.cos(pose_yaw)[fid_row], np.sin(pose_yaw)[fid_row]
-    dx = r["x_seq"][rows] - pose_x[fid_row]
-    dy = r["y_seq"][rows] - pose_y[fid_row]
-    offsets = np.zeros(n_frames + 1, dtype=np.int64)
-    np.cumsum(np.bincount(fid_row, minlength=n_frames), out=offsets[1:])
-    return Frames(
-        mode=mode, offsets=offsets, x=c * dx + s * dy, y=-s * dx + c * dy,
-        vr=r["vr"][rows], vr_comp=r["vr_compensated"][rows], rcs=r["rcs"][rows],
-        label=r["label_id"][rows], track=seq.track_code[rows], row=rows, frame=fid_row,
-        timestamp=scans.timestamp[last_scan], n_scans=np.bincount(fid_scan, minlength=n_frames),
-        pose_x=pose_x, pose_y=pose_y, pose_yaw=pose_yaw,
-        vx=o["vx"][odo], yaw_rate=o["yaw_rate"][odo])
-
-
-# ----------------------------------------------------------------------------------- writer
-def write_sequence(folder: str | os.PathLike[str], radar: np.ndarray, odometry: np.ndarray,
-                   scans: Sequence[tuple[int, int, int, int, int]], *,
-                   sequence_name: str | None = None) -> None:
-    """Write one sequence in the RadarScenes format (for tests, benchmarks and exporters).
-
-    ``radar`` and ``odometry`` are structured arrays (:data:`RADAR_DTYPE`,
-    :data:`ODOMETRY_DTYPE` or any dtype h5py stores); ``scans`` lists
-    ``(timestamp, sensor_id, start, end, odometry_index)`` in time order. ``scenes.json``
-    gets all nine scene keys; ``odometry_timestamp`` comes from the odometry row.
-    """
-    folder = FsPath(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    with h5py.File(folder / "radar_data.h5", "w") as fh:
-        fh.create_dataset("radar_data", data=radar)
-        fh.create_dataset("odometry", data=odometry)
-    ts = [int(s[0]) for s in scans]
-    sensors = [int(s[1]) for s in scans]
-    last_of: dict[int, int] = {}
-    prev_same: list[int | None] = []
-    for t, sid in zip(ts, sensors, strict=True):
-        prev_same.append(last_of.get(sid))
-        last_of[sid] = t
-    next_same: list[int | None] = [None] * len(ts)
-    first_of: dict[int, int] = {}
-    for i in range(len(ts) - 1, -1, -1):
-        next_same[i] = first_of.get(sensors[i])
-        first_of[sensors[i]] = ts[i]
-    odo_ts = odometry["timestamp"]
-    scenes = {}
-    for i, (t, sid, start, end, oi) in enumerate(scans):
-        scenes[str(int(t))] = {
-            "sensor_id": int(sid),
-            "prev_timestamp": ts[i - 1] if i else None,
-            "next_timestamp": ts[i + 1] if i + 1 < len(ts) else None,
-            "prev_timestamp_same_sensor": prev_same[i],
-            "next_timestamp_same_sensor": next_same[i],
-            "odometry_timestamp": int(odo_ts[oi]),
-            "odometry_index": int(oi),
-            "image_name": f"{int(t)}.jpg",
-            "radar_indices": [int(start), int(end)],
-        }
-    meta = {"sequence_name": sequence_name or folder.name, "category": "train",
-            "first_timestamp": ts[0] if ts else None, "last_timestamp": ts[-1] if ts else None,
-            "scenes": scenes}
-    with open(folder / "scenes.json", "w", encoding="utf-8") as fh:
-        json.dump(meta, fh)

@@ -25,13 +25,17 @@ from typing import Any
 
 import numpy as np
 
-from saferad.radarscenes import build_frames, list_sequences, read_sequence, resolve_data_dir
+from saferad.radarscenes import (
+    LABEL_GROUPS,
+    build_frames,
+    list_sequences,
+    read_sequence,
+    resolve_data_dir,
+)
 
-#: ClassificationLabel groups of the raw label ids.
-CLASSES: dict[str, tuple[int, ...]] = {
-    "car": (0,), "large_vehicle": (1, 2, 3, 4), "two_wheeler": (5, 6), "pedestrian": (7,),
-    "pedestrian_group": (8,), "other": (9, 10), "static": (11,),
-}
+#: ClassificationLabel groups of the raw label ids (plain ints, as the histograms key them).
+CLASSES: dict[str, tuple[int, ...]] = {k: tuple(int(v) for v in ids)
+                                       for k, ids in LABEL_GROUPS.items()}
 RANGE_EDGES: tuple[float, ...] = (0.0, 5.0, 10.0, 20.0, 40.0, np.inf)
 #: name -> (low, high, bin width); values outside are clipped into the end bins
 BINS: dict[str, tuple[float, float, float]] = {

@@ -1,6 +1,6 @@
 """The replay report: the paper's tables in the paper's layout, plots, paper vs this data.
 
-Works from the ``results.json`` document alone (:meth:`saferad.replay.ReplayRun.to_json`),
+Works from the ``results.json`` document alone (:meth:`saferad.openloop.replay.ReplayRun.to_json`),
 so a report can be rebuilt from a finished run. Tables whose configurations are not in the
 grid say so instead of showing numbers.
 """

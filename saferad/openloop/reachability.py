@@ -29,10 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from saferad.path import Path
-from saferad.radarscenes import Frames
-
-#: RadarScenes label ids of the VRU candidates: pedestrian, pedestrian group, bicycle.
-VRU_LABELS: tuple[int, ...] = (7, 8, 5)
+from saferad.radarscenes import VRU_LABELS, Frames
 
 
 @dataclass(frozen=True)
@@ -77,7 +74,7 @@ class ReachabilityParams:
     track_radius: float = 2.0
     wheelbase: float = 2.9
     v0_limit: float = 30.0 / 3.6
-    candidate_labels: tuple[int, ...] = field(default=VRU_LABELS)
+    candidate_labels: tuple[int, ...] = field(default=tuple(int(v) for v in VRU_LABELS))
     d_front: float = 3.8
     straight_eps: float = 1e-6
 
@@ -105,7 +102,7 @@ class ReachabilityParams:
         if not labels or not all(isinstance(v, int) and not isinstance(v, bool) for v in labels):
             raise ValueError(f"ReachabilityParams.candidate_labels must be a non-empty sequence "
                              f"of ints, got {labels!r}")
-        object.__setattr__(self, "candidate_labels", labels)
+        object.__setattr__(self, "candidate_labels", tuple(int(v) for v in labels))
 
     @property
     def times(self) -> np.ndarray:

@@ -5,7 +5,7 @@ the pipeline of every configuration over the same frames and accumulate SPEC 10'
 the evaluated frames (``|vx| <= 30 km/h``). Sequences run in parallel through any
 ``concurrent.futures.Executor``; each finished sequence is cached as JSON in ``out/cache``
 so an interrupted run resumes. The aggregate goes to ``out/results.json``; the Markdown
-report and plots are :mod:`saferad.replay_report`.
+report and plots are :mod:`saferad.openloop.replay_report`.
 
 Sharing across configurations [decided, exact]: without treatment, the filter and DBSCAN do
 not depend on the metric or ``crit_thresh``, so one pipeline pass per RCS threshold serves
@@ -32,6 +32,7 @@ import numpy as np
 
 from saferad import Pipeline, PointCloud, SaferadParams, SetCounts, velocity_criticality
 from saferad.evaluation import COUNT_KEYS
+from saferad.openloop.reachability import ReachabilityParams, reachability
 from saferad.parallel import local_executor
 from saferad.pipeline import METRICS, TREATMENTS
 from saferad.radarscenes import (
@@ -42,7 +43,6 @@ from saferad.radarscenes import (
     read_sequence,
     resolve_data_dir,
 )
-from saferad.reachability import ReachabilityParams, reachability
 
 DEFAULT_RCS: tuple[float, ...] = (0.0, -5.0, -10.0, -15.0)
 DEFAULT_CRIT: tuple[float, ...] = (0.1, 0.35)
@@ -323,12 +323,14 @@ _CODE_HASH: str | None = None
 
 
 def _code_hash() -> str:
-    """Hash of the saferad sources: a cached result never outlives the code that made it."""
+    """Hash of the saferad sources, subpackages included: a cached result never outlives the
+    code that made it."""
     global _CODE_HASH
     if _CODE_HASH is None:
         h = hashlib.sha256()
-        for path in sorted(FsPath(__file__).parent.glob("*.py")):
-            h.update(path.name.encode())
+        root = FsPath(__file__).resolve().parent.parent
+        for path in sorted(root.rglob("*.py")):
+            h.update(path.relative_to(root).as_posix().encode())
             h.update(path.read_bytes())
         _CODE_HASH = h.hexdigest()
     return _CODE_HASH
