@@ -27,7 +27,7 @@ import numpy as np
 
 from agents.follower import Command, EgoLike, PathFollower
 from saferad import ClusterSummaries, Path, SaferadParams, point_criticality
-from saferad._validation import positive_float, positive_int
+from saferad.validation import positive_float, positive_int
 
 
 @dataclass(frozen=True)

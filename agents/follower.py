@@ -17,8 +17,8 @@ import numpy as np
 
 from agents.route import Route
 from saferad import Path
-from saferad._validation import finite_float, positive_float, positive_int
 from saferad.kinematics import advance
+from saferad.validation import finite_float, positive_float, positive_int
 
 
 class EgoLike(Protocol):

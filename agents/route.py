@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from saferad._validation import float_array, require_finite
+from saferad.validation import float_array, require_finite
 
 
 class Route:

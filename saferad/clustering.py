@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from saferad._validation import float_array, positive_float, positive_int, require_finite
+from saferad.validation import float_array, positive_float, positive_int, require_finite
 
 
 def dbscan(x: np.ndarray, y: np.ndarray, eps: float = 1.0, min_pts: int = 4) -> np.ndarray:

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from saferad._validation import float_array, one_of, require_finite
 from saferad.params import SaferadParams
 from saferad.path import Path, leading_points
+from saferad.validation import float_array, one_of, require_finite
 
 BACKENDS = ("numba", "numpy")
 

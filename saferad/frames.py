@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from saferad._validation import finite_float
+from saferad.validation import finite_float
 
 
 def as_pose(pose: Any) -> tuple[float, float, float]:

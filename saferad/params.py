@@ -9,7 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-from saferad._validation import finite_float, positive_float, positive_int
+from saferad.validation import finite_float, positive_float, positive_int
+from saferad.vehicle import DEFAULT_VEHICLE, VehicleGeometry
 
 #: Filter criteria of the conventional cascade (SPEC 6), by name.
 FILTER_CRITERIA: tuple[str, ...] = ("box", "static", "doppler", "rcs")
@@ -21,10 +22,10 @@ class SaferadParams:
 
     Parameters
     ----------
-    ego_width : float, default 1.9
-        Ego width ``W``, m.
-    d_front, d_rear : float, default 3.8, 1.0
-        Rear axle to front / rear bumper, m (vehicle frame origin is the rear-axle centre).
+    vehicle : saferad.vehicle.VehicleGeometry, default RadarScenes' test vehicle
+        The ego's footprint (width ``W`` 1.9 m, rear axle to front / rear bumper 3.8 / 1.0 m;
+        the vehicle frame origin is the rear-axle centre). Read as ``ego_width``,
+        ``d_front``, ``d_rear``; :meth:`replace` accepts those three names too.
     tube_safety_margin : float, default 0.1
         Safety zone added to ``W/2`` for the drive tube half width ``w``, m.
     insecurity_zone : float, default 2.0
@@ -58,9 +59,7 @@ class SaferadParams:
         Velocity metric (SPEC 5): ``clip((|vr_comp| - offset) / span, 0, 1)``, m/s.
     """
 
-    ego_width: float = 1.9
-    d_front: float = 3.8
-    d_rear: float = 1.0
+    vehicle: VehicleGeometry = DEFAULT_VEHICLE
     tube_safety_margin: float = 0.1
     insecurity_zone: float = 2.0
     v_max: float = 30.0 / 3.6
@@ -81,10 +80,11 @@ class SaferadParams:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__  # frozen: normalise values once, here
-        for name in ("ego_width", "d_front", "v_max", "eps", "insecurity_zone", "a_brake",
-                     "vel_crit_span"):
+        if not isinstance(self.vehicle, VehicleGeometry):
+            raise TypeError(f"vehicle must be a VehicleGeometry, got {type(self.vehicle).__name__}")
+        for name in ("v_max", "eps", "insecurity_zone", "a_brake", "vel_crit_span"):
             set_(self, name, positive_float(name, getattr(self, name)))
-        for name in ("d_rear", "tube_safety_margin", "t_react", "static_vr_min",
+        for name in ("tube_safety_margin", "t_react", "static_vr_min",
                      "doppler_vr_max", "vel_crit_offset"):
             set_(self, name, positive_float(name, getattr(self, name), allow_zero=True))
         set_(self, "rcs_thresh", finite_float("rcs_thresh", self.rcs_thresh))
@@ -110,6 +110,21 @@ class SaferadParams:
         set_(self, "min_pts", positive_int("min_pts", self.min_pts))
 
     @property
+    def ego_width(self) -> float:
+        """Ego width ``W``, m (``vehicle.width``)."""
+        return self.vehicle.width
+
+    @property
+    def d_front(self) -> float:
+        """Rear axle to the front bumper, m (``vehicle.d_front``)."""
+        return self.vehicle.d_front
+
+    @property
+    def d_rear(self) -> float:
+        """Rear axle to the rear bumper, m (``vehicle.d_rear``)."""
+        return self.vehicle.d_rear
+
+    @property
     def tube_half_width(self) -> float:
         """Drive tube half width ``w = W/2 + safety margin``, m."""
         return 0.5 * self.ego_width + self.tube_safety_margin
@@ -120,12 +135,30 @@ class SaferadParams:
         return len(self.region_radii)
 
     def replace(self, **changes: Any) -> SaferadParams:
-        """A copy with ``changes`` applied (and validated)."""
+        """A copy with ``changes`` applied (and validated); ``ego_width``, ``d_front`` and
+        ``d_rear`` change the vehicle's width and bumper distances."""
         valid = {f.name for f in fields(self)}
-        unknown = sorted(set(changes) - valid)
+        unknown = sorted(set(changes) - valid - set(_GEOMETRY))
         if unknown:
             raise TypeError(f"unknown SaferadParams field(s) {unknown}; valid: {sorted(valid)}")
+        geometry = {_GEOMETRY[k]: changes.pop(k) for k in list(changes) if k in _GEOMETRY}
+        if geometry:
+            changes["vehicle"] = replace(changes.get("vehicle", self.vehicle), **geometry)
         return replace(self, **changes)
+
+    def as_flat_dict(self) -> dict[str, Any]:
+        """Every parameter by name, the vehicle as ``ego_width, d_front, d_rear`` (the
+        perception does not use the wheelbase); the replay's results document uses it."""
+        out: dict[str, Any] = {"ego_width": self.ego_width, "d_front": self.d_front,
+                               "d_rear": self.d_rear}
+        for f in fields(self):
+            if f.name != "vehicle":
+                out[f.name] = getattr(self, f.name)
+        return out
+
+
+#: Old spellings of the vehicle's fields, accepted by :meth:`SaferadParams.replace`.
+_GEOMETRY: dict[str, str] = {"ego_width": "width", "d_front": "d_front", "d_rear": "d_rear"}
 
 
 def _interval(name: str, value: Any) -> tuple[float, float]:

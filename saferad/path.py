@@ -8,7 +8,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from saferad._validation import (
+from saferad.validation import (
     finite_float,
     float_array,
     positive_float,

@@ -12,7 +12,6 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from saferad._validation import one_of
 from saferad.clustering import (
     MAX_SPAN_CELLS,
     ClusterSummaries,
@@ -26,6 +25,7 @@ from saferad.params import SaferadParams
 from saferad.path import Path
 from saferad.pointcloud import PointCloud
 from saferad.regions import RegionMemory, active_regions, inside_any, next_regions
+from saferad.validation import one_of
 
 TREATMENTS = ("posteriori", "none")
 METRICS = ("drive_tube", "velocity")

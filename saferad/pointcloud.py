@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from saferad._validation import float_array, require_finite
+from saferad.validation import float_array, require_finite
 
 REQUIRED_FIELDS: tuple[str, ...] = ("x", "y", "vr", "vr_comp", "rcs")
 OPTIONAL_FIELDS: tuple[str, ...] = ("timestamp", "sensor_id", "label", "track_id", "uuid")

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from saferad._validation import finite_float
+from saferad.validation import finite_float
 
 
 @dataclass(frozen=True)

@@ -30,9 +30,9 @@ import numpy as np
 from agents import PathFollower
 from saferad import SaferadParams, SetCounts
 from scenarios.catalogue import EpisodeSetup, build_scenario
-from scenarios.metrics import ego_box, post_encroachment_time, time_to_collision
+from scenarios.metrics import post_encroachment_time, time_to_collision
 from scenarios.stacks import Perception, make_planner, parse_stack
-from sim import RadarScan, World
+from sim import RadarScan, World, merge_cycle
 
 CYCLE_TIME = 0.0735  # s, the radar cycle of the simulator's sensors
 JUDGE_STATES = 40  # states of 0.2 s: the 8 s horizon over which brake events are judged
@@ -153,10 +153,7 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
         ego = world.ego
         truth = world.ground_truth()
         # 1. merge this cycle's scans: the latest of each sensor, in the ego's frame now
-        latest: dict[int, RadarScan] = {}
-        for s in scans:
-            latest[s.sensor] = s
-        merged = RadarScan.concatenate(latest[k] for k in sorted(latest))
+        merged = merge_cycle(scans)
         cloud = merged.to_pointcloud(pose=ego.pose)
         # 2.-4. plan, perceive, ground truth
         plan = agent.plan(ego)
@@ -177,8 +174,7 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
         # metrics at this moment
         if truth.distance.size:
             min_gap = min(min_gap, truth.min_distance)
-            eb = ego_box(ego.x, ego.y, ego.yaw, ego_spec.d_front, ego_spec.d_rear,
-                         ego_spec.width)
+            eb = ego_spec.geometry.box(ego.x, ego.y, ego.yaw)
             vb = (truth.x, truth.y, truth.heading, world.actors.length / 2,
                   world.actors.width / 2)
             min_ttc = min(min_ttc, time_to_collision(eb, ego.v, vb, truth.vx, truth.vy))
@@ -212,8 +208,7 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
     if vru_boxes:
         t = np.asarray(times)
         ep = np.asarray(ego_poses)
-        eb = ego_box(ep[:, 0], ep[:, 1], ep[:, 2], ego_spec.d_front, ego_spec.d_rear,
-                     ego_spec.width)
+        eb = ego_spec.geometry.box(ep[:, 0], ep[:, 1], ep[:, 2])
         vx, vy, vh = (np.stack([b[i] for b in vru_boxes]) for i in range(3))
         vb = (vx, vy, vh, world.actors.length / 2, world.actors.width / 2)
         per_vru = post_encroachment_time(t, eb, vb)

@@ -1,6 +1,7 @@
 """Surrogate safety metrics of an episode: time to collision and post-encroachment time.
 
-Boxes are ``(cx, cy, heading, half_length, half_width)`` in the world frame (m, rad).
+Boxes are ``(cx, cy, heading, half_length, half_width)`` in the world frame (m, rad); the
+ego's is :meth:`saferad.vehicle.VehicleGeometry.box`.
 
 * TTC at a moment: both bodies extrapolated at constant velocity (the ego straight along
   its heading at its speed, each VRU at its velocity); the first time their boxes touch,
@@ -15,13 +16,6 @@ from __future__ import annotations
 import numpy as np
 
 from sim.geometry import boxes_overlap
-
-
-def ego_box(x, y, yaw, d_front: float, d_rear: float, width: float) -> tuple:
-    """The ego's box from its rear-axle pose (arrays broadcast)."""
-    off = (d_front - d_rear) / 2
-    return (np.asarray(x) + off * np.cos(yaw), np.asarray(y) + off * np.sin(yaw),
-            np.asarray(yaw, dtype=float), (d_front + d_rear) / 2, width / 2)
 
 
 def time_to_collision(ego: tuple, ego_v: float, vru: tuple, vru_vx: np.ndarray,

@@ -21,7 +21,6 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from saferad import PointCloud
 from scenarios.stacks import Perception, parse_stack
 
 CLUSTER_FIELDS = ("centroid_x", "centroid_y", "x_min", "x_max", "y_min", "y_max", "size",
@@ -60,8 +59,7 @@ class ClusterObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
         env = self.env.unwrapped
         world = env.world
         pose = world.ego.pose
-        cloud = (world.merged_scan().to_pointcloud(pose=pose) if world.latest_scans
-                 else PointCloud.empty())
+        cloud = world.merged_scan().to_pointcloud(pose=pose)
         truth = world.ground_truth()
         _, clusters = self._perception.step(cloud, pose, env.current_plan(), truth.footprints)
         rows = np.zeros((self.max_clusters, len(CLUSTER_FIELDS)), dtype=np.float32)

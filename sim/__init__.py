@@ -32,7 +32,7 @@ from sim.radar import (
     RadarParams,
     detection_probability,
 )
-from sim.scan import RadarScan
+from sim.scan import RadarScan, merge_cycle
 from sim.scenario import EgoSpec, LotLayout, Scenario, StaticObject, lively_lot
 from sim.truth import Conflicts, GroundTruth
 from sim.world import Contact, EgoState, StepResult, World
@@ -47,4 +47,5 @@ __all__ = [
     "Conflicts", "Contact", "EgoSpec", "EgoState", "EnvConfig", "GroundTruth", "LotLayout",
     "Mounting", "ParkingVRUEnv", "RadarParams", "RadarScan", "Scenario", "SpeedProfile",
     "StaticObject", "StepResult", "TargetClass", "World", "detection_probability", "lively_lot",
+    "merge_cycle",
 ]

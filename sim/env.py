@@ -190,8 +190,8 @@ class ParkingVRUEnv(gym.Env):
         w, n = self.world, self.config.max_points
         pts = np.zeros((n, 6), dtype=np.float32)
         mask = np.zeros(n, dtype=np.int8)
-        if w.latest_scans:
-            scan = w.merged_scan()
+        scan = w.merged_scan()
+        if len(scan):
             x, y = scan.in_frame_of(w.ego.pose)
             order = np.argsort(np.hypot(x, y), kind="stable")[:n]
             k = order.size
@@ -219,5 +219,5 @@ class ParkingVRUEnv(gym.Env):
             "impact_speed": contact.impact_speed if contact else 0.0,
             "contact_track_id": contact.track_id if contact else "",
             "obstacle_contact": w.obstacle_contact,
-            "n_points": sum(len(s) for s in w.latest_scans.values()),
+            "n_points": len(w.merged_scan()),
         }

@@ -30,10 +30,8 @@ COLORS: dict[str, tuple[int, int, int]] = {
 
 
 class EgoCar(Vehicle):
-    """The ego as a highway-env vehicle (geometry and drawing only; RadarScenes-sized)."""
-
-    LENGTH = 4.8
-    WIDTH = 1.9
+    """The ego as a highway-env vehicle (drawing only); its size is the world's ego geometry
+    (set by ``build_road``)."""
 
 
 class VRUActor(Vehicle):
@@ -72,6 +70,7 @@ def build_road(world: World) -> Road:
         road.objects.append(o)
     ego = EgoCar(None, [world.ego.x, world.ego.y], world.ego.yaw, world.ego.v)
     ego.road = road
+    _sized(ego, world.ego_spec.geometry.length, world.ego_spec.geometry.width)
     ego.color = COLORS["ego"]
     _inert(ego)
     road.vehicles.append(ego)
@@ -87,9 +86,9 @@ def build_road(world: World) -> Road:
 
 def sync_road(road: Road, world: World) -> None:
     """Copy the world's ego and VRU states into the road's vehicles."""
-    e, spec = world.ego, world.ego_spec
+    e = world.ego
     ego = road.vehicles[0]
-    off = (spec.d_front - spec.d_rear) / 2
+    off = world.ego_spec.geometry.centre_offset  # highway-env's position is the box centre
     ego.position = np.array([e.x + off * np.cos(e.yaw), e.y + off * np.sin(e.yaw)])
     ego.heading, ego.speed = e.yaw, e.v
     ego.action = {"steering": e.steer, "acceleration": e.accel}

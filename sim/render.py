@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from saferad.frames import vehicle_to_world
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -47,23 +49,36 @@ def plan_footprints(world: World, path: Path, pose=None, margin: float = 0.0) ->
     """Ego footprints (corners, shape (N + 1, 4, 2), world) along ``path`` from ``pose``."""
     from sim.geometry import box_corners
 
-    px, py, pyaw = world.ego.pose if pose is None else pose
-    c, s = np.cos(pyaw), np.sin(pyaw)
+    pose = world.ego.pose if pose is None else pose
     xv = np.concatenate(([0.0], path.x))
     yv = np.concatenate(([0.0], path.y))
-    yaw = np.concatenate(([0.0], path.yaw)) + pyaw
-    box = world._ego_box(px + c * xv - s * yv, py + s * xv + c * yv, yaw, margin)
-    return box_corners(*box)
+    yaw = np.concatenate(([0.0], path.yaw)) + pose[2]
+    xw, yw = vehicle_to_world(xv, yv, pose)
+    return box_corners(*world.ego_spec.geometry.box(xw, yw, yaw, margin))
 
 
 class Renderer:
-    """Draws frames of ``width`` x ``height`` px showing the whole lot."""
+    """Draws frames of ``width`` x ``height`` px showing the whole lot.
+
+    The renderer owns the highway-env mirror of the world (:func:`sim.hwenv.build_road`,
+    rebuilt when it is handed another world, synced on every frame)."""
 
     def __init__(self, width: int = 800, height: int = 450) -> None:
         if width < 16 or height < 16:
             raise ValueError(f"frame must be at least 16 x 16 px, got {width} x {height}")
         self.size = (int(width), int(height))
         self._surface = None
+        self._road = None
+        self._road_world: World | None = None
+
+    def road(self, world: World):
+        """The highway-env ``Road`` mirroring ``world`` now."""
+        from sim.hwenv import build_road, sync_road
+
+        if self._road is None or self._road_world is not world:
+            self._road, self._road_world = build_road(world), world
+        sync_road(self._road, world)
+        return self._road
 
     def _setup(self, world: World):
         pg = _pygame()
@@ -95,7 +110,7 @@ class Renderer:
         if self._surface is None:
             self._surface = self._setup(world)
         surf = self._surface
-        road = world.road
+        road = self.road(world)
         RoadGraphics.display(road, surf)
         RoadGraphics.display_road_objects(road, surf, offscreen=True)
         for v in road.vehicles:
@@ -106,14 +121,12 @@ class Renderer:
                 pg.draw.polygon(layer, (80, 160, 255, 60), [surf.vec2pix(p) for p in quad])
             surf.blit(layer, (0, 0))
         if clusters is not None and len(clusters):
-            c, s = np.cos(world.ego.yaw), np.sin(world.ego.yaw)
             for i in range(len(clusters)):
                 xs = np.array([clusters.x_min[i], clusters.x_max[i], clusters.x_max[i],
                                clusters.x_min[i]])
                 ys = np.array([clusters.y_min[i], clusters.y_min[i], clusters.y_max[i],
                                clusters.y_max[i]])
-                wx = world.ego.x + c * xs - s * ys
-                wy = world.ego.y + s * xs + c * ys
+                wx, wy = vehicle_to_world(xs, ys, world.ego.pose)
                 pg.draw.polygon(surf, (255, 255, 255),
                                 [surf.pos2pix(a, b) for a, b in zip(wx, wy, strict=True)], 2)
         if scan is not None and len(scan):
@@ -134,9 +147,6 @@ def birdseye(world: World, scan: RadarScan | None = None, *, path: Path | None =
              ax=None) -> Figure:
     """A matplotlib bird's-eye view (y up, world frame): bays, parked cars, walls, VRUs,
     the ego, radar points coloured by RCS and the drive tube of ``path``."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
     from matplotlib.collections import PolyCollection
 

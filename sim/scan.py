@@ -14,6 +14,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from saferad import PointCloud
+from saferad.frames import world_to_vehicle
 
 #: Fields in RadarScenes order, with the dtype used here and on export.
 FIELDS: tuple[tuple[str, str], ...] = (
@@ -126,10 +127,7 @@ class RadarScan:
 
         Use this, not ``x_cc``, to merge scans taken at different poses (notes section 10).
         """
-        px, py, yaw = pose
-        c, s = np.cos(yaw), np.sin(yaw)
-        dx, dy = self.x_seq - px, self.y_seq - py
-        return c * dx + s * dy, -s * dx + c * dy
+        return world_to_vehicle(self.x_seq, self.y_seq, pose)
 
     def to_pointcloud(self, pose: tuple[float, float, float] | None = None) -> PointCloud:
         """A ``saferad.PointCloud`` in the car frame (the scan's own, or ``pose``'s)."""
@@ -140,3 +138,16 @@ class RadarScan:
         return PointCloud(x, y, self.vr, self.vr_compensated, self.rcs,
                           timestamp=self.timestamp, sensor_id=self.sensor_id,
                           label=self.label_id, track_id=self.track_id, uuid=self.uuid)
+
+
+def merge_cycle(scans: Iterable[RadarScan]) -> RadarScan:
+    """The one rule for a perception cycle's cloud: of the scans completed in the last world
+    step (time order), the latest of each sensor, sensors by ascending id (at most one scan
+    per radar, as the replay's merged frames). Re-project it into the ego's frame now with
+    ``merge_cycle(step.scans).to_pointcloud(pose=ego.pose)``: static points line up, a
+    moving target's points keep the position of their own scan (up to one cycle old)."""
+    latest: dict[int, RadarScan] = {}
+    for s in scans:
+        latest[s.sensor] = s
+    return RadarScan.concatenate(latest[k] for k in sorted(latest))
+

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from saferad.vehicle import DEFAULT_VEHICLE, VehicleGeometry
 from sim.actors import CHILD, CYCLIST, GROUP, PEDESTRIAN, VRU, TargetClass
 from sim.radar import RadarParams
 
@@ -82,23 +83,24 @@ class LotLayout:
 
 @dataclass(frozen=True)
 class EgoSpec:
-    """The ego car: RadarScenes-sized (SPEC 1: W 1.9, rear axle to front 3.8, to rear 1.0 m),
-    wheelbase 2.9 m (SPEC 11), steering lock ``max_steer`` 0.6 rad (≈34 deg, a typical
-    passenger car [K]), ``accel_range`` (-6, 2) m/s^2 (strong braking / gentle parking-lot
-    acceleration [K]; mirrored when reversing), ``max_speed`` 30 km/h (SPEC 4 v_max),
-    ``allow_reverse`` False."""
+    """The ego car: its ``geometry`` (:class:`saferad.vehicle.VehicleGeometry`, default
+    RadarScenes-sized: SPEC 1 W 1.9, rear axle to front 3.8, to rear 1.0 m, wheelbase 2.9 m,
+    SPEC 11; read as ``width``, ``d_front``, ``d_rear``, ``wheelbase``), steering lock
+    ``max_steer`` 0.6 rad (≈34 deg, a typical passenger car [K]), ``accel_range`` (-6, 2)
+    m/s^2 (strong braking / gentle parking-lot acceleration [K]; mirrored when reversing),
+    ``max_speed`` 30 km/h (SPEC 4 v_max), ``allow_reverse`` False."""
 
-    width: float = 1.9
-    d_front: float = 3.8
-    d_rear: float = 1.0
-    wheelbase: float = 2.9
+    geometry: VehicleGeometry = DEFAULT_VEHICLE
     max_steer: float = 0.6
     accel_range: tuple[float, float] = (-6.0, 2.0)
     max_speed: float = 30 / 3.6
     allow_reverse: bool = False
 
     def __post_init__(self) -> None:
-        for name in ("width", "d_front", "d_rear", "wheelbase", "max_steer", "max_speed"):
+        if not isinstance(self.geometry, VehicleGeometry):
+            raise TypeError(f"geometry must be a VehicleGeometry, got "
+                            f"{type(self.geometry).__name__}")
+        for name in ("max_steer", "max_speed"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         lo, hi = self.accel_range
@@ -106,6 +108,26 @@ class EgoSpec:
             raise ValueError(f"accel_range must be (min < 0, max > 0), got {self.accel_range}")
         if self.max_steer >= math.pi / 2:
             raise ValueError(f"max_steer must be < pi/2, got {self.max_steer}")
+
+    @property
+    def width(self) -> float:
+        """m."""
+        return self.geometry.width
+
+    @property
+    def d_front(self) -> float:
+        """Rear axle to the front bumper, m."""
+        return self.geometry.d_front
+
+    @property
+    def d_rear(self) -> float:
+        """Rear axle to the rear bumper, m."""
+        return self.geometry.d_rear
+
+    @property
+    def wheelbase(self) -> float:
+        """m."""
+        return self.geometry.wheelbase
 
 
 @dataclass(frozen=True)

@@ -13,11 +13,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from saferad import Path, PointCloud
-from sim.geometry import boxes_overlap
+from saferad.frames import vehicle_to_world
+from saferad.vehicle import VehicleGeometry
+from sim.geometry import box_corners, box_distance, boxes_overlap
 
 if TYPE_CHECKING:
+    from sim.actors import ActorSet
     from sim.scan import RadarScan
-    from sim.world import World
 
 
 @dataclass
@@ -86,27 +88,46 @@ class Conflicts:
         return np.isin(tid, ids) & (tid != b"")
 
 
-def conflicts_for_path(world: World, path: Path, t: float, pose: tuple[float, float, float],
+def ground_truth(t: float, ego, geometry: VehicleGeometry, actors: ActorSet,
+                 track_ids: tuple[str, ...], labels: np.ndarray,
+                 static_footprints: np.ndarray) -> GroundTruth:
+    """The :class:`GroundTruth` at time ``t`` for an ego state ``ego`` (rear-axle ``pose``,
+    ``v``, ``yaw_rate``) of footprint ``geometry`` among ``actors`` (the VRUs)."""
+    st = actors.states(t)
+    la, wa = actors.length / 2, actors.width / 2
+    corners = box_corners(st.x, st.y, st.heading, la, wa)
+    ebox = geometry.box(ego.x, ego.y, ego.yaw)
+    dist = box_distance(ebox, (st.x, st.y, st.heading, la, wa)) if len(actors) else \
+        np.empty(0)
+    return GroundTruth(
+        t=t, ego_pose=ego.pose, ego_speed=ego.v, ego_yaw_rate=ego.yaw_rate,
+        ego_footprint=box_corners(*ebox), x=st.x, y=st.y, heading=st.heading, vx=st.vx,
+        vy=st.vy, footprints=corners, track_ids=track_ids, labels=labels, distance=dist,
+        static_footprints=static_footprints)
+
+
+def conflicts_for_path(actors: ActorSet, track_ids: tuple[str, ...], geometry: VehicleGeometry,
+                       path: Path, t: float, pose: tuple[float, float, float],
                        margin: float) -> Conflicts:
-    """See :meth:`World.conflicts`."""
+    """VRUs of ``actors`` whose true footprint overlaps the footprint ``geometry`` of the ego
+    driving ``path`` (vehicle frame of ``pose`` at ``t``), inflated by ``margin`` m, at a
+    common plan time (see :meth:`sim.world.World.conflicts`)."""
     if not isinstance(path, Path):
-        raise ValueError(f"path must be a saferad.Path, got {type(path).__name__}")
+        raise TypeError(f"path must be a saferad.Path, got {type(path).__name__}")
     if not margin >= 0:
         raise ValueError(f"margin must be >= 0, got {margin}")
-    px, py, pyaw = (float(v) for v in pose)
-    c, s = np.cos(pyaw), np.sin(pyaw)
+    pose = tuple(float(v) for v in pose)
     xv = np.concatenate(([0.0], path.x))
     yv = np.concatenate(([0.0], path.y))
-    yaw = np.concatenate(([0.0], path.yaw)) + pyaw
-    xw, yw = px + c * xv - s * yv, py + s * xv + c * yv
+    yaw = np.concatenate(([0.0], path.yaw)) + pose[2]
+    xw, yw = vehicle_to_world(xv, yv, pose)
     times = t + path.dt * np.arange(len(path) + 1)
-    a = len(world.actors)
-    if a == 0:
+    if len(actors) == 0:
         return Conflicts(np.zeros(0, bool), np.zeros(0), ())
-    ebox = world._ego_box(xw[:, None], yw[:, None], yaw[:, None], margin)
-    st = world.actors.states(times)
-    hit = boxes_overlap(ebox, (st.x, st.y, st.heading, world.actors.length / 2,
-                               world.actors.width / 2))  # (N+1, A)
+    ebox = geometry.box(xw[:, None], yw[:, None], yaw[:, None], margin)
+    st = actors.states(times)
+    hit = boxes_overlap(ebox, (st.x, st.y, st.heading, actors.length / 2,
+                               actors.width / 2))  # (N+1, A)
     any_hit = hit.any(axis=0)
     first = np.where(any_hit, times[np.argmax(hit, axis=0)], np.nan)
-    return Conflicts(any_hit, first, world.track_ids)
+    return Conflicts(any_hit, first, track_ids)

@@ -1,11 +1,11 @@
 """The parking-lot world: ego kinematics, parked cars, walls, scripted VRUs, radar timing,
-ego-only contact detection and ground truth.
+ego-only contact detection; ground truth is :mod:`sim.truth` (given the actors and the ego's
+geometry).
 
 The world's numpy state is authoritative and stepped without highway-env's all-pairs
 collision loop (which costs 5x at 25 actors, highway-env notes section 7): only the ego's
-footprint is tested, against every VRU and obstacle, vectorised. :attr:`World.road` mirrors
-the state into highway-env's ``Road`` (lanes for the bays, ``Obstacle`` for cars, walls and
-pillars, ``Vehicle`` subclasses for the ego and the VRUs) for its graphics machinery.
+footprint is tested, against every VRU and obstacle, vectorised. The renderer
+(:mod:`sim.render`) owns the highway-env mirror of the state (:mod:`sim.hwenv`).
 
 Usage::
 
@@ -30,9 +30,9 @@ from saferad.kinematics import advance
 from sim.actors import PARKED_CAR, PILLAR, WALL, ActorSet, ActorStates, TargetClass
 from sim.geometry import box_corners, box_distance, boxes_overlap
 from sim.radar import RadarParams, ScanRequests, Targets, simulate_scans
-from sim.scan import RadarScan
+from sim.scan import RadarScan, merge_cycle
 from sim.scenario import Scenario
-from sim.truth import Conflicts, GroundTruth, conflicts_for_path
+from sim.truth import Conflicts, GroundTruth, conflicts_for_path, ground_truth
 
 #: Origin of the microsecond clock of timestamps (arbitrary, as in RadarScenes).
 TIME_ORIGIN_US = 1_000_000_000
@@ -128,10 +128,9 @@ class World:
         self._next_scan = self.rng.uniform(0.0, 1.0, n_s) * self._period
         self._last_us = -1
         self._uuid = 0
-        self.latest_scans: dict[int, RadarScan] = {}
+        self.last_scans: list[RadarScan] = []  # the scans completed in the last step
         self.contact: Contact | None = None
         self.obstacle_contact = False
-        self._road = None
 
     # -- construction ----------------------------------------------------------------------
     def _build_statics(self) -> None:
@@ -237,13 +236,8 @@ class World:
 
     @property
     def ego_box(self) -> tuple[float, float, float, float, float]:
-        return self._ego_box(self.ego.x, self.ego.y, self.ego.yaw)
-
-    def _ego_box(self, x, y, yaw, margin: float = 0.0):
-        s = self.ego_spec
-        off = (s.d_front - s.d_rear) / 2
-        return (x + off * np.cos(yaw), y + off * np.sin(yaw), yaw,
-                (s.d_front + s.d_rear) / 2 + margin, s.width / 2 + margin)
+        """The ego's footprint now, ``(cx, cy, heading, half_length, half_width)``."""
+        return self.ego_spec.geometry.box(self.ego.x, self.ego.y, self.ego.yaw)
 
     def vru_states(self, t=None) -> ActorStates:
         """True VRU states at time(s) ``t`` (default: now), arrays ``shape(t) + (A,)``."""
@@ -259,18 +253,9 @@ class World:
 
     def ground_truth(self) -> GroundTruth:
         """Poses, velocities and footprints of every actor now, and the ego's distances."""
-        st = self.vru_states()
-        la, wa = self.actors.length / 2, self.actors.width / 2
-        corners = box_corners(st.x, st.y, st.heading, la, wa)
-        dist = box_distance(self.ego_box, (st.x, st.y, st.heading, la, wa)) if len(
-            self.actors) else np.empty(0)
-        return GroundTruth(
-            t=self.t, ego_pose=self.ego.pose, ego_speed=self.ego.v,
-            ego_yaw_rate=self.ego.yaw_rate, ego_footprint=box_corners(*self.ego_box),
-            x=st.x, y=st.y, heading=st.heading, vx=st.vx, vy=st.vy,
-            footprints=corners, track_ids=self.track_ids,
-            labels=self.targets.label[: len(self.actors)], distance=dist,
-            static_footprints=self._static_corners)
+        return ground_truth(self.t, self.ego, self.ego_spec.geometry, self.actors,
+                            self.track_ids, self.targets.label[: len(self.actors)],
+                            self._static_corners)
 
     def conflicts(self, path, *, t: float | None = None,
                   pose: tuple[float, float, float] | None = None,
@@ -283,7 +268,8 @@ class World:
         """
         t = self.t if t is None else float(t)
         pose = self.ego.pose if pose is None else pose
-        return conflicts_for_path(self, path, t, pose, margin)
+        return conflicts_for_path(self.actors, self.track_ids, self.ego_spec.geometry, path, t,
+                                  pose, margin)
 
     # -- stepping --------------------------------------------------------------------------
     def step(self, accel: float, steer: float) -> StepResult:
@@ -344,12 +330,12 @@ class World:
         self._check_contacts(grid, states, result)
         if scan_t.size:
             result.scans = self._scan(scan_t, scan_m, states[kind])
-            for s in result.scans:
-                self.latest_scans[s.sensor] = s
+        self.last_scans = result.scans
         return result
 
     def _check_contacts(self, grid: np.ndarray, states: np.ndarray, result: StepResult) -> None:
-        ebox = self._ego_box(states[:, 0, None], states[:, 1, None], states[:, 2, None])
+        ebox = self.ego_spec.geometry.box(states[:, 0, None], states[:, 1, None],
+                                          states[:, 2, None])
         if self.contact is None and len(self.actors):
             st = self.actors.states(grid)
             hit = boxes_overlap(ebox, (st.x, st.y, st.heading, self.actors.length / 2,
@@ -403,15 +389,5 @@ class World:
 
     # -- merged clouds ---------------------------------------------------------------------
     def merged_scan(self) -> RadarScan:
-        """The latest scan of every sensor (RadarScenes grouping option 3), one RadarScan."""
-        return RadarScan.concatenate(self.latest_scans[k] for k in sorted(self.latest_scans))
-
-    @property
-    def road(self):
-        """highway-env ``Road`` mirroring the world now (built on first use)."""
-        from sim.hwenv import build_road, sync_road
-
-        if self._road is None:
-            self._road = build_road(self)
-        sync_road(self._road, self)
-        return self._road
+        """This cycle's cloud: :func:`sim.scan.merge_cycle` of the last step's scans."""
+        return merge_cycle(self.last_scans)

@@ -299,7 +299,8 @@ def _finite_or_none(v: float) -> float | None:
 
 
 def _params_json(p: Any) -> dict[str, Any]:
-    return {k: (sorted(v) if isinstance(v, frozenset) else v) for k, v in asdict(p).items()}
+    items = p.as_flat_dict() if isinstance(p, SaferadParams) else asdict(p)
+    return {k: (sorted(v) if isinstance(v, frozenset) else v) for k, v in items.items()}
 
 
 def _fingerprint(folder: FsPath, configs: Sequence[ReplayConfig], frames_mode: str,

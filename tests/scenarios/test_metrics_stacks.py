@@ -7,13 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from scenarios.metrics import ego_box, post_encroachment_time, time_to_collision
+from saferad.vehicle import VehicleGeometry
+from scenarios.metrics import post_encroachment_time, time_to_collision
 from scenarios.stacks import footprint_clusters, make_planner, parse_stack
 
 
 def test_ttc_of_an_ego_approaching_a_standing_pedestrian():
     # front bumper at x = 3.8; pedestrian box 0.5 (x) x 0.6 centred at x = 10: gap 5.95 m
-    e = ego_box(0.0, 0.0, 0.0, 3.8, 1.0, 1.9)
+    e = VehicleGeometry(1.9, 3.8, 1.0).box(0.0, 0.0, 0.0)
     v = (np.array([10.0]), np.array([0.0]), np.array([0.0]), np.array([0.25]),
          np.array([0.3]))
     ttc = time_to_collision(e, 5.0, v, np.zeros(1), np.zeros(1))
@@ -27,7 +28,7 @@ def test_pet_of_a_pedestrian_crossing_after_the_ego_passed():
     # arriving on the ego's line (|y| <= 0.95 + 0.3) at t = 3 s; the ego's body covered
     # x = 10 from t = (10 - 3.8) / 5 = 1.24 until (10 + 1.0 + 0.25) / 5 = 2.25 s
     t = np.round(np.arange(0, 4.001, 0.01), 2)
-    e = ego_box(5.0 * t, 0.0, 0.0, 3.8, 1.0, 1.9)
+    e = VehicleGeometry(1.9, 3.8, 1.0).box(5.0 * t, 0.0, 0.0)
     py = np.clip(3.0 - 1.0 * t, -3, 3)[:, None]
     v = (np.full((t.size, 1), 10.0), py, np.full((t.size, 1), -math.pi / 2),
          np.array([0.25]), np.array([0.3]))

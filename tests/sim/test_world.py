@@ -194,7 +194,7 @@ def test_bad_inputs_are_clear():
     w = bare_world()
     with pytest.raises(ValueError, match="finite"):
         w.step(float("nan"), 0.0)
-    with pytest.raises(ValueError, match="saferad.Path"):
+    with pytest.raises(TypeError, match="saferad.Path"):
         w.conflicts("not a path")
 
 
