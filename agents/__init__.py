@@ -7,6 +7,7 @@ ego state with ``x, y, yaw, v``; they import nothing from ``sim`` or ``scenarios
 
 from agents.brake import BlindPlanner, BrakeParams, ClusterBrakePlanner, obstacle_distance
 from agents.follower import Command, EgoLike, FollowerParams, PathFollower
+from agents.planner import Planner
 from agents.route import Route
 
 __all__ = [
@@ -17,6 +18,7 @@ __all__ = [
     "EgoLike",
     "FollowerParams",
     "PathFollower",
+    "Planner",
     "Route",
     "obstacle_distance",
 ]

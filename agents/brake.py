@@ -1,4 +1,5 @@
-"""A planner that brakes for clusters in its drive tube, and the never-braking baseline.
+"""A planner that brakes for clusters in its drive tube, and the never-braking baseline
+(both follow :class:`agents.planner.Planner`).
 
 Each perception cycle :class:`ClusterBrakePlanner` takes the cluster summaries (vehicle
 frame). Obstacles are looked for in the tube of the route the ego means to drive — the
@@ -27,7 +28,9 @@ import numpy as np
 
 from agents.follower import Command, EgoLike, PathFollower
 from saferad import ClusterSummaries, Path, SaferadParams, point_criticality
+from saferad.frames import vehicle_to_world
 from saferad.validation import positive_float, positive_int
+from saferad.vehicle import DEFAULT_VEHICLE, VehicleGeometry
 
 
 @dataclass(frozen=True)
@@ -56,8 +59,8 @@ class BrakeParams:
     confirm_radius : float, default 1.5
         How far (m, world frame) an earlier sighting may lie from the obstacle now to count
         as the same one.
-    geometry : SaferadParams
-        Ego width and bumper offsets (the same as the perception's).
+    geometry : saferad.vehicle.VehicleGeometry, default RadarScenes' test vehicle
+        The ego's footprint (the episode hands it the scenario's, as to the perception).
     """
 
     tube_margin: float = 0.3
@@ -70,7 +73,7 @@ class BrakeParams:
     confirm_k: int = 1
     confirm_n: int = 1
     confirm_radius: float = 1.5
-    geometry: SaferadParams = field(default_factory=SaferadParams)
+    geometry: VehicleGeometry = DEFAULT_VEHICLE
 
     def __post_init__(self) -> None:
         for name in ("tube_margin", "stop_gap", "a_trigger", "release_time", "hold_margin",
@@ -81,8 +84,11 @@ class BrakeParams:
         k, n = positive_int("confirm_k", self.confirm_k), positive_int("confirm_n", self.confirm_n)
         if k > n:
             raise ValueError(f"confirm_k must be <= confirm_n, got {k} of {n}")
-        if not isinstance(self.geometry, SaferadParams):
-            raise TypeError("geometry must be SaferadParams")
+        if not isinstance(self.geometry, VehicleGeometry):
+            raise TypeError(f"geometry must be a VehicleGeometry, got "
+                            f"{type(self.geometry).__name__}")
+        # the tube geometry of SPEC 3 for this footprint (only its geometric parts are used)
+        object.__setattr__(self, "_tube", SaferadParams(vehicle=self.geometry))
 
 
 def obstacle_distance(clusters: ClusterSummaries, plan: Path, params: BrakeParams
@@ -96,8 +102,8 @@ def obstacle_distance(clusters: ClusterSummaries, plan: Path, params: BrakeParam
     ys = np.stack([clusters.y_min, (clusters.y_min + clusters.y_max) / 2, clusters.y_max])
     sx = np.repeat(xs, 3, axis=0).ravel()  # 9 samples per cluster, cluster-minor order
     sy = np.tile(ys, (3, 1)).ravel()
-    geo = point_criticality(sx, sy, plan, params.geometry)
-    half = params.geometry.ego_width / 2 + params.tube_margin
+    geo = point_criticality(sx, sy, plan, params._tube)
+    half = params.geometry.width / 2 + params.tube_margin
     inside = geo.in_scope & (geo.d_tube <= half)
     d = np.where(inside, geo.d_dist, np.inf).reshape(9, k)
     return d.min(axis=0)
@@ -131,6 +137,11 @@ class ClusterBrakePlanner:
     def braking(self) -> bool:
         return self.state.braking
 
+    @property
+    def events(self) -> int:
+        """Brake events started since the last reset."""
+        return self.state.events
+
     def plan(self, ego: EgoLike) -> Path:
         """The plan to publish this cycle: the follower's, braking (ramped at the jerk
         limit towards the target deceleration) when the planner brakes."""
@@ -151,9 +162,8 @@ class ClusterBrakePlanner:
         st.nearest = nearest
         if math.isfinite(nearest):
             i = int(np.argmin(d))
-            c, s = math.cos(ego.yaw), math.sin(ego.yaw)
-            cx, cy = clusters.centroid_x[i], clusters.centroid_y[i]
-            st.seen.append((ego.x + c * cx - s * cy, ego.y + s * cx + c * cy))
+            st.seen.append(vehicle_to_world(clusters.centroid_x[i], clusters.centroid_y[i],
+                                            (ego.x, ego.y, ego.yaw)))
         else:
             st.seen.append(None)
         while len(st.seen) > p.confirm_n:
@@ -205,6 +215,10 @@ class BlindPlanner:
     @property
     def braking(self) -> bool:
         return False
+
+    @property
+    def events(self) -> int:
+        return 0
 
     def plan(self, ego: EgoLike) -> Path:
         return self.follower.plan(ego)

@@ -17,8 +17,10 @@ import numpy as np
 
 from agents.route import Route
 from saferad import Path
+from saferad.frames import world_to_vehicle
 from saferad.kinematics import advance
 from saferad.validation import finite_float, positive_float, positive_int
+from saferad.vehicle import DEFAULT_VEHICLE
 
 
 class EgoLike(Protocol):
@@ -46,7 +48,7 @@ class FollowerParams:
     Parameters
     ----------
     wheelbase : float, default 2.9
-        m (SPEC 11's wheelbase).
+        m (SPEC 11's wheelbase; the episode sets the scenario ego's).
     max_steer : float, default 0.6
         Steering limit, rad (the simulator's ego).
     lookahead_min, lookahead_time : float, default 2.5, 0.6
@@ -61,7 +63,7 @@ class FollowerParams:
         The published plan: states and their spacing (SPEC 3), s.
     """
 
-    wheelbase: float = 2.9
+    wheelbase: float = DEFAULT_VEHICLE.wheelbase
     max_steer: float = 0.6
     lookahead_min: float = 2.5
     lookahead_time: float = 0.6
@@ -167,8 +169,6 @@ class PathFollower:
             x, y, yaw, v = advance(x, y, yaw, v, a, math.tan(delta) / p.wheelbase, p.dt)
             states[k] = (x, y, v, (v - v_before) / p.dt, delta, yaw)
         # into the vehicle frame of the ego now
-        c, s = math.cos(yaw0), math.sin(yaw0)
-        dx, dy = states[:, 0] - x0, states[:, 1] - y0
-        states[:, 0], states[:, 1] = c * dx + s * dy, -s * dx + c * dy
+        states[:, 0], states[:, 1] = world_to_vehicle(states[:, 0], states[:, 1], (x0, y0, yaw0))
         states[:, 5] = np.unwrap(states[:, 5] - yaw0)
         return Path(states, dt=p.dt, reversing=self.route.reverse)

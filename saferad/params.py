@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
+from saferad.units import KMH_PER_MPS
 from saferad.validation import finite_float, positive_float, positive_int
 from saferad.vehicle import DEFAULT_VEHICLE, VehicleGeometry
 
@@ -62,7 +63,7 @@ class SaferadParams:
     vehicle: VehicleGeometry = DEFAULT_VEHICLE
     tube_safety_margin: float = 0.1
     insecurity_zone: float = 2.0
-    v_max: float = 30.0 / 3.6
+    v_max: float = 30.0 / KMH_PER_MPS
     t_react: float = 1.0
     a_brake: float = 5.0
     crit_thresh: float = 0.1

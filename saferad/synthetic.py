@@ -22,6 +22,7 @@ from saferad.frames import world_to_vehicle
 from saferad.path import Path
 from saferad.pointcloud import PointCloud
 from saferad.radarscenes.format import Label
+from saferad.units import KMH_PER_MPS
 
 
 def _radial(x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray) -> np.ndarray:
@@ -88,7 +89,7 @@ class SyntheticCycle:
     pedestrian_xy: tuple[float, float]
 
 
-def crossing_sequence(n_cycles: int = 70, seed: int = 0, *, v_ego: float = 15 / 3.6,
+def crossing_sequence(n_cycles: int = 70, seed: int = 0, *, v_ego: float = 15 / KMH_PER_MPS,
                       v_ped: float = 1.4, ped_heading: float = np.deg2rad(120.0),
                       cycle_time: float = 0.075,
                       conflict_time: float = 4.0, ped_rcs_db: float = -11.0,

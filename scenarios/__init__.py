@@ -2,3 +2,7 @@
 report; also the ``saferad`` command line (it sits here, the top layer, because its
 commands wire every other package).
 """
+
+from scenarios.episode import EpisodeResult, run_episode
+
+__all__ = ["EpisodeResult", "run_episode"]

@@ -22,6 +22,8 @@ from typing import Any
 import numpy as np
 
 from agents import Route
+from saferad.units import KMH_PER_MPS
+from scenarios.seeds import SCENARIO_STREAM
 from sim import (
     CHILD,
     CYCLIST,
@@ -40,7 +42,7 @@ from sim import (
     TargetClass,
 )
 
-KMH = 1 / 3.6
+KMH = 1 / KMH_PER_MPS
 LAYOUT = LotLayout(aisle_length=60.0, rows_per_side=1, walls=False)
 LANE_Y = -LAYOUT.aisle_width / 4  # the ego's lane centre, m
 EGO = EgoSpec()
@@ -121,7 +123,7 @@ def build_scenario(name: str, params: dict[str, Any] | None = None, seed: int = 
     """Build scenario ``name`` with ``params`` (defaults for the rest); ``seed`` draws the
     parked cars that the scenario leaves to chance."""
     resolved = resolve_params(name, params)
-    rng = np.random.default_rng([seed, 0x5CE7])
+    rng = np.random.default_rng([seed, SCENARIO_STREAM])
     return CATALOGUE[name].build(resolved, rng)
 
 

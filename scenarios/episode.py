@@ -7,11 +7,19 @@ Each perception cycle lasts one world step of ``cycle_time`` s (the radar cycle,
    merged frames). Points are re-projected from the world frame into the vehicle frame of
    the ego now, so static points line up; a moving target's points keep the position of
    their own scan, up to one cycle old.
-2. **Plan.** The planner publishes its 15-state plan from the current ego state.
-3. **Perceive.** The stack runs with that plan and the ego pose (world frame).
-4. **Ground truth.** The VRUs in conflict with that plan (footprints overlapping the planned
-   ego footprint, inflated by 0.3 m, at a common time) give set B per detection.
-5. **Act.** The planner turns the clusters into a command; the world steps.
+2. **Plan.** The planner publishes its 15-state plan from the current ego state (one
+   :class:`agents.Planner` call per cycle).
+3. **Perceive.** The stack runs with that plan and the ego pose (world frame); only a stack
+   that needs ground truth (the oracle) is handed the true VRU footprints.
+4. **Ground truth.** Computed once per cycle; the VRUs in conflict with that plan
+   (footprints overlapping the planned ego footprint, inflated by 0.3 m, at a common time)
+   give set B per detection.
+5. **Act.** The planner turns the clusters into a command; the world steps. The metrics
+   are collected beside the loop by :class:`scenarios.metrics.EpisodeMetrics`.
+
+The scenario's ego geometry (``setup.world.ego.geometry``) is handed to the perception
+(SAFERad's drive tube), the planner (its obstacle tube), the follower (wheelbase) and the
+metrics.
 
 An episode ends at the first ego-VRU contact, when the ego reaches the end of its route
 (within 0.5 m), or at the scenario's duration. Everything random is drawn from ``seed``:
@@ -27,14 +35,16 @@ from typing import Any
 
 import numpy as np
 
-from agents import PathFollower
+from agents import FollowerParams, PathFollower
 from saferad import SaferadParams, SetCounts
 from scenarios.catalogue import EpisodeSetup, build_scenario
-from scenarios.metrics import post_encroachment_time, time_to_collision
-from scenarios.stacks import Perception, make_planner, parse_stack
-from sim import RadarScan, World, merge_cycle
+from scenarios.metrics import EpisodeMetrics
+from scenarios.seeds import WORLD_STREAM
+from scenarios.stacks import Perception, canonical_planner, make_planner, parse_stack
+from sim import RadarParams, RadarScan, World, merge_cycle
 
-CYCLE_TIME = 0.0735  # s, the radar cycle of the simulator's sensors
+#: s, the radar cycle of the simulator's sensors (one perception cycle per world step).
+CYCLE_TIME = RadarParams().cycle_time
 JUDGE_STATES = 40  # states of 0.2 s: the 8 s horizon over which brake events are judged
 
 
@@ -115,14 +125,19 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
     stack : str
         Perception stack, e.g. ``"saferad@-10"`` (see :mod:`scenarios.stacks`).
     planner : str
-        ``"brake"`` or ``"brake@k/n"``.
+        ``"brake"`` or ``"brake@k/n"`` (see :data:`scenarios.stacks.PLANNERS`); the result
+        records its canonical name.
     seed : int
         Draws parked cars, radar phases, noise and RCS fluctuation.
+    saferad_params : SaferadParams, optional
+        The perception's parameters; their vehicle is replaced by the scenario's ego.
     trace : bool
         Keep every cycle's cloud, result and plan (for plots and animations).
     """
     wall0 = time.perf_counter()
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise TypeError(f"seed must be a non-negative integer, got {seed!r}")
+    if seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     seed = int(seed)
     if isinstance(scenario, EpisodeSetup):
@@ -130,57 +145,44 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
     else:
         setup = build_scenario(scenario, params, seed)
     spec = parse_stack(stack)
-    world = World(setup.world, seed=np.random.default_rng([seed, 0xE915]), dt=cycle_time)
-    follower = PathFollower(setup.route, setup.target_speed)
-    agent = make_planner(planner, follower)
+    planner_name = canonical_planner(planner)
+    geometry = setup.world.ego.geometry
+    world = World(setup.world, seed=np.random.default_rng([seed, WORLD_STREAM]), dt=cycle_time)
+    follower = PathFollower(setup.route, setup.target_speed,
+                            FollowerParams(wheelbase=geometry.wheelbase))
+    agent = make_planner(planner_name, follower, geometry=geometry)
     # judges brake events: the unbraked plan over a long horizon, so braking early for a
     # slower VRU ahead counts as justified once the ego would have reached it
     judge = PathFollower(setup.route, setup.target_speed,
                          replace(follower.params, n_states=JUDGE_STATES))
-    perception = Perception(spec, saferad_params)
-    ego_spec = setup.world.ego
+    perception = Perception(spec, saferad_params, vehicle=geometry)
     counts = SetCounts() if perception.pipeline is not None else None
+    metrics = EpisodeMetrics(geometry)
 
-    min_gap, min_ttc, max_decel = math.inf, math.inf, 0.0
     time_to_goal = math.nan
-    event_justified: list[bool] = []  # per brake event: did a VRU ever conflict during it
-    driven = 0.0
-    times, ego_poses, vru_boxes = [], [], []
     records: list[CycleRecord] | None = [] if trace else None
     scans: list[RadarScan] = []
     cycles = 0
     while True:
         ego = world.ego
         truth = world.ground_truth()
-        # 1. merge this cycle's scans: the latest of each sensor, in the ego's frame now
+        # 1. this cycle's cloud: the latest scan of each sensor, in the ego's frame now
         merged = merge_cycle(scans)
         cloud = merged.to_pointcloud(pose=ego.pose)
         # 2.-4. plan, perceive, ground truth
         plan = agent.plan(ego)
-        result, clusters = perception.step(cloud, ego.pose, plan, truth.footprints)
+        result, clusters = perception.step(
+            cloud, ego.pose, plan, truth.footprints if perception.needs_truth else None)
         conflicts = world.conflicts(plan)
         b_mask = conflicts.detection_mask(merged)
         if counts is not None:
             counts.update(result, b_mask)
         # 5. act
-        events_before = agent.state.events
-        cmd = agent.act(ego, clusters, plan, cycle_time) if spec.kind != "blind" else \
-            follower.command(ego)
-        if agent.state.events > events_before:
-            event_justified.append(False)
-        if agent.braking and not event_justified[-1]:
-            # justified once a VRU conflicts with the plan the ego would drive unbraked
-            event_justified[-1] = bool(world.conflicts(judge.plan(ego)).in_conflict.any())
-        # metrics at this moment
-        if truth.distance.size:
-            min_gap = min(min_gap, truth.min_distance)
-            eb = ego_spec.geometry.box(ego.x, ego.y, ego.yaw)
-            vb = (truth.x, truth.y, truth.heading, world.actors.length / 2,
-                  world.actors.width / 2)
-            min_ttc = min(min_ttc, time_to_collision(eb, ego.v, vb, truth.vx, truth.vy))
-            vru_boxes.append(vb[:3])
-        times.append(world.t)
-        ego_poses.append(ego.pose)
+        events_before = agent.events
+        cmd = agent.act(ego, clusters, plan, cycle_time)
+        metrics.braking(agent.events > events_before, agent.braking,
+                        lambda e=ego: world.conflicts(judge.plan(e)).in_conflict.any())
+        metrics.observe(world.t, ego, truth)
         if math.isnan(time_to_goal) and follower.goal_reached(ego):
             time_to_goal = world.t
         if records is not None:
@@ -195,35 +197,14 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
             break
         step = world.step(cmd.accel, cmd.steer)
         scans = step.scans
-        xs = np.concatenate(([ego.x], step.odometry["x"]))
-        ys = np.concatenate(([ego.y], step.odometry["y"]))
-        driven += float(np.hypot(np.diff(xs), np.diff(ys)).sum())
-        applied = world.ego.accel
-        max_decel = max(max_decel, -applied * math.copysign(1.0, ego.v) if ego.v else 0.0)
+        metrics.moved((ego.x, ego.y), step.odometry, ego.v, world.ego.accel)
 
     contact = world.contact
-    if contact is not None:
-        min_gap = 0.0
-    pet = math.nan
-    if vru_boxes:
-        t = np.asarray(times)
-        ep = np.asarray(ego_poses)
-        eb = ego_spec.geometry.box(ep[:, 0], ep[:, 1], ep[:, 2])
-        vx, vy, vh = (np.stack([b[i] for b in vru_boxes]) for i in range(3))
-        vb = (vx, vy, vh, world.actors.length / 2, world.actors.width / 2)
-        per_vru = post_encroachment_time(t, eb, vb)
-        if contact is not None:
-            pet = 0.0
-        elif np.isfinite(per_vru).any():
-            pet = float(np.nanmin(per_vru))
     return EpisodeResult(
-        scenario=setup.name, params=dict(setup.params), stack=spec.name, planner=planner,
+        scenario=setup.name, params=dict(setup.params), stack=spec.name, planner=planner_name,
         seed=seed, contact=contact is not None,
         impact_speed_mps=contact.impact_speed if contact else 0.0,
         contact_time_s=contact.time if contact else math.nan,
-        min_gap_m=float(min_gap), min_ttc_s=float(min_ttc), pet_s=pet,
-        max_decel_mps2=float(max_decel), brake_events=agent.state.events,
-        false_brakes=event_justified.count(False), time_to_goal_s=time_to_goal,
-        distance_m=driven, duration_s=world.t,
+        brake_events=agent.events, time_to_goal_s=time_to_goal, duration_s=world.t,
         cycles=cycles, set_counts=counts.as_dict() if counts is not None else None,
-        wall_time_s=time.perf_counter() - wall0, trace=records)
+        wall_time_s=time.perf_counter() - wall0, trace=records, **metrics.finish(contact))

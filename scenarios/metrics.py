@@ -13,8 +13,12 @@ ego's is :meth:`saferad.vehicle.VehicleGeometry.box`.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
+
 import numpy as np
 
+from saferad.vehicle import VehicleGeometry
 from sim.geometry import boxes_overlap
 
 
@@ -48,3 +52,74 @@ def post_encroachment_time(times: np.ndarray, ego_boxes: tuple, vru_boxes: tuple
     dt = np.abs(t[:, None] - t[None, :])[..., None]
     pet = np.where(hit, dt, np.inf).min(axis=(0, 1))
     return np.where(np.isfinite(pet), pet, np.nan)
+
+
+class EpisodeMetrics:
+    """The per-episode metrics, collected beside the loop (speeds m/s, times s, m, m/s^2).
+
+    Per cycle the loop calls :meth:`observe` (before acting), :meth:`braking` (after the
+    planner acted) and, after the world stepped, :meth:`moved`; :meth:`finish` gives the
+    summary fields of :class:`scenarios.episode.EpisodeResult`.
+    """
+
+    def __init__(self, geometry: VehicleGeometry) -> None:
+        self.geometry = geometry
+        self.min_gap, self.min_ttc, self.max_decel = math.inf, math.inf, 0.0
+        self.driven = 0.0
+        self.justified: list[bool] = []  # per brake event: did a VRU ever conflict during it
+        self._times: list[float] = []
+        self._poses: list[tuple[float, float, float]] = []
+        self._vru: list[tuple[np.ndarray, ...]] = []
+        self._vru_half: tuple[np.ndarray, np.ndarray] | None = None
+
+    def observe(self, t: float, ego, truth) -> None:
+        """The ego state and the ground truth (:class:`sim.GroundTruth`) at cycle time ``t``."""
+        if truth.distance.size:
+            self.min_gap = min(self.min_gap, truth.min_distance)
+            eb = self.geometry.box(ego.x, ego.y, ego.yaw)
+            vb = truth.vru_boxes
+            self.min_ttc = min(self.min_ttc, time_to_collision(eb, ego.v, vb, truth.vx,
+                                                               truth.vy))
+            self._vru.append(vb[:3])
+            self._vru_half = vb[3:]
+        self._times.append(t)
+        self._poses.append(ego.pose)
+
+    def braking(self, started: bool, braking: bool, justified: Callable[[], bool]) -> None:
+        """A brake event ``started`` this cycle; while ``braking`` and the event is not yet
+        justified, ``justified()`` tells whether a VRU now conflicts with the plan the ego
+        would drive unbraked (so braking early for a VRU ahead counts once the ego would
+        have reached it)."""
+        if started:
+            self.justified.append(False)
+        if braking and not self.justified[-1]:
+            self.justified[-1] = bool(justified())
+
+    def moved(self, start: tuple[float, float], odometry: dict[str, np.ndarray],
+              v_before: float, applied_accel: float) -> None:
+        """One world step from ``start`` (x, y) along the ``odometry`` sub-steps, at the
+        ``applied_accel`` (m/s^2) on the speed ``v_before`` (m/s) it had."""
+        xs = np.concatenate(([start[0]], odometry["x"]))
+        ys = np.concatenate(([start[1]], odometry["y"]))
+        self.driven += float(np.hypot(np.diff(xs), np.diff(ys)).sum())
+        self.max_decel = max(self.max_decel, -applied_accel * math.copysign(1.0, v_before)
+                             if v_before else 0.0)
+
+    def finish(self, contact) -> dict[str, float | int]:
+        """Gap, TTC, PET, deceleration, false brakes and distance of the episode;
+        ``contact`` is the world's first contact (or None)."""
+        min_gap = 0.0 if contact is not None else self.min_gap
+        pet = math.nan
+        if self._vru:
+            t = np.asarray(self._times)
+            ep = np.asarray(self._poses)
+            eb = self.geometry.box(ep[:, 0], ep[:, 1], ep[:, 2])
+            vx, vy, vh = (np.stack([b[i] for b in self._vru]) for i in range(3))
+            per_vru = post_encroachment_time(t, eb, (vx, vy, vh, *self._vru_half))
+            if contact is not None:
+                pet = 0.0
+            elif np.isfinite(per_vru).any():
+                pet = float(np.nanmin(per_vru))
+        return {"min_gap_m": float(min_gap), "min_ttc_s": float(self.min_ttc), "pet_s": pet,
+                "max_decel_mps2": float(self.max_decel),
+                "false_brakes": self.justified.count(False), "distance_m": self.driven}

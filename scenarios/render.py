@@ -16,6 +16,7 @@ from matplotlib.patches import Polygon
 
 from saferad.frames import world_to_vehicle
 from saferad.plotting import new_figure, plot_cycle
+from saferad.units import KMH_PER_MPS
 from scenarios.episode import EpisodeResult
 
 
@@ -45,7 +46,7 @@ def render_episode(result: EpisodeResult, out: str | FsPath, *, every: int = 2,
     fps = fps or 1.0 / dt
     fig = new_figure(width=7.5, height=5.5)
     ax = fig.subplots()
-    outcome = (f"contact at {result.impact_speed_mps * 3.6:.1f} km/h" if result.contact
+    outcome = (f"contact at {result.impact_speed_mps * KMH_PER_MPS:.1f} km/h" if result.contact
                else f"no contact, min gap {result.min_gap_m:.2f} m")
 
     def draw(i: int) -> None:
@@ -56,7 +57,7 @@ def render_episode(result: EpisodeResult, out: str | FsPath, *, every: int = 2,
         plot_cycle(ax, c.cloud, c.result, c.plan, clusters=c.clusters, extent=extent,
                    colorbar=False,
                    title=(f"{result.scenario} / {result.stack}, seed {result.seed}: "
-                          f"t = {c.t:.2f} s, v = {c.ego_speed * 3.6:.1f} km/h"
+                          f"t = {c.t:.2f} s, v = {c.ego_speed * KMH_PER_MPS:.1f} km/h"
                           f"{', BRAKING' if c.braking else ''}\n{outcome}"))
         for k, fp in enumerate(c.vru_footprints):
             _draw_footprints(ax, fp[None], c.ego_pose, fill=False,

@@ -31,6 +31,7 @@ import numpy as np
 from saferad import SetCounts
 from saferad.evaluation import COUNT_KEYS
 from saferad.plotting import new_figure
+from saferad.units import KMH_PER_MPS
 
 NEAR_MISS_TTC = 1.0  # s
 NEAR_MISS_GAP = 0.5  # m
@@ -53,7 +54,7 @@ def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
 def outcome_band(row: dict[str, Any]) -> str:
     if not row["contact"]:
         return "avoided"
-    v0 = json.loads(row["params"]).get("ego_speed", math.nan) / 3.6
+    v0 = json.loads(row["params"]).get("ego_speed", math.nan) / KMH_PER_MPS
     v = row["impact_speed_mps"]
     if not v0 > 0:
         return "not reduced"
@@ -70,7 +71,7 @@ def ncap_points(row: dict[str, Any]) -> float:
     if not row["contact"]:
         return 1.0
     v0 = json.loads(row["params"]).get("ego_speed", 0.0)
-    impact_kmh = row["impact_speed_mps"] * 3.6
+    impact_kmh = row["impact_speed_mps"] * KMH_PER_MPS
     if v0 >= 25.0 and impact_kmh <= 10.0:
         return 0.25
     return 0.0
@@ -89,7 +90,7 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, Any]:
     return {
         "episodes": n, "failed": len(rows) - n, "contacts": len(contacts),
         "contact_rate": len(contacts) / n if n else math.nan, "ci": (lo, hi),
-        "impact_kmh": (float(np.mean([r["impact_speed_mps"] for r in contacts])) * 3.6
+        "impact_kmh": (float(np.mean([r["impact_speed_mps"] for r in contacts])) * KMH_PER_MPS
                        if contacts else math.nan),
         "bands": bands,
         "ncap": float(np.mean([ncap_points(r) for r in ok])) if ok else math.nan,
@@ -257,7 +258,7 @@ def _plots(out: FsPath, scen: list[str], stacks: list[str], by_cell: dict,
             errors[(sc, s)] = (0.0, 0.0) if _nan(r) else (max(0.0, r - m["ci"][0]),
                                                         max(0.0, m["ci"][1] - r))
             cell = [r for r in by_cell.get((sc, s), []) if r["status"] == "ok"]
-            impacts[(sc, s)] = (float(np.mean([r["impact_speed_mps"] * 3.6 for r in cell]))
+            impacts[(sc, s)] = (float(np.mean([r["impact_speed_mps"] * KMH_PER_MPS for r in cell]))
                                 if cell else 0.0)
     paths = [
         _grouped_bars(out / "contact_rate.png", scen, stacks, rates, "contact rate (95 % CI)",

@@ -16,33 +16,34 @@ in brackets, to measure the extensions of SPEC 7 and 13: ``saferad@-10[min_pts=3
 * ``blind`` — perceives nothing, so no planner brakes (lower bound).
 
 Every stack hands the planner the same ``saferad.ClusterSummaries`` (vehicle frame).
-A planner is ``brake`` (the cluster-braking planner) or ``brake@k/n`` (braking only on an
-obstacle seen in k of the last n cycles).
+:data:`STACKS` maps each name to a :class:`StackDef` (description and factory); only a stack
+whose definition says ``needs_truth`` (the oracle) is handed the true VRU footprints.
+
+A planner is written ``name`` or ``name@args``; :data:`PLANNERS` maps each name to a
+:class:`PlannerDef`. ``brake`` is the cluster-braking planner, ``brake@k/n`` brakes only on
+an obstacle seen in k of the last n cycles (``brake@1/1`` is ``brake``).
+:func:`canonical_planner` gives the one spelling of a planner (what results are keyed by).
 """
 
 from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from agents import BrakeParams, ClusterBrakePlanner, PathFollower
+from agents import BrakeParams, ClusterBrakePlanner, PathFollower, Planner
 from saferad import ClusterSummaries, CycleResult, Path, Pipeline, PointCloud, SaferadParams
 from saferad.frames import world_to_vehicle
+from saferad.vehicle import VehicleGeometry
 
-STACKS: dict[str, str] = {
-    "none": "no filter but the box",
-    "rcs": "conventional cascade at the RCS threshold",
-    "saferad": "posteriori criticality regions, drive-tube metric",
-    "saferad-velocity": "posteriori criticality regions, velocity metric",
-    "oracle": "true VRU footprints as clusters (perfect perception)",
-    "blind": "no perception, never brakes (lower bound)",
-}
-THRESHOLDED = ("rcs", "saferad", "saferad-velocity")
 DEFAULT_RCS = -10.0
+#: A bound no finite value crosses: the ``none`` stack's doppler and RCS criteria pass all.
+NO_LIMIT = sys.float_info.max
 
 
 def _number(value: float) -> str:
@@ -117,7 +118,7 @@ def parse_stack(text: str) -> StackSpec:
     """``"saferad@-15"`` -> StackSpec("saferad", -15.0); ``"saferad@-10[min_pts=3,
     region_lifts=rcs+static]"`` also overrides parameters; clear errors for anything else."""
     if not isinstance(text, str):
-        raise ValueError(f"a stack is a string like 'saferad@-10', got {text!r}")
+        raise TypeError(f"a stack is a string like 'saferad@-10', got {text!r}")
     m = OVERRIDE_RE.match(text.strip())
     if m is None:
         raise ValueError(f"stack {text!r}: write NAME, NAME@RCS or NAME@RCS[FIELD=VALUE,...]")
@@ -125,11 +126,11 @@ def parse_stack(text: str) -> StackSpec:
     if m.group("body") is not None:
         overrides = _parse_overrides(text, m.group("body"))
     kind, _, thresh = m.group("head").strip().partition("@")
-    if overrides and kind not in THRESHOLDED:
+    if kind in STACKS and overrides and not STACKS[kind].thresholded:
         raise ValueError(f"stack {kind!r} takes no parameter overrides (got {text!r})")
     if kind not in STACKS:
         raise ValueError(f"unknown stack {kind!r}; valid: {', '.join(STACKS)}")
-    if kind not in THRESHOLDED:
+    if not STACKS[kind].thresholded:
         if thresh:
             raise ValueError(f"stack {kind!r} takes no RCS threshold (got {text!r})")
         return StackSpec(kind)
@@ -145,32 +146,111 @@ def parse_stack(text: str) -> StackSpec:
     return StackSpec(kind, value, overrides)
 
 
-class Perception:
-    """One stack running over an episode: ``step`` gives its cycle result (None for the
-    ground-truth adapters) and the clusters the planner sees."""
+class _PipelineStack:
+    """A SAFERad pipeline as a stack."""
 
-    def __init__(self, spec: StackSpec, params: SaferadParams | None = None) -> None:
-        self.spec = spec
-        base = params or SaferadParams()
-        self.pipeline: Pipeline | None = None
-        if spec.kind == "none":
-            only_box = base.replace(static_vr_min=0.0, doppler_vr_max=1e9, rcs_thresh=-1e9)
-            self.pipeline = Pipeline(only_box, treatment="none")
-        elif spec.kind == "rcs":
-            self.pipeline = Pipeline(spec.params(base), treatment="none")
-        elif spec.kind in ("saferad", "saferad-velocity"):
-            metric = "drive_tube" if spec.kind == "saferad" else "velocity"
-            self.pipeline = Pipeline(spec.params(base), treatment="posteriori", metric=metric)
+    needs_truth = False
+
+    def __init__(self, pipeline: Pipeline) -> None:
+        self.pipeline = pipeline
 
     def step(self, cloud: PointCloud, pose: tuple[float, float, float], plan: Path,
-             vru_footprints: np.ndarray) -> tuple[CycleResult | None, ClusterSummaries]:
-        """``vru_footprints`` (A, 4, 2): true VRU corners, world frame (used by ``oracle``)."""
-        if self.pipeline is not None:
-            result = self.pipeline.step(cloud, pose, plan)
-            return result, result.clusters
-        if self.spec.kind == "oracle":
-            return None, footprint_clusters(vru_footprints, pose)
+             vru_footprints: np.ndarray | None = None
+             ) -> tuple[CycleResult | None, ClusterSummaries]:
+        result = self.pipeline.step(cloud, pose, plan)
+        return result, result.clusters
+
+
+class _OracleStack:
+    """One cluster per true VRU footprint."""
+
+    needs_truth = True
+    pipeline = None
+
+    def step(self, cloud: PointCloud, pose: tuple[float, float, float], plan: Path,
+             vru_footprints: np.ndarray | None = None
+             ) -> tuple[CycleResult | None, ClusterSummaries]:
+        if vru_footprints is None:
+            raise ValueError("the oracle stack needs the true VRU footprints")
+        return None, footprint_clusters(vru_footprints, pose)
+
+
+class _BlindStack:
+    """Perceives nothing."""
+
+    needs_truth = False
+    pipeline = None
+
+    def step(self, cloud: PointCloud, pose: tuple[float, float, float], plan: Path,
+             vru_footprints: np.ndarray | None = None
+             ) -> tuple[CycleResult | None, ClusterSummaries]:
         return None, ClusterSummaries.empty()
+
+
+@dataclass(frozen=True)
+class StackDef:
+    """A stack of the registry: its ``description``, whether its name takes an RCS
+    threshold and overrides (``thresholded``), whether it reads ground truth
+    (``needs_truth``), and ``factory(spec, base)`` building its per-episode runner from the
+    parsed name and the base parameters (ego geometry included)."""
+
+    description: str
+    factory: Callable[[StackSpec, SaferadParams], Any]
+    thresholded: bool = False
+    needs_truth: bool = False
+
+
+def _none(spec: StackSpec, base: SaferadParams) -> _PipelineStack:
+    only_box = base.replace(static_vr_min=0.0, doppler_vr_max=NO_LIMIT, rcs_thresh=-NO_LIMIT)
+    return _PipelineStack(Pipeline(only_box, treatment="none"))
+
+
+def _saferad(metric: str) -> Callable[[StackSpec, SaferadParams], _PipelineStack]:
+    def build(spec: StackSpec, base: SaferadParams) -> _PipelineStack:
+        return _PipelineStack(Pipeline(spec.params(base), treatment="posteriori", metric=metric))
+    return build
+
+
+#: Every perception stack by name.
+STACKS: dict[str, StackDef] = {
+    "none": StackDef("no filter but the box", _none),
+    "rcs": StackDef("conventional cascade at the RCS threshold",
+                    lambda spec, base: _PipelineStack(Pipeline(spec.params(base),
+                                                               treatment="none")),
+                    thresholded=True),
+    "saferad": StackDef("posteriori criticality regions, drive-tube metric",
+                        _saferad("drive_tube"), thresholded=True),
+    "saferad-velocity": StackDef("posteriori criticality regions, velocity metric",
+                                 _saferad("velocity"), thresholded=True),
+    "oracle": StackDef("true VRU footprints as clusters (perfect perception)",
+                       lambda spec, base: _OracleStack(), needs_truth=True),
+    "blind": StackDef("no perception, never brakes (lower bound)",
+                      lambda spec, base: _BlindStack()),
+}
+
+
+class Perception:
+    """One stack running over an episode: ``step`` gives its cycle result (None for the
+    ground-truth adapters) and the clusters the planner sees. ``vehicle`` (default: that of
+    ``params``) is the ego's footprint the stack's drive tube follows."""
+
+    def __init__(self, spec: StackSpec, params: SaferadParams | None = None, *,
+                 vehicle: VehicleGeometry | None = None) -> None:
+        self.spec = spec
+        base = params or SaferadParams()
+        if vehicle is not None:
+            base = base.replace(vehicle=vehicle)
+        self.params = base
+        self._stack = STACKS[spec.kind].factory(spec, base)
+        self.pipeline: Pipeline | None = self._stack.pipeline
+        self.needs_truth: bool = STACKS[spec.kind].needs_truth
+
+    def step(self, cloud: PointCloud, pose: tuple[float, float, float], plan: Path,
+             vru_footprints: np.ndarray | None = None
+             ) -> tuple[CycleResult | None, ClusterSummaries]:
+        """``vru_footprints`` (A, 4, 2): true VRU corners, world frame (only for a stack
+        that ``needs_truth``)."""
+        return self._stack.step(cloud, pose, plan, vru_footprints)
 
 
 def footprint_clusters(footprints: np.ndarray, pose: tuple[float, float, float]
@@ -185,18 +265,91 @@ def footprint_clusters(footprints: np.ndarray, pose: tuple[float, float, float]
                             np.full(a, 4, dtype=np.int64), z, z)
 
 
-PLANNER_RE = re.compile(r"^brake(?:@(\d+)/(\d+))?$")
+# -- planners -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PlannerSpec:
+    """A parsed planner name: ``kind`` from :data:`PLANNERS` and its normalised ``args``."""
+
+    kind: str
+    args: tuple[Any, ...] = ()
+
+    @property
+    def name(self) -> str:
+        """The canonical spelling (see :func:`canonical_planner`)."""
+        return PLANNERS[self.kind].canonical(self.args)
 
 
-def make_planner(name: str, follower: PathFollower,
-                 params: BrakeParams | None = None) -> ClusterBrakePlanner:
-    """``brake`` or ``brake@k/n`` wrapped around ``follower``."""
-    m = PLANNER_RE.match(name.strip()) if isinstance(name, str) else None
+@dataclass(frozen=True)
+class PlannerDef:
+    """A planner of the registry: ``description``; ``parse(text, args)`` validates the text
+    after ``@`` (``None`` when absent) into normalised args, raising ValueError naming
+    ``text``; ``canonical(args)`` spells the name back; ``factory(args, follower, params,
+    geometry)`` builds the :class:`agents.Planner` (``params``: planner parameters or None)."""
+
+    description: str
+    parse: Callable[[str, str | None], tuple[Any, ...]]
+    canonical: Callable[[tuple[Any, ...]], str]
+    factory: Callable[[tuple[Any, ...], PathFollower, Any, VehicleGeometry | None], Planner]
+
+
+_CONFIRM_RE = re.compile(r"^(\d+)/(\d+)$")
+
+
+def _brake_parse(text: str, args: str | None) -> tuple[int, int]:
+    if args is None:
+        return (1, 1)
+    m = _CONFIRM_RE.match(args.strip())
     if m is None:
-        raise ValueError(f"unknown planner {name!r}; valid: 'brake' or 'brake@k/n' "
-                         "(confirmation k of n cycles)")
+        raise ValueError(f"planner {text!r}: write 'brake' or 'brake@k/n' (confirmation k "
+                         "of n cycles)")
+    k, n = int(m.group(1)), int(m.group(2))
+    try:
+        BrakeParams(confirm_k=k, confirm_n=n)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"planner {text!r}: {exc}") from None
+    return (k, n)
+
+
+def _brake_factory(args: tuple[int, int], follower: PathFollower,
+                   params: BrakeParams | None, geometry: VehicleGeometry | None
+                   ) -> ClusterBrakePlanner:
     params = params or BrakeParams()
-    if m.group(1):
-        params = BrakeParams(**{**params.__dict__, "confirm_k": int(m.group(1)),
-                                "confirm_n": int(m.group(2))})
-    return ClusterBrakePlanner(follower, params)
+    changes: dict[str, Any] = {"confirm_k": args[0], "confirm_n": args[1]}
+    if geometry is not None:
+        changes["geometry"] = geometry
+    return ClusterBrakePlanner(follower, replace(params, **changes))
+
+
+#: Every planner by name.
+PLANNERS: dict[str, PlannerDef] = {
+    "brake": PlannerDef(
+        "brakes for clusters in its drive tube; brake@k/n: on an obstacle seen in k of the "
+        "last n cycles", _brake_parse,
+        lambda a: "brake" if a == (1, 1) else f"brake@{a[0]}/{a[1]}", _brake_factory),
+}
+
+
+def parse_planner(text: str) -> PlannerSpec:
+    """``"brake@2/3"`` -> PlannerSpec("brake", (2, 3)); clear errors for anything else."""
+    if not isinstance(text, str):
+        raise TypeError(f"a planner is a string like 'brake' or 'brake@2/3', got {text!r}")
+    kind, sep, args = text.strip().partition("@")
+    kind = kind.strip()
+    if kind not in PLANNERS:
+        raise ValueError(f"unknown planner {text!r}; valid: "
+                         + ", ".join(f"{k} ({d.description})" for k, d in PLANNERS.items()))
+    return PlannerSpec(kind, PLANNERS[kind].parse(text, args if sep else None))
+
+
+def canonical_planner(text: str) -> str:
+    """The one spelling of a planner: ``" brake"``, ``"brake"`` and ``"brake@1/1"`` all give
+    ``"brake"``; ``"brake@2/3"`` stays. Raises ValueError for an invalid planner."""
+    return parse_planner(text).name
+
+
+def make_planner(name: str, follower: PathFollower, params: Any = None, *,
+                 geometry: VehicleGeometry | None = None) -> Planner:
+    """The planner ``name`` wrapped around ``follower``; ``geometry`` (default: that of
+    ``params``) is the ego's footprint its obstacle tube follows."""
+    spec = parse_planner(name)
+    return PLANNERS[spec.kind].factory(spec.args, follower, params, geometry)

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from saferad.frames import vehicle_to_world
+from saferad.units import KMH_PER_MPS
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -186,7 +187,7 @@ def birdseye(world: World, scan: RadarScan | None = None, *, path: Path | None =
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title(f"t = {world.t:.2f} s, ego {world.ego.v * 3.6:.1f} km/h")
+    ax.set_title(f"t = {world.t:.2f} s, ego {world.ego.v * KMH_PER_MPS:.1f} km/h")
     return fig
 
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from saferad.units import KMH_PER_MPS
 from saferad.vehicle import DEFAULT_VEHICLE, VehicleGeometry
 from sim.actors import CHILD, CYCLIST, GROUP, PEDESTRIAN, VRU, TargetClass
 from sim.radar import RadarParams
@@ -93,7 +94,7 @@ class EgoSpec:
     geometry: VehicleGeometry = DEFAULT_VEHICLE
     max_steer: float = 0.6
     accel_range: tuple[float, float] = (-6.0, 2.0)
-    max_speed: float = 30 / 3.6
+    max_speed: float = 30 / KMH_PER_MPS
     allow_reverse: bool = False
 
     def __post_init__(self) -> None:
@@ -248,7 +249,7 @@ def lively_lot(rng: np.random.Generator, *, n_pedestrians: int = 5, n_groups: in
     for _ in range(n_children):
         vrus.append(crossing(CHILD, float(rng.uniform(1.2, 2.0)), 2.0, ()))
     for _ in range(n_cyclists):  # oncoming, in the left half of the aisle
-        speed = float(rng.uniform(10, 20)) / 3.6
+        speed = float(rng.uniform(10, 20)) / KMH_PER_MPS
         y = float(rng.uniform(1.2, 2.2))
         vrus.append(VRU.walking(CYCLIST, [(half_l - 1, y), (-half_l + 1, y)], speed, accel=1.5,
                                 t_start=float(rng.uniform(0, horizon * 0.7))))

@@ -27,8 +27,8 @@ class GroundTruth:
     """The world at time ``t`` (s). Ego: rear-axle pose (world), speed, yaw rate, footprint
     corners (4, 2). VRUs (arrays of shape (A,)): centre ``x, y``, ``heading``, velocity
     ``vx, vy`` (world), ``footprints`` (A, 4, 2), ``track_ids``, RadarScenes ``labels``, and
-    ``distance`` from the ego footprint (m, 0 on contact). ``static_footprints`` (M, 4, 2):
-    parked cars, walls, pillars."""
+    ``distance`` from the ego footprint (m, 0 on contact), half sizes ``half_length,
+    half_width`` (m). ``static_footprints`` (M, 4, 2): parked cars, walls, pillars."""
 
     t: float
     ego_pose: tuple[float, float, float]
@@ -45,6 +45,13 @@ class GroundTruth:
     labels: np.ndarray
     distance: np.ndarray
     static_footprints: np.ndarray
+    half_length: np.ndarray
+    half_width: np.ndarray
+
+    @property
+    def vru_boxes(self) -> tuple[np.ndarray, ...]:
+        """The VRUs' boxes ``(cx, cy, heading, half_length, half_width)`` (world)."""
+        return (self.x, self.y, self.heading, self.half_length, self.half_width)
 
     @property
     def min_distance(self) -> float:
@@ -103,7 +110,7 @@ def ground_truth(t: float, ego, geometry: VehicleGeometry, actors: ActorSet,
         t=t, ego_pose=ego.pose, ego_speed=ego.v, ego_yaw_rate=ego.yaw_rate,
         ego_footprint=box_corners(*ebox), x=st.x, y=st.y, heading=st.heading, vx=st.vx,
         vy=st.vy, footprints=corners, track_ids=track_ids, labels=labels, distance=dist,
-        static_footprints=static_footprints)
+        static_footprints=static_footprints, half_length=la, half_width=wa)
 
 
 def conflicts_for_path(actors: ActorSet, track_ids: tuple[str, ...], geometry: VehicleGeometry,

@@ -30,6 +30,7 @@ import numpy as np
 
 from saferad.path import Path
 from saferad.radarscenes import VRU_LABELS, Frames
+from saferad.units import KMH_PER_MPS
 
 
 @dataclass(frozen=True)
@@ -73,7 +74,7 @@ class ReachabilityParams:
     dt: float = 0.2
     track_radius: float = 2.0
     wheelbase: float = 2.9
-    v0_limit: float = 30.0 / 3.6
+    v0_limit: float = 30.0 / KMH_PER_MPS
     candidate_labels: tuple[int, ...] = field(default=tuple(int(v) for v in VRU_LABELS))
     d_front: float = 3.8
     straight_eps: float = 1e-6

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path as FsPath
 
+from saferad.units import KMH_PER_MPS
 from scenarios.catalogue import get_scenario
 from scenarios.episode import run_episode
 from scenarios.render import render_episode
@@ -43,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
                              trace=True)
         name = f"{args.scenario}_{result.stack.replace('@', '_at')}_seed{args.seed}.gif"
         path = render_episode(result, FsPath(args.out) / name, every=args.every)
-        outcome = (f"contact at {result.impact_speed_mps * 3.6:.1f} km/h" if result.contact
+        outcome = (f"contact at {result.impact_speed_mps * KMH_PER_MPS:.1f} km/h" if result.contact
                    else f"no contact (min gap {result.min_gap_m:.2f} m)")
         print(f"{result.stack:>18}: {outcome}, {result.brake_events} brake event(s) -> {path}")
     return 0

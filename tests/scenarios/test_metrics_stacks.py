@@ -64,8 +64,10 @@ def test_planner_names():
 
     f = PathFollower(Route.straight((0, 0), 0, 10), 3.0)
     assert make_planner("brake@2/3", f).params.confirm_n == 3
-    with pytest.raises(ValueError, match="unknown planner"):
+    with pytest.raises(ValueError, match="planner 'brake@3'"):
         make_planner("brake@3", f)
+    with pytest.raises(ValueError, match="unknown planner 'fancy'"):
+        make_planner("fancy", f)
 
 
 def test_footprint_clusters_in_the_vehicle_frame():
