@@ -15,6 +15,7 @@ from saferad.validation import (
     positive_int,
     require_finite,
 )
+from saferad.vehicle import DEFAULT_VEHICLE
 
 #: Column order of ``Path.states``.
 STATE_COLUMNS: tuple[str, ...] = ("x", "y", "v", "a", "steer", "yaw")
@@ -78,7 +79,7 @@ class Path:
 
     @classmethod
     def constant_motion(cls, v0: float, yaw_rate: float, n: int = 15, dt: float = 0.2,
-                        wheelbase: float = 2.9) -> Path:
+                        wheelbase: float = DEFAULT_VEHICLE.wheelbase) -> Path:
         """The current motion propagated: constant speed ``v0`` (m/s) and yaw rate (rad/s).
 
         Integrated exactly on a circle (``yaw_k = w t_k``, ``x = v0 sin(w t)/w``,

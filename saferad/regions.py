@@ -33,15 +33,6 @@ class RegionMemory:
     def lifetime(self) -> int:
         return self.radii.shape[0]
 
-    def active(self, cycle: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Centres (world, m) and radii (m) of the regions active in ``cycle``."""
-        return active_regions(self._cx, self._cy, self._birth, self.radii, cycle)
-
-    def membership(self, wx: np.ndarray, wy: np.ndarray, cycle: int) -> np.ndarray:
-        """Boolean mask: which world points lie inside a region active in ``cycle``."""
-        cx, cy, r = self.active(cycle)
-        return inside_any(wx, wy, cx, cy, r)
-
     @property
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Centres (world, m) and birth cycles of all remembered regions."""
@@ -50,11 +41,6 @@ class RegionMemory:
     def set_state(self, cx: np.ndarray, cy: np.ndarray, birth: np.ndarray) -> None:
         """Replace all regions (as computed by a compiled pipeline cycle)."""
         self._cx, self._cy, self._birth = cx, cy, birth
-
-    def advance(self, new_x: np.ndarray, new_y: np.ndarray, cycle: int) -> None:
-        """End of ``cycle``: add regions born at world ``(new_x, new_y)``, drop the expired."""
-        self.set_state(*next_regions(self._cx, self._cy, self._birth, new_x, new_y, cycle,
-                                     self.lifetime))
 
 
 @numba.njit(cache=True, nogil=True)

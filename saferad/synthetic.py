@@ -23,6 +23,7 @@ from saferad.path import Path
 from saferad.pointcloud import PointCloud
 from saferad.radarscenes.format import Label
 from saferad.units import KMH_PER_MPS
+from saferad.vehicle import DEFAULT_VEHICLE
 
 
 def _radial(x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray) -> np.ndarray:
@@ -106,7 +107,7 @@ def crossing_sequence(n_cycles: int = 70, seed: int = 0, *, v_ego: float = 15 / 
     """
     rng = np.random.default_rng(seed)
     ped_vx, ped_vy = v_ped * np.cos(ped_heading), v_ped * np.sin(ped_heading)
-    meet_x = 3.8 + v_ego * conflict_time
+    meet_x = DEFAULT_VEHICLE.d_front + v_ego * conflict_time
     ped_x0, ped_y0 = meet_x - ped_vx * conflict_time, -ped_vy * conflict_time
     car_x = np.arange(-5.0, 80.0, 2.7)
     cycles = []
@@ -155,11 +156,11 @@ def crossing_sequence(n_cycles: int = 70, seed: int = 0, *, v_ego: float = 15 / 
 def _in_conflict(ego_x: float, v_ego: float, ped_x: float, ped_y: float, ped_vx: float,
                  ped_vy: float, horizon: float = 3.0, margin: float = 0.3) -> bool:
     tau = np.linspace(0.0, horizon, 31)
-    front = ego_x + 3.8 + v_ego * tau + margin
-    rear = ego_x - 1.0 + v_ego * tau - margin
+    front = ego_x + DEFAULT_VEHICLE.d_front + v_ego * tau + margin
+    rear = ego_x - DEFAULT_VEHICLE.d_rear + v_ego * tau - margin
     x = ped_x + ped_vx * tau
     y = ped_y + ped_vy * tau
     ped_half_l, ped_half_w = 0.25, 0.3
     overlap_x = (x + ped_half_l >= rear) & (x - ped_half_l <= front)
-    overlap_y = np.abs(y) <= 0.95 + margin + ped_half_w
+    overlap_y = np.abs(y) <= DEFAULT_VEHICLE.width / 2 + margin + ped_half_w
     return bool(np.any(overlap_x & overlap_y))

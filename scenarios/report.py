@@ -23,10 +23,10 @@ import json
 import math
 from collections import defaultdict
 from pathlib import Path as FsPath
-from statistics import NormalDist
 from typing import Any
 
 import numpy as np
+from scipy.stats import binomtest
 
 from saferad import SetCounts
 from saferad.evaluation import COUNT_KEYS
@@ -37,18 +37,12 @@ NEAR_MISS_TTC = 1.0  # s
 NEAR_MISS_GAP = 0.5  # m
 
 
-Z95 = NormalDist().inv_cdf(0.975)  # 1.959964
-
-
-def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """95 % Wilson score interval of a proportion k/n."""
+def wilson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a proportion k/n (scipy's ``binomtest``); NaNs for n = 0."""
     if n == 0:
         return (math.nan, math.nan)
-    p = k / n
-    den = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
+    return (float(ci.low), float(ci.high))
 
 
 def outcome_band(row: dict[str, Any]) -> str:

@@ -19,9 +19,10 @@ Every stack hands the planner the same ``saferad.ClusterSummaries`` (vehicle fra
 :data:`STACKS` maps each name to a :class:`StackDef` (description and factory); only a stack
 whose definition says ``needs_truth`` (the oracle) is handed the true VRU footprints.
 
-A planner is written ``name`` or ``name@args``; :data:`PLANNERS` maps each name to a
-:class:`PlannerDef`. ``brake`` is the cluster-braking planner, ``brake@k/n`` brakes only on
-an obstacle seen in k of the last n cycles (``brake@1/1`` is ``brake``).
+A planner is written ``name``, ``name@args`` and/or ``name[options]`` (``track@2/3``,
+``track[static=off]``); :data:`PLANNERS` maps each name to a :class:`PlannerDef`.
+``brake`` is the cluster-braking planner, ``brake@k/n`` brakes only on an obstacle seen in
+k of the last n cycles (``brake@1/1`` is ``brake``).
 :func:`canonical_planner` gives the one spelling of a planner (what results are keyed by).
 """
 
@@ -281,21 +282,26 @@ class PlannerSpec:
 
 @dataclass(frozen=True)
 class PlannerDef:
-    """A planner of the registry: ``description``; ``parse(text, args)`` validates the text
-    after ``@`` (``None`` when absent) into normalised args, raising ValueError naming
-    ``text``; ``canonical(args)`` spells the name back; ``factory(args, follower, params,
-    geometry)`` builds the :class:`agents.Planner` (``params``: planner parameters or None)."""
+    """A planner of the registry: ``description``; ``parse(text, args, options)`` validates
+    the text after ``@`` and inside ``[...]`` (``None`` when absent) into normalised args,
+    raising ValueError naming ``text``; ``canonical(args)`` spells the name back;
+    ``factory(args, follower, params, geometry)`` builds the :class:`agents.Planner`
+    (``params``: planner parameters or None)."""
 
     description: str
-    parse: Callable[[str, str | None], tuple[Any, ...]]
+    parse: Callable[[str, str | None, str | None], tuple[Any, ...]]
     canonical: Callable[[tuple[Any, ...]], str]
     factory: Callable[[tuple[Any, ...], PathFollower, Any, VehicleGeometry | None], Planner]
 
 
+_PLANNER_RE = re.compile(r"^(?P<kind>[^@\[\]]+)(?:@(?P<args>[^\[\]]*))?"
+                         r"(?:\[(?P<options>[^\]]*)\])?$")
 _CONFIRM_RE = re.compile(r"^(\d+)/(\d+)$")
 
 
-def _brake_parse(text: str, args: str | None) -> tuple[int, int]:
+def _brake_parse(text: str, args: str | None, options: str | None) -> tuple[int, int]:
+    if options is not None:
+        raise ValueError(f"planner {text!r}: 'brake' takes no [options]")
     if args is None:
         return (1, 1)
     m = _CONFIRM_RE.match(args.strip())
@@ -333,12 +339,12 @@ def parse_planner(text: str) -> PlannerSpec:
     """``"brake@2/3"`` -> PlannerSpec("brake", (2, 3)); clear errors for anything else."""
     if not isinstance(text, str):
         raise TypeError(f"a planner is a string like 'brake' or 'brake@2/3', got {text!r}")
-    kind, sep, args = text.strip().partition("@")
-    kind = kind.strip()
+    m = _PLANNER_RE.match(text.strip())
+    kind = m.group("kind").strip() if m else None
     if kind not in PLANNERS:
         raise ValueError(f"unknown planner {text!r}; valid: "
                          + ", ".join(f"{k} ({d.description})" for k, d in PLANNERS.items()))
-    return PlannerSpec(kind, PLANNERS[kind].parse(text, args if sep else None))
+    return PlannerSpec(kind, PLANNERS[kind].parse(text, m.group("args"), m.group("options")))
 
 
 def canonical_planner(text: str) -> str:

@@ -27,7 +27,6 @@ reproducible bit for bit.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -37,6 +36,7 @@ import numpy as np
 from gymnasium import spaces
 
 from saferad import Path
+from saferad.frames import wrap_angle
 from sim.scenario import Scenario, lively_lot
 from sim.world import TIME_ORIGIN_US, World
 
@@ -95,7 +95,7 @@ class ParkingVRUEnv(gym.Env):
                 raise ValueError(f"unknown ParkingVRUEnv config key(s) {sorted(unknown)}")
             config = EnvConfig(**config)
         elif not isinstance(config, EnvConfig):
-            raise ValueError(f"config must be a dict or EnvConfig, got {type(config).__name__}")
+            raise TypeError(f"config must be a dict or EnvConfig, got {type(config).__name__}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.config = config
@@ -121,7 +121,7 @@ class ParkingVRUEnv(gym.Env):
         if c.scenario is not None:
             scenario = c.scenario(rng)
             if not isinstance(scenario, Scenario):
-                raise ValueError("config.scenario must return a sim.Scenario")
+                raise TypeError("config.scenario must return a sim.Scenario")
         else:
             scenario = lively_lot(rng, n_pedestrians=c.n_pedestrians, n_groups=c.n_groups,
                                   n_children=c.n_children, n_cyclists=c.n_cyclists,
@@ -202,7 +202,7 @@ class ParkingVRUEnv(gym.Env):
             pts[:k] = np.clip(rows, -lim, lim)
             mask[:k] = 1
         e = w.ego
-        yaw = (e.yaw + math.pi) % (2 * math.pi) - math.pi
+        yaw = float(wrap_angle(e.yaw))
         ego = np.clip(np.array([e.v, e.yaw_rate, e.steer, e.accel, e.y, yaw], dtype=np.float32),
                       -100.0, 100.0)
         return {"points": pts, "mask": mask, "ego": ego}

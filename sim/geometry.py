@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from saferad.frames import wrap_angle  # noqa: F401  (the one definition; sim.radar imports it here)
+
 Box = tuple[ArrayLike, ArrayLike, ArrayLike, ArrayLike, ArrayLike]
 
 
@@ -106,8 +108,3 @@ def segment_hits_box(sx: ArrayLike, sy: ArrayLike, px: ArrayLike, py: ArrayLike,
     t_in = np.maximum(lo_x, lo_y)
     t_out = np.minimum(hi_x, hi_y)
     return (t_in <= t_out) & (t_out >= 0.0) & (t_in < t_max)
-
-
-def wrap_angle(a: ArrayLike) -> np.ndarray:
-    """Angles wrapped to [-pi, pi)."""
-    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi

@@ -146,7 +146,7 @@ class StaticObject:
 
     def __post_init__(self) -> None:
         if not isinstance(self.kind, TargetClass):
-            raise ValueError(f"kind must be a TargetClass, got {type(self.kind).__name__}")
+            raise TypeError(f"kind must be a TargetClass, got {type(self.kind).__name__}")
         if not all(math.isfinite(v) for v in (self.x, self.y, self.heading)):
             raise ValueError("x, y and heading must be finite")
         for name in ("length", "width"):
@@ -193,10 +193,10 @@ class Scenario:
             raise ValueError(f"ego_start must be finite (x, y, yaw, speed), got {self.ego_start}")
         for o in self.statics:
             if not isinstance(o, StaticObject):
-                raise ValueError(f"statics must hold sim.StaticObject, got {type(o).__name__}")
+                raise TypeError(f"statics must hold sim.StaticObject, got {type(o).__name__}")
         for v in self.vrus:
             if not isinstance(v, VRU):
-                raise ValueError(f"vrus must hold sim.VRU objects, got {type(v).__name__}")
+                raise TypeError(f"vrus must hold sim.VRU objects, got {type(v).__name__}")
 
 
 def lively_lot(rng: np.random.Generator, *, n_pedestrians: int = 5, n_groups: int = 1,

@@ -98,7 +98,7 @@ class World:
     def __init__(self, scenario: Scenario, seed: int | np.random.Generator | None = None, *,
                  dt: float = 0.1, physics_dt: float = 0.01, radar: bool = True) -> None:
         if not isinstance(scenario, Scenario):
-            raise ValueError(f"scenario must be a sim.Scenario, got {type(scenario).__name__}")
+            raise TypeError(f"scenario must be a sim.Scenario, got {type(scenario).__name__}")
         if not dt > 0 or not physics_dt > 0 or physics_dt > dt:
             raise ValueError(f"need 0 < physics_dt <= dt, got dt={dt}, physics_dt={physics_dt}")
         self.scenario = scenario
@@ -108,7 +108,7 @@ class World:
         self.radar_on = bool(radar)
         rp = scenario.radar if scenario.radar is not None else RadarParams()
         if not isinstance(rp, RadarParams):
-            raise ValueError(f"scenario.radar must be RadarParams or None, got {type(rp).__name__}")
+            raise TypeError(f"scenario.radar must be RadarParams or None, got {type(rp).__name__}")
         self.radar_params: RadarParams = rp
         spec = scenario.ego
         self.ego_spec = spec

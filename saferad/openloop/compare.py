@@ -24,6 +24,7 @@ from pathlib import Path as FsPath
 from typing import Any
 
 import numpy as np
+from scipy.stats import wasserstein_distance
 
 from saferad.radarscenes import (
     LABEL_GROUPS,
@@ -163,10 +164,9 @@ def wasserstein(kind: str, ha: np.ndarray | None, hb: np.ndarray | None) -> floa
     """W1 between two histograms on the same bins (NaN when one is empty), in the unit."""
     if ha is None or hb is None or ha.sum() == 0 or hb.sum() == 0:
         return float("nan")
-    w = BINS[kind][2]
-    ca = np.cumsum(ha) / ha.sum()
-    cb = np.cumsum(hb) / hb.sum()
-    return float(np.abs(ca - cb).sum() * w)
+    lo, _, w = BINS[kind]
+    centres = lo + w * np.arange(ha.shape[0])  # any common offset leaves W1 unchanged
+    return float(wasserstein_distance(centres, centres, ha, hb))
 
 
 def hist_mean(kind: str, h: np.ndarray | None) -> float:
@@ -273,8 +273,6 @@ def write_comparison(a: DatasetStats, b: DatasetStats, out_dir: str | os.PathLik
 
 
 def _plots(a: DatasetStats, b: DatasetStats, out: FsPath) -> list[str]:
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     def overlay(ax, key: str, title: str, log: bool = False) -> None:

@@ -31,6 +31,7 @@ import numpy as np
 from saferad.path import Path
 from saferad.radarscenes import VRU_LABELS, Frames
 from saferad.units import KMH_PER_MPS
+from saferad.vehicle import DEFAULT_VEHICLE
 
 
 @dataclass(frozen=True)
@@ -53,13 +54,13 @@ class ReachabilityParams:
         The plan's states and their spacing, s.
     track_radius : float, default 2.0
         Points of ``p_reach``'s track closer than this join ``B``, m.
-    wheelbase : float, default 2.9
+    wheelbase : float, default 2.9 (:data:`saferad.vehicle.DEFAULT_VEHICLE`)
         ``L`` of the steering angle ``atan(L / r)``, m.
     v0_limit : float, default 30 km/h
         Frames with ``|vx|`` above are left out of the counts, m/s.
     candidate_labels : tuple of int, default (7, 8, 5)
         RadarScenes label ids that can be ``p_reach``.
-    d_front : float, default 3.8
+    d_front : float, default 3.8 (:data:`saferad.vehicle.DEFAULT_VEHICLE`)
         Candidates need ``x > d_front`` (VF, m): in front of the bumper.
     straight_eps : float, default 1e-6
         ``|y|`` below this is a straight line, m.
@@ -73,10 +74,10 @@ class ReachabilityParams:
     n_states: int = 15
     dt: float = 0.2
     track_radius: float = 2.0
-    wheelbase: float = 2.9
+    wheelbase: float = DEFAULT_VEHICLE.wheelbase
     v0_limit: float = 30.0 / KMH_PER_MPS
     candidate_labels: tuple[int, ...] = field(default=tuple(int(v) for v in VRU_LABELS))
-    d_front: float = 3.8
+    d_front: float = DEFAULT_VEHICLE.d_front
     straight_eps: float = 1e-6
 
     def __post_init__(self) -> None:

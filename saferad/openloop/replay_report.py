@@ -196,8 +196,6 @@ def _paper_rows(doc: Mapping[str, Any], g: _Grid, crit0: float, rcs_main: float
 # ----------------------------------------------------------------------------------- plots
 def plot_curves(doc: Mapping[str, Any], path: FsPath) -> bool:
     """Recall, precision and F1 against crit_thresh per metric; False if nothing to plot."""
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     curves = doc["curves"]
@@ -226,8 +224,6 @@ def plot_curves(doc: Mapping[str, Any], path: FsPath) -> bool:
 
 
 def plot_b_per_sequence(doc: Mapping[str, Any], path: FsPath) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     seqs = doc["sequences"]
@@ -244,8 +240,6 @@ def plot_b_per_sequence(doc: Mapping[str, Any], path: FsPath) -> None:
 
 def plot_treatment(doc: Mapping[str, Any], path: FsPath) -> bool:
     """B ∩ F̄, B ∩ F ∩ C̄ and B ∩ C without / with treatment per RCS threshold (drive tube)."""
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     g = _Grid(doc)

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from saferad.frames import world_to_vehicle
 from saferad.radarscenes.format import FRAME_MODES
 from saferad.radarscenes.reader import RadarSequence, range_rows
 
@@ -100,13 +101,12 @@ def build_frames(seq: RadarSequence, mode: str = "merged") -> Frames:
     keep = seq.valid[rows]
     rows, fid_row = rows[keep], fid_row[keep]
     r = seq.radar
-    c, s = np.cos(pose_yaw)[fid_row], np.sin(pose_yaw)[fid_row]
-    dx = r["x_seq"][rows] - pose_x[fid_row]
-    dy = r["y_seq"][rows] - pose_y[fid_row]
+    x, y = world_to_vehicle(r["x_seq"][rows], r["y_seq"][rows],
+                            (pose_x[fid_row], pose_y[fid_row], pose_yaw[fid_row]))
     offsets = np.zeros(n_frames + 1, dtype=np.int64)
     np.cumsum(np.bincount(fid_row, minlength=n_frames), out=offsets[1:])
     return Frames(
-        mode=mode, offsets=offsets, x=c * dx + s * dy, y=-s * dx + c * dy,
+        mode=mode, offsets=offsets, x=x, y=y,
         vr=r["vr"][rows], vr_comp=r["vr_compensated"][rows], rcs=r["rcs"][rows],
         label=r["label_id"][rows], track=seq.track_code[rows], row=rows, frame=fid_row,
         timestamp=scans.timestamp[last_scan], n_scans=np.bincount(fid_scan, minlength=n_frames),

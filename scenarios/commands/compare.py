@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-HELP = "compare two RadarScenes-format data sets: detection statistics side by side"
-
 
 def _words(text: str) -> tuple[str, ...]:
     return tuple(v.strip() for v in text.split(",") if v.strip())

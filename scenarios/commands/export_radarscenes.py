@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-HELP = "write K simulated sequences of a lively parking lot in the RadarScenes layout"
-
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="output folder (gets data/sequence_N/)")

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import os
 
-HELP = "replay RadarScenes-format sequences: reachability ground truth and the paper's tables"
-
 
 def _floats(text: str) -> tuple[float, ...]:
     try:

@@ -231,11 +231,10 @@ def test_export_csv_and_parquet(tmp_path):
 
 
 def test_report_tables_and_wilson_interval(tmp_path):
-    from scipy.stats import binomtest
-
+    # by hand: p = 0.25, z = 1.959964, n = 12: centre (p + z^2/2n) / (1 + z^2/n) = 0.310624,
+    # half width z sqrt(p(1-p)/n + z^2/4n^2) / (1 + z^2/n) = 0.221682
     lo, hi = wilson(3, 12)
-    ci = binomtest(3, 12).proportion_ci(confidence_level=0.95, method="wilson")
-    assert (lo, hi) == pytest.approx((ci.low, ci.high), abs=1e-9)
+    assert (lo, hi) == pytest.approx((0.0889417, 0.5323053), abs=1e-6)
     c = parse_campaign({**SMALL, "seeds": 1})
     with ResultStore(tmp_path / "r.sqlite") as s, ThreadPoolExecutor(1) as ex:
         run_campaign(c, s, ex, progress=False)

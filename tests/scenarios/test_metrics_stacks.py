@@ -104,3 +104,40 @@ def test_an_override_reaches_the_pipeline():
 
     perc = Perception(parse_stack("saferad@-10[min_pts=2]"))
     assert perc.pipeline.params.min_pts == 2 and perc.pipeline.treatment == "posteriori"
+
+
+def test_planner_names_have_one_canonical_spelling():
+    from scenarios.stacks import PLANNERS, canonical_planner
+
+    assert {canonical_planner(t) for t in (" brake", "brake", "brake@1/1", "brake @1/1")} \
+        == {"brake"}
+    assert canonical_planner(" brake@2/3 ") == "brake@2/3"
+    for bad, match in (("brake@0/0", "planner 'brake@0/0': confirm_k must be >= 1"),
+                       ("brake@2/1", "planner 'brake@2/1'"), ("brake[x=1]", "no \\[options\\]"),
+                       ("swerve", "unknown planner 'swerve'; valid: brake")):
+        with pytest.raises(ValueError, match=match):
+            canonical_planner(bad)
+    with pytest.raises(TypeError, match="a planner is a string"):
+        canonical_planner(3)
+    assert set(PLANNERS) == {"brake"}
+
+
+def test_registries_build_planners_and_stacks_that_follow_the_protocols():
+    from agents import BlindPlanner, PathFollower, Planner, Route
+    from saferad import ClusterSummaries, Path, PointCloud
+    from scenarios.stacks import STACKS, Perception
+
+    f = PathFollower(Route.straight((0, 0), 0.0, 10), 3.0)
+    assert isinstance(make_planner("brake", f), Planner)
+    assert isinstance(BlindPlanner(f), Planner)
+    plan = Path.constant_motion(3.0, 0.0)
+    fp = np.array([[[5.0, -0.3], [5.5, -0.3], [5.5, 0.3], [5.0, 0.3]]])
+    for name, d in STACKS.items():
+        perc = Perception(parse_stack(name))
+        assert perc.needs_truth == (name == "oracle") == d.needs_truth
+        _, clusters = perc.step(PointCloud.empty(), (0.0, 0.0, 0.0), plan,
+                                fp if perc.needs_truth else None)
+        assert isinstance(clusters, ClusterSummaries)
+        assert len(clusters) == (1 if name == "oracle" else 0)  # an empty cloud: no clusters
+    with pytest.raises(ValueError, match="needs the true VRU footprints"):
+        Perception(parse_stack("oracle")).step(PointCloud.empty(), (0.0, 0.0, 0.0), plan)

@@ -7,7 +7,8 @@ import shapely
 from hypothesis import given
 from hypothesis import strategies as st
 
-from sim.geometry import box_corners, box_distance, boxes_overlap, segment_hits_box, wrap_angle
+from saferad.frames import wrap_angle
+from sim.geometry import box_corners, box_distance, boxes_overlap, segment_hits_box
 
 
 def _poly(cx, cy, h, a, b):

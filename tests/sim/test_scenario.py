@@ -57,9 +57,9 @@ def test_bad_scenarios_are_clear():
         Scenario(n_parked=1000)
     with pytest.raises(ValueError, match="accel_range"):
         EgoSpec(accel_range=(1.0, 2.0))
-    with pytest.raises(ValueError, match="kind must be a TargetClass"):
+    with pytest.raises(TypeError, match="kind must be a TargetClass"):
         StaticObject("car", 0.0, 0.0)
-    with pytest.raises(ValueError, match="statics must hold"):
+    with pytest.raises(TypeError, match="statics must hold"):
         Scenario(statics=((1, 2),))
     with pytest.raises(ValueError, match="bays for crossers"):
         lively_lot(np.random.default_rng(0), n_pedestrians=60)
