@@ -60,8 +60,8 @@ class ClusterObservation(gym.Wrapper, gym.utils.RecordConstructorArgs):
         world = env.world
         pose = world.ego.pose
         cloud = world.merged_scan().to_pointcloud(pose=pose)
-        truth = world.ground_truth()
-        _, clusters = self._perception.step(cloud, pose, env.current_plan(), truth.footprints)
+        truth = world.ground_truth().footprints if self._perception.needs_truth else None
+        _, clusters = self._perception.step(cloud, pose, env.current_plan(), truth)
         rows = np.zeros((self.max_clusters, len(CLUSTER_FIELDS)), dtype=np.float32)
         mask = np.zeros(self.max_clusters, dtype=np.int8)
         if len(clusters):
