@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-HELP = "compare two RadarScenes-format data sets: detection statistics side by side"
-
 
 def _words(text: str) -> tuple[str, ...]:
     return tuple(v.strip() for v in text.split(",") if v.strip())
@@ -21,7 +19,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from saferad.compare import dataset_stats, write_comparison
+    from saferad.openloop.compare import dataset_stats, write_comparison
 
     names = args.names or (None, None)
     if len(names) != 2:
