@@ -26,9 +26,10 @@ from matplotlib import rc_context
 from matplotlib.figure import Figure
 
 from saferad.plotting import new_figure
+from saferad.units import KMH_PER_MPS
 from scenarios.catalogue import resolve_params
 from scenarios.episode import EpisodeResult, run_episode
-from scenarios.stacks import parse_stack
+from scenarios.stacks import canonical_planner, parse_stack
 from scenarios.store import EpisodeKey, ResultStore, canonical_params
 
 #: Summary fields that may differ between two runs of one key.
@@ -38,11 +39,11 @@ UNSTABLE = ("wall_time_s",)
 def episode_key(scenario: str, stack: str, planner: str, seed: int,
                 params: dict[str, float] | None = None) -> EpisodeKey:
     """The store key of an episode, normalised as campaigns write it (parameters resolved
-    against the catalogue defaults, the stack name canonical)."""
+    against the catalogue defaults, stack and planner names canonical)."""
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     return EpisodeKey(scenario, canonical_params(resolve_params(scenario, params)),
-                      parse_stack(stack).name, planner.strip(), seed)
+                      parse_stack(stack).name, canonical_planner(planner), seed)
 
 
 def stored_result(store: ResultStore, key: EpisodeKey) -> dict[str, Any]:
@@ -103,7 +104,7 @@ def time_series(result: EpisodeResult) -> dict[str, np.ndarray]:
     t = np.array([c.t for c in tr])
     v = np.array([c.ego_speed for c in tr])
     a = np.array([c.accel for c in tr])
-    return {"t": t, "speed_kmh": np.abs(v) * 3.6,
+    return {"t": t, "speed_kmh": np.abs(v) * KMH_PER_MPS,
             "decel_mps2": -a * np.where(v < 0, -1.0, 1.0),
             "gap_m": np.array([c.gap_m for c in tr]), "ttc_s": np.array([c.ttc_s for c in tr]),
             "braking": np.array([float(c.braking) for c in tr])}
@@ -131,7 +132,7 @@ def timeseries_figure(result: EpisodeResult) -> Figure:
         if result.contact:
             ax.axvline(result.contact_time_s, color="tab:red", ls="--", lw=1)
     axes[-1].set_xlabel("time, s")
-    outcome = (f"contact at {result.impact_speed_mps * 3.6:.1f} km/h, t = "
+    outcome = (f"contact at {result.impact_speed_mps * KMH_PER_MPS:.1f} km/h, t = "
                f"{result.contact_time_s:.2f} s (dashed)" if result.contact
                else f"no contact, min gap {result.min_gap_m:.2f} m")
     axes[0].set_title(f"{result.scenario} / {result.stack} / {result.planner}, seed "

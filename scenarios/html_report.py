@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 from matplotlib import rc_context
 
+from saferad.units import KMH_PER_MPS
 from scenarios import report_plots
 from scenarios.report import (
     BANDS,
@@ -315,7 +316,7 @@ def _episodes(ok, labels, source, out: FsPath) -> list[str]:
     for r in ok:
         slug = episode_slug(r)
         folder = out / "episodes" / slug
-        outcome = (f"contact at {r['impact_speed_mps'] * 3.6:.1f} km/h" if r["contact"]
+        outcome = (f"contact at {r['impact_speed_mps'] * KMH_PER_MPS:.1f} km/h" if r["contact"]
                    else "avoided")
         cmd = show_command(r, store, str(folder))
         detail = [f"<pre>{_e(cmd)}</pre>"]
@@ -329,7 +330,7 @@ def _episodes(ok, labels, source, out: FsPath) -> list[str]:
             + _cell(r["seed"], "d")
             + f'<td class="l {"bad" if r["contact"] else "ok"}">{_e(outcome)}</td>'
             + _text(outcome_band(r))
-            + _cell(r["impact_speed_mps"] if r["contact"] else math.nan, ".1f", 3.6)
+            + _cell(r["impact_speed_mps"] if r["contact"] else math.nan, ".1f", KMH_PER_MPS)
             + _cell(r["min_gap_m"], ".2f") + _cell(r["min_ttc_s"], ".2f")
             + _cell(r["false_brakes"], "d") + _cell(r["time_to_goal_s"])
             + f'<td class="l"><details><summary>show</summary>{"".join(detail)}'

@@ -16,6 +16,7 @@ from matplotlib.patches import Patch, Polygon
 
 from saferad.frames import world_to_vehicle
 from saferad.plotting import new_figure, plot_cycle
+from saferad.units import KMH_PER_MPS
 from scenarios.episode import EpisodeResult
 from sim.render import save_gif
 
@@ -30,10 +31,10 @@ def frame_title(result: EpisodeResult, c) -> str:
     """The title of the frame of cycle ``c``: what is known at that moment — the contact
     only from the cycle it happens in, the final verdict only on the last frame."""
     head = (f"{result.scenario} / {result.stack}, seed {result.seed}: t = {c.t:.2f} s, "
-            f"v = {c.ego_speed * 3.6:.1f} km/h{', BRAKING' if c.braking else ''}")
+            f"v = {c.ego_speed * KMH_PER_MPS:.1f} km/h{', BRAKING' if c.braking else ''}")
     last = result.trace[-1] is c
     if result.contact and c.t >= result.contact_time_s - 1e-9:
-        return f"{head}\nCONTACT at {result.impact_speed_mps * 3.6:.1f} km/h"
+        return f"{head}\nCONTACT at {result.impact_speed_mps * KMH_PER_MPS:.1f} km/h"
     if last:
         return f"{head}\nend: no contact, min gap {result.min_gap_m:.2f} m"
     return f"{head}\n "
@@ -112,7 +113,7 @@ def key_cycle(result: EpisodeResult):
         raise ValueError("the episode has no trace: run it with trace=True")
     if result.contact:
         return result.trace[-1]
-    gaps = [getattr(c, "gap_m", np.inf) for c in result.trace]
+    gaps = [c.gap_m for c in result.trace]
     return result.trace[int(np.argmin(gaps))]
 
 

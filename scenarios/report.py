@@ -32,36 +32,31 @@ import json
 import math
 from collections import defaultdict
 from pathlib import Path as FsPath
-from statistics import NormalDist
 from typing import Any
 
 import numpy as np
+from scipy.stats import binomtest
 
 from saferad import SetCounts
 from saferad.evaluation import COUNT_KEYS
+from saferad.units import KMH_PER_MPS
 
 NEAR_MISS_TTC = 1.0  # s
 NEAR_MISS_GAP = 0.5  # m
 
 
-Z95 = NormalDist().inv_cdf(0.975)  # 1.959964
-
-
-def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """95 % Wilson score interval of a proportion k/n."""
+def wilson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval of a proportion k/n (scipy's ``binomtest``); NaNs for n = 0."""
     if n == 0:
         return (math.nan, math.nan)
-    p = k / n
-    den = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
+    return (float(ci.low), float(ci.high))
 
 
 def outcome_band(row: dict[str, Any]) -> str:
     if not row["contact"]:
         return "avoided"
-    v0 = json.loads(row["params"]).get("ego_speed", math.nan) / 3.6
+    v0 = json.loads(row["params"]).get("ego_speed", math.nan) / KMH_PER_MPS
     v = row["impact_speed_mps"]
     if not v0 > 0:
         return "not reduced"
@@ -78,7 +73,7 @@ def ncap_points(row: dict[str, Any]) -> float:
     if not row["contact"]:
         return 1.0
     v0 = json.loads(row["params"]).get("ego_speed", 0.0)
-    impact_kmh = row["impact_speed_mps"] * 3.6
+    impact_kmh = row["impact_speed_mps"] * KMH_PER_MPS
     if v0 >= 25.0 and impact_kmh <= 10.0:
         return 0.25
     return 0.0
@@ -97,10 +92,10 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, Any]:
     return {
         "episodes": n, "failed": len(rows) - n, "contacts": len(contacts),
         "contact_rate": len(contacts) / n if n else math.nan, "ci": (lo, hi),
-        "impact_kmh": (float(np.mean([r["impact_speed_mps"] for r in contacts])) * 3.6
+        "impact_kmh": (float(np.mean([r["impact_speed_mps"] for r in contacts])) * KMH_PER_MPS
                        if contacts else math.nan),
         "impact_kmh_all": (float(np.mean([r["impact_speed_mps"] if r["contact"] else 0.0
-                                          for r in ok])) * 3.6 if ok else math.nan),
+                                          for r in ok])) * KMH_PER_MPS if ok else math.nan),
         "bands": bands,
         "ncap": float(np.mean([ncap_points(r) for r in ok])) if ok else math.nan,
         "near_miss_rate": len(near) / n if n else math.nan,

@@ -36,7 +36,6 @@ reproducible bit for bit.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -46,6 +45,7 @@ import numpy as np
 from gymnasium import spaces
 
 from saferad import Path
+from saferad.frames import wrap_angle
 from sim.scenario import Scenario, lively_lot
 from sim.world import TIME_ORIGIN_US, World
 
@@ -104,7 +104,7 @@ class ParkingVRUEnv(gym.Env):
                 raise ValueError(f"unknown ParkingVRUEnv config key(s) {sorted(unknown)}")
             config = EnvConfig(**config)
         elif not isinstance(config, EnvConfig):
-            raise ValueError(f"config must be a dict or EnvConfig, got {type(config).__name__}")
+            raise TypeError(f"config must be a dict or EnvConfig, got {type(config).__name__}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.config = config
@@ -137,7 +137,7 @@ class ParkingVRUEnv(gym.Env):
         if c.scenario is not None:
             scenario = c.scenario(rng)
             if not isinstance(scenario, Scenario):
-                raise ValueError("config.scenario must return a sim.Scenario")
+                raise TypeError("config.scenario must return a sim.Scenario")
             return scenario
         return lively_lot(rng, n_pedestrians=c.n_pedestrians, n_groups=c.n_groups,
                           n_children=c.n_children, n_cyclists=c.n_cyclists,
@@ -214,8 +214,8 @@ class ParkingVRUEnv(gym.Env):
         w, n = self.world, self.config.max_points
         pts = np.zeros((n, 6), dtype=np.float32)
         mask = np.zeros(n, dtype=np.int8)
-        if w.latest_scans:
-            scan = w.merged_scan()
+        scan = w.merged_scan()
+        if len(scan):
             x, y = scan.in_frame_of(w.ego.pose)
             order = np.argsort(np.hypot(x, y), kind="stable")[:n]
             k = order.size
@@ -226,7 +226,7 @@ class ParkingVRUEnv(gym.Env):
             pts[:k] = np.clip(rows, -lim, lim)
             mask[:k] = 1
         e = w.ego
-        yaw = (e.yaw + math.pi) % (2 * math.pi) - math.pi
+        yaw = float(wrap_angle(e.yaw))
         ego = np.clip(np.array([e.v, e.yaw_rate, e.steer, e.accel, e.y, yaw], dtype=np.float32),
                       -100.0, 100.0)
         return {"points": pts, "mask": mask, "ego": ego}
@@ -243,5 +243,5 @@ class ParkingVRUEnv(gym.Env):
             "impact_speed_mps": contact.impact_speed if contact else 0.0,
             "contact_track_id": contact.track_id if contact else "",
             "obstacle_contact": w.obstacle_contact,
-            "n_points": sum(len(s) for s in w.latest_scans.values()),
+            "n_points": len(w.merged_scan()),
         }

@@ -18,6 +18,7 @@ import os
 import shlex
 import sys
 
+from saferad.units import KMH_PER_MPS
 from scenarios.commands.render import parse_param
 
 
@@ -51,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     command = shlex.join(["saferad", "episode", "show", *sys.argv[3:]]) \
         if sys.argv[1:3] == ["episode", "show"] else ""
     record = write_drilldown(result, key, stored, args.out, command=command, every=args.every)
-    outcome = (f"contact at {result.impact_speed_mps * 3.6:.1f} km/h" if result.contact
+    outcome = (f"contact at {result.impact_speed_mps * KMH_PER_MPS:.1f} km/h" if result.contact
                else f"no contact (min gap {result.min_gap_m:.2f} m)")
     print(f"{key.scenario} {key.params} {key.stack} {key.planner} seed {key.seed}: {outcome}")
     if not record["identical"]:
