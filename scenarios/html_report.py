@@ -361,7 +361,7 @@ def _drilldown(folder: FsPath, slug: str) -> str:
 
 
 def _definitions() -> list[str]:
-    text = (REPORT_DOC or "").split("Metric definitions (written into every report):")[1]
+    text = (REPORT_DOC or "").split("Metric definitions (written into every report):")[-1]
     items, cur = [], ""
     for line in text.strip().splitlines():
         if line.startswith("* "):
