@@ -5,21 +5,55 @@ unsafe once threads exist) and pins BLAS/OpenMP to one thread per worker, so two
 two cores do not oversubscribe. Dask is the distributed engine:
 ``distributed.Client(address).get_executor(pure=False)`` (``pure=False``: identical tasks
 are not deduplicated), or a local Dask cluster of single-threaded worker processes.
+
+Shutdown. A local worker ignores SIGINT (Ctrl-C reaches the whole process group; the parent
+decides what happens) and watches its parent: when the parent dies, however it dies
+(SIGKILL, out of memory), the worker exits within :data:`PARENT_WATCH_S`. Once the workers
+are gone the multiprocessing resource tracker, whose pipe they held open, reads EOF and
+exits too, so nothing is left behind. :meth:`LocalPool.terminate` cancels queued work and
+stops the workers at once (the parent's SIGINT/SIGTERM path).
 """
 
 from __future__ import annotations
 
 import multiprocessing
+import multiprocessing.connection
 import os
+import signal
+import threading
 from collections.abc import Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor
 from contextlib import contextmanager
 
 EXECUTORS = ("local", "dask")
+#: seconds between two checks of a worker's parent (the sentinel wakes it at once)
+PARENT_WATCH_S = 0.5
+
+
+def _watch_parent(ppid: int) -> None:
+    parent = multiprocessing.parent_process()
+    sentinel = parent.sentinel if parent is not None else None
+    while True:
+        if sentinel is not None:
+            # readable (EOF) as soon as the parent's end of the spawn pipe closes: it died
+            if multiprocessing.connection.wait([sentinel], timeout=PARENT_WATCH_S):
+                os._exit(1)
+        else:  # pragma: no cover - a worker not started by multiprocessing
+            threading.Event().wait(PARENT_WATCH_S)
+        if os.getppid() != ppid:  # re-parented: the parent is gone
+            os._exit(1)
+
+
+def worker_init() -> None:
+    """Pool initializer: one BLAS/OpenMP thread, SIGINT ignored, exit when the parent dies."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True,
+                     name="saferad-parent-watch").start()
+    limit_threads()
 
 
 def limit_threads() -> None:
-    """Pool initializer: one BLAS/OpenMP thread in this worker process."""
+    """One BLAS/OpenMP thread in this process."""
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[var] = "1"
     from threadpoolctl import threadpool_limits
@@ -27,12 +61,42 @@ def limit_threads() -> None:
     threadpool_limits(1)
 
 
-def local_executor(workers: int) -> Executor:
+class LocalPool(ProcessPoolExecutor):
+    """A spawn-context process pool whose workers exit with their parent; see the module
+    docstring. :meth:`terminate` is the fast stop for signals."""
+
+    def __init__(self, workers: int) -> None:
+        super().__init__(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                         initializer=worker_init)
+
+    def worker_pids(self) -> list[int]:
+        """Process ids of the live workers (for tests and diagnostics)."""
+        return [p.pid for p in list((self._processes or {}).values()) if p.pid is not None]
+
+    def terminate(self, timeout: float = 1.0) -> None:
+        """Cancel every queued task and stop the workers now (a running task is lost: it
+        was not finished). Returns once the workers have exited, at most ``timeout`` s
+        after SIGTERM, SIGKILL for any still alive."""
+        procs = list((self._processes or {}).values())  # stable attribute since Python 3.2
+        self.shutdown(wait=False, cancel_futures=True)
+        for p in procs:
+            if p.is_alive():
+                p.terminate()
+        for p in procs:
+            p.join(timeout)
+            if p.is_alive():
+                p.kill()
+                p.join(timeout)
+        self.shutdown(wait=True)
+
+
+def local_executor(workers: int) -> LocalPool:
     """A spawn-context process pool of ``workers`` processes, one BLAS thread each."""
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+    if isinstance(workers, bool) or not isinstance(workers, int):
+        raise TypeError(f"workers must be an integer, got {type(workers).__name__}")
+    if workers < 1:
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
-    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(
-        "spawn"), initializer=limit_threads)
+    return LocalPool(workers)
 
 
 @contextmanager

@@ -21,10 +21,12 @@ key, so results never depend on worker count or completion order.
 from __future__ import annotations
 
 import itertools
+import math
+import threading
 import tomllib
 import traceback
 from collections.abc import Iterable
-from concurrent.futures import BrokenExecutor, Executor, as_completed
+from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, wait
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 from typing import Any
@@ -36,6 +38,20 @@ from scenarios.stacks import make_planner, parse_stack
 from scenarios.store import EpisodeKey, ResultStore, canonical_params
 
 TOP_KEYS = {"seeds", "stacks", "planners", "scenario"}
+#: seeds are SQLite integers: 0 <= seed < 2**63
+MAX_SEED = 2**63 - 1
+#: a campaign larger than this is refused before anything is built (about 6 days of work
+#: on 2 cores at 1 s per episode): split it into several files
+MAX_EPISODES = 1_000_000
+
+
+class CampaignInterrupted(Exception):
+    """``run_campaign`` stopped by its ``stop`` event; ``counts`` as returned normally,
+    plus ``cancelled`` (episodes not run)."""
+
+    def __init__(self, counts: dict[str, int]) -> None:
+        super().__init__(f"interrupted after {counts['ran']} episodes")
+        self.counts = counts
 
 
 @dataclass(frozen=True)
@@ -57,10 +73,18 @@ class Campaign:
 def load_campaign(path: str | FsPath) -> Campaign:
     """Read and validate a campaign TOML file."""
     path = FsPath(path)
-    if not path.is_file():
+    if path.is_dir():
+        raise ValueError(f"campaign file {path} is a directory, not a TOML file")
+    if not path.exists():
         raise FileNotFoundError(f"campaign file {path} does not exist")
+    raw = path.read_bytes()
     try:
-        data = tomllib.loads(path.read_text())
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"campaign file {path} is not UTF-8 text (byte 0x{raw[exc.start]:02x} "
+                         f"at offset {exc.start})") from None
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: not valid TOML: {exc}") from None
     return parse_campaign(data, str(path))
@@ -76,11 +100,16 @@ def parse_campaign(data: dict[str, Any], where: str = "campaign") -> Campaign:
     if isinstance(seeds, int):
         if seeds < 1:
             raise ValueError(f"{where}: seeds must be >= 1, got {seeds}")
-        seeds = list(range(seeds))
-    if not seeds or any(isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in seeds):
-        raise ValueError(f"{where}: seeds must be non-negative integers, got {seeds}")
-    if len(set(seeds)) != len(seeds):
-        raise ValueError(f"{where}: seeds has duplicates: {seeds}")
+        n_seeds = seeds
+    else:
+        n_seeds = len(seeds)
+        bad = [s for s in seeds if isinstance(s, bool) or not isinstance(s, int)
+               or not 0 <= s <= MAX_SEED]
+        if not seeds or bad:
+            raise ValueError(f"{where}: seeds must be integers in [0, 2**63 - 1], got "
+                             f"{bad[0] if bad else seeds!r}")
+        if len(set(seeds)) != len(seeds):
+            raise ValueError(f"{where}: seeds has duplicates: {seeds}")
     stacks = data.get("stacks")
     if not isinstance(stacks, list) or not stacks:
         raise ValueError(f"{where}: stacks must be a non-empty list, e.g. ['saferad@-10']")
@@ -93,6 +122,18 @@ def parse_campaign(data: dict[str, Any], where: str = "campaign") -> Campaign:
     tables = data.get("scenario")
     if not isinstance(tables, list) or not tables:
         raise ValueError(f"{where}: needs at least one [[scenario]] table")
+    # the episode count first, from the sizes alone: nothing is built for a huge campaign
+    n_grid = sum(math.prod(len(v) if isinstance(v, list) else 1
+                           for k, v in t.items() if k != "name")
+                 for t in tables if isinstance(t, dict))
+    n_episodes = n_grid * len(set(stacks)) * len(set(planners)) * n_seeds
+    if n_episodes > MAX_EPISODES:
+        raise ValueError(f"{where}: {n_episodes:,} episodes ({n_grid:,} scenario parameter "
+                         f"sets x {len(set(stacks))} stacks x {len(set(planners))} planners x "
+                         f"{n_seeds:,} seeds) exceed the limit of {MAX_EPISODES:,}: split "
+                         "the campaign")
+    if isinstance(seeds, int):
+        seeds = list(range(seeds))
     grid: list[tuple[str, dict[str, float]]] = []
     for i, table in enumerate(tables):
         if not isinstance(table, dict) or "name" not in table:
@@ -136,11 +177,27 @@ def run_key(key: EpisodeKey) -> tuple[EpisodeKey, str, dict[str, Any] | None, st
         return key, "failed", None, traceback.format_exc(limit=20)
 
 
+def _stop_executor(executor: Executor) -> None:
+    """Cancel queued work and stop the running episodes now (they are lost: unfinished)."""
+    terminate = getattr(executor, "terminate", None)
+    if callable(terminate):  # saferad.parallel.LocalPool
+        terminate()
+        return
+    try:
+        executor.shutdown(wait=False, cancel_futures=True)
+    except TypeError:  # an executor without cancel_futures
+        executor.shutdown(wait=False)
+
+
 def run_campaign(campaign: Campaign, store: ResultStore, executor: Executor, *,
-                 retry_failed: bool = False, progress: bool = True) -> dict[str, int]:
+                 retry_failed: bool = False, progress: bool = True,
+                 stop: threading.Event | None = None) -> dict[str, int]:
     """Run every episode of ``campaign`` not yet in ``store``; record each as it finishes.
 
-    Returns counts: ``total``, ``skipped`` (already stored), ``ran``, ``failed``.
+    Returns counts: ``total``, ``skipped`` (already stored), ``ran``, ``failed``. When
+    ``stop`` is set (a signal handler sets it), queued episodes are cancelled, the running
+    ones stopped (with :meth:`saferad.parallel.LocalPool.terminate`), every finished one
+    is recorded, and :class:`CampaignInterrupted` is raised within a fraction of a second.
     """
     keys = campaign.episodes()
     done = store.done_keys()
@@ -150,25 +207,43 @@ def run_campaign(campaign: Campaign, store: ResultStore, executor: Executor, *,
     counts = {"total": len(keys), "skipped": len(keys) - len(todo), "ran": 0, "failed": 0}
     bar = tqdm(total=len(keys), initial=counts["skipped"], unit="ep", disable=not progress,
                desc="episodes", smoothing=0.1, mininterval=0.5)
+
+    def finish(fut: Future) -> None:
+        try:
+            key, status, result, error = fut.result()
+        except BrokenExecutor as exc:
+            # a worker process died (killed, out of memory): which episode did it is
+            # unknown, so the unfinished ones stay missing and a re-run resumes them
+            missing = len(todo) - counts["ran"]
+            raise RuntimeError(f"a worker process died ({exc!r}); {missing} episodes "
+                               "were not recorded: run the command again to resume") \
+                from None
+        except Exception as exc:  # noqa: BLE001 - e.g. a distributed worker lost
+            key, status, result = futures[fut], "failed", None
+            error = f"the executor failed to run the episode: {exc!r}"
+        store.record(key, status, result=result, error=error, replace=retry_failed)
+        counts["ran"] += 1
+        counts["failed"] += status == "failed"
+        bar.update(1)
+
+    futures: dict[Future, EpisodeKey] = {}
     try:
-        futures = {executor.submit(run_key, k): k for k in todo}
-        for fut in as_completed(futures):
-            try:
-                key, status, result, error = fut.result()
-            except BrokenExecutor as exc:
-                # a worker process died (killed, out of memory): which episode did it is
-                # unknown, so the unfinished ones stay missing and a re-run resumes them
-                missing = len(todo) - counts["ran"]
-                raise RuntimeError(f"a worker process died ({exc!r}); {missing} episodes "
-                                   "were not recorded: run the command again to resume") \
-                    from None
-            except Exception as exc:  # noqa: BLE001 - e.g. a distributed worker lost
-                key, status, result = futures[fut], "failed", None
-                error = f"the executor failed to run the episode: {exc!r}"
-            store.record(key, status, result=result, error=error, replace=retry_failed)
-            counts["ran"] += 1
-            counts["failed"] += status == "failed"
-            bar.update(1)
+        for k in todo:
+            if stop is not None and stop.is_set():
+                break
+            futures[executor.submit(run_key, k)] = k
+        pending = set(futures)
+        while pending and not (stop is not None and stop.is_set()):
+            finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                finish(fut)
+        if stop is not None and stop.is_set():
+            _stop_executor(executor)
+            for fut in pending:  # finished between the last wait and the stop: keep them
+                if fut.done() and not fut.cancelled() and fut.exception() is None:
+                    finish(fut)
+            counts["cancelled"] = len(todo) - counts["ran"]
+            raise CampaignInterrupted(counts)
     finally:
         bar.close()
     return counts
@@ -180,7 +255,8 @@ def iter_results(store: ResultStore) -> Iterable[dict[str, Any]]:
         out = {"scenario": row.key.scenario, "params": row.key.params, "stack": row.key.stack,
                "planner": row.key.planner, "seed": row.key.seed, "status": row.status,
                "error": row.error}
-        if row.result is not None:
-            out.update({k: v for k, v in row.result.items()
+        if row.result is not None:  # a null metric is a NaN (strict JSON); set_counts stays
+            out.update({k: (math.nan if v is None and k != "set_counts" else v)
+                        for k, v in row.result.items()
                         if k not in ("scenario", "params", "stack", "planner", "seed")})
         yield out

@@ -2,8 +2,9 @@
 
 Each command module defines ``add_arguments(parser)`` and ``run(args) -> int``; its one-line
 help sits in :data:`HELP` here, and the module is imported only when its command runs, so
-``saferad --help`` stays fast. Errors a user can fix (ValueError, missing files) become one
-line on stderr and exit code 2; set ``SAFERAD_DEBUG=1`` for the traceback.
+``saferad --help`` stays fast. Errors a user can fix (TypeError and ValueError alike, missing
+or unwritable files: any OSError) become one line on stderr and exit code 2; set
+``SAFERAD_DEBUG=1`` for the traceback. Ctrl-C outside a campaign run exits 130.
 """
 
 from __future__ import annotations
@@ -61,11 +62,23 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into head & co.
         sys.stderr.close()
         return 0
-    except (ValueError, FileNotFoundError, NotADirectoryError, RuntimeError) as exc:
+    except KeyboardInterrupt:
+        print(f"saferad {name}: interrupted", file=sys.stderr)
+        return 130
+    except (TypeError, ValueError, OSError, RuntimeError) as exc:
         if os.environ.get("SAFERAD_DEBUG"):
             raise
-        print(f"saferad {name}: error: {exc}", file=sys.stderr)
+        print(f"saferad {name}: error: {one_line(exc)}", file=sys.stderr)
         return 2
+
+
+def one_line(exc: BaseException) -> str:
+    """The message of ``exc`` on one line (an OSError as ``file: reason``)."""
+    if isinstance(exc, OSError) and exc.strerror:
+        text = f"{exc.filename}: {exc.strerror}" if exc.filename else exc.strerror
+    else:
+        text = str(exc) or type(exc).__name__
+    return " ".join(line.strip() for line in text.splitlines() if line.strip())
 
 
 if __name__ == "__main__":  # pragma: no cover

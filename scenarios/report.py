@@ -119,12 +119,16 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
     return out + [""]
 
 
-def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = "") -> FsPath:
-    """Write ``report.md`` and its PNG plots into ``out``; returns the Markdown path."""
+def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = "",
+                 extra: list[str] | None = None) -> FsPath:
+    """Write ``report.md`` and its PNG plots into ``out``; returns the Markdown path.
+    ``extra``: Markdown lines appended (the store's provenance)."""
     out = FsPath(out)
-    out.mkdir(parents=True, exist_ok=True)
     if not rows:
         raise ValueError("the results store holds no episodes")
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"report folder {out} is a file")
+    out.mkdir(parents=True, exist_ok=True)
     # one column per perception stack, or per stack and planner when planners vary
     several_planners = len({r["planner"] for r in rows}) > 1
 
@@ -217,7 +221,10 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
         for line in (__doc__ or "").split("Metric definitions (written into every report):")[1]
         .strip().splitlines()] + [""]
     md = out / "report.md"
-    md.write_text("\n".join(lines))
+    lines += extra or []
+    tmp = md.with_name(f".{md.name}.tmp")
+    tmp.write_text("\n".join(lines))
+    tmp.replace(md)
     return md
 
 

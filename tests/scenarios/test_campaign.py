@@ -142,9 +142,15 @@ def test_store_never_duplicates_and_checks_its_schema(tmp_path):
         assert store.record(key, "ok", result={"x": float("nan")})
         assert not store.record(key, "ok", result={"x": 2.0})
         assert store.count() == 1
-        assert next(store.rows()).result["x"] != next(store.rows()).result["x"]  # NaN kept
+        assert next(store.rows()).result["x"] is None  # NaN is stored as JSON null
     db = sqlite3.connect(path)
     assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    (text,) = db.execute("SELECT result FROM episodes").fetchone()
+
+    def no_constants(name):
+        raise AssertionError(f"non-standard JSON token {name}")
+
+    assert json.loads(text, parse_constant=no_constants) == {"x": None}
     db.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'")
     db.commit()
     db.close()
@@ -153,6 +159,7 @@ def test_store_never_duplicates_and_checks_its_schema(tmp_path):
     (tmp_path / "junk.sqlite").write_text("not a database at all" * 100)
     with pytest.raises(ValueError, match="not a saferad results store"):
         ResultStore(tmp_path / "junk.sqlite")
+    assert (tmp_path / "junk.sqlite").read_text() == "not a database at all" * 100
     assert canonical_params({"b": 1, "a": 2}) == '{"a":2.0,"b":1.0}'
 
 
@@ -208,26 +215,41 @@ def test_dask_localcluster_gives_the_local_results(tmp_path):
         assert results_of(s) == local
 
 
-def test_export_csv_and_parquet(tmp_path):
+def test_export_csv_and_parquet_are_typed(tmp_path):
     c = parse_campaign({**SMALL, "seeds": 1})
     with ResultStore(tmp_path / "r.sqlite") as s, ThreadPoolExecutor(1) as ex:
         run_campaign(c, s, ex, progress=False)
-        assert export(s, tmp_path / "r.csv", "csv") == 4
+        assert export(s, tmp_path / "r.csv") == 4  # format from the extension
         with pytest.raises(ValueError, match="format must be"):
             export(s, tmp_path / "r.xls", "xls")
         pq = pytest.importorskip("pyarrow.parquet")
-        export(s, tmp_path / "r.parquet", "parquet")
+        export(s, tmp_path / "r.parquet")
     with open(tmp_path / "r.csv", newline="") as f:
         reader = csv.DictReader(f)
         assert reader.fieldnames[:12] == [
             "scenario", "params", "stack", "planner", "seed", "status", "contact",
             "impact_speed_mps", "min_gap_m", "min_ttc_s", "false_brakes", "time_to_goal_s"]
         rows = list(reader)
-    assert len(rows) == 4 and json.loads(rows[0]["params"])["ego_speed"] in (4.0, 6.0)
+    assert len(rows) == 4 and reader.fieldnames[:len(COLUMNS)] == list(COLUMNS)
+    param_cols = [c for c in reader.fieldnames if c.startswith("param_")]
+    assert param_cols == sorted(param_cols) and "param_ego_speed" in param_cols
+    for r in rows:  # the flattened columns repeat the params JSON
+        params = json.loads(r["params"])
+        assert {f"param_{k}": float(v) for k, v in params.items()} == \
+            {c: float(r[c]) for c in param_cols}
     blind = [r for r in rows if r["stack"] == "blind"]
     assert all(r["contact"] == "True" for r in blind)  # cpra_m is timed to collide
+    assert all(r["n_B"] == "" for r in blind)  # no pipeline: NULL, not 'nan' or 0
+    assert not any(v.lower() in ("nan", "inf", "-inf") for r in rows for v in r.values())
     table = pq.read_table(tmp_path / "r.parquet")
-    assert table.column_names == list(COLUMNS) and table.num_rows == 4
+    assert table.column_names == reader.fieldnames and table.num_rows == 4
+    schema = {f.name: str(f.type) for f in table.schema}
+    assert schema["error"] == "string" and schema["params"] == "string"
+    assert schema["contact"] == "bool" and schema["seed"] == "int64"
+    assert schema["min_ttc_s"] == "double" and schema["param_ego_speed"] == "double"
+    d = table.to_pydict()
+    assert all(e is None for e in d["error"])
+    assert [v is None for v in d["n_B"]] == [st == "blind" for st in d["stack"]]
 
 
 def test_report_tables_and_wilson_interval(tmp_path):
