@@ -69,6 +69,12 @@ class LocalPool(ProcessPoolExecutor):
         super().__init__(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                          initializer=worker_init)
 
+    def __exit__(self, exc_type: object, exc: object, tb: object) -> bool:
+        if exc_type is not None:  # an error or Ctrl-C: do not wait for the queued work
+            self.terminate()
+            return False
+        return bool(super().__exit__(exc_type, exc, tb))
+
     def worker_pids(self) -> list[int]:
         """Process ids of the live workers (for tests and diagnostics)."""
         return [p.pid for p in list((self._processes or {}).values()) if p.pid is not None]

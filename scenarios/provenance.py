@@ -6,7 +6,8 @@ campaign's identity: the hash of its parsed content (scenario grid, stacks, plan
 seeds), so a comment or a reordered key in the file does not make it a different campaign;
 ``file_sha256`` is the hash of the file's bytes as read. Running a campaign whose
 ``sha256`` is not in the list into a store that already holds episodes is refused unless
-``append`` is set.
+``append`` is set (a store written before provenance is adopted if every episode it holds
+belongs to the campaign).
 
 ``meta.runs`` is a JSON list, one entry per ``campaign run``: ``campaign`` (its sha256),
 ``command`` (the command line), ``version`` (the package version), ``git`` (the commit of
@@ -64,26 +65,38 @@ def file_sha256(path: str | FsPath) -> str:
     return hashlib.sha256(FsPath(path).read_bytes()).hexdigest()
 
 
-def begin_run(store: ResultStore, campaign: Any, file: str | FsPath, *, append: bool = False,
-              argv: list[str] | None = None) -> dict[str, Any]:
-    """Check that ``campaign`` belongs in ``store`` and record the run's start; returns the
-    run record for :func:`end_run`. Raises StoreError for a different campaign without
-    ``append``."""
+def check_campaign(store: ResultStore, campaign: Any, file: str | FsPath, *,
+                   append: bool = False) -> bool:
+    """Raise StoreError if ``store`` holds episodes of other campaigns only and ``append``
+    is not set; True if ``campaign`` is new to the store (reads only)."""
     ident = campaign_sha256(campaign)
     campaigns: list[dict[str, Any]] = store.meta_json("campaigns", [])
-    known = {c["sha256"] for c in campaigns}
-    if ident not in known:
-        held = store.count()
-        if held and not append:
-            what = (f"campaign {campaigns[-1]['sha256'][:12]} from {campaigns[-1]['file']}"
-                    if campaigns else "episodes of an unrecorded campaign")
-            raise StoreError(f"results store {store.path} holds {held} episodes of {what}; "
-                             f"{file} is a different campaign ({ident[:12]}): give another "
-                             "--out, or --append to add it to this store")
+    if ident in {c["sha256"] for c in campaigns}:
+        return False
+    held = store.count()
+    if held and not campaigns and store.done_keys() <= set(campaign.episodes()):
+        return True  # a store from before provenance, of this campaign: adopted
+    if held and not append:
+        what = (f"campaign {campaigns[-1]['sha256'][:12]} ({campaigns[-1]['file']})"
+                if campaigns else "a campaign it has no record of")
+        raise StoreError(f"results store {store.path} holds {held} episodes of {what}; "
+                         f"{file} is a different campaign ({ident[:12]}): give another "
+                         "--out, or --append to add it to this store")
+    return True
+
+
+def begin_run(store: ResultStore, campaign: Any, file: str | FsPath, *, append: bool = False,
+              argv: list[str] | None = None) -> dict[str, Any]:
+    """Check that ``campaign`` belongs in ``store`` (:func:`check_campaign`) and record the
+    run's start; returns the run record for :func:`end_run`."""
+    ident = campaign_sha256(campaign)
+    if check_campaign(store, campaign, file, append=append):
+        campaigns: list[dict[str, Any]] = store.meta_json("campaigns", [])
         campaigns.append({"sha256": ident, "file": str(file), "file_sha256": file_sha256(file),
                           "episodes": len(campaign.episodes())})
         store.set_meta("campaigns", campaigns)
-    run = {"campaign": ident, "command": shlex.join(sys.argv if argv is None else argv),
+    argv = ["saferad", *sys.argv[1:]] if argv is None else argv
+    run = {"campaign": ident, "command": shlex.join(argv),
            "version": package_version(), "git": git_commit(), "started_at": iso_now(),
            "finished_at": None, "outcome": None}
     runs = store.meta_json("runs", [])

@@ -97,13 +97,16 @@ def _parse_overrides(text: str, body: str) -> tuple[tuple[str, Any], ...]:
         if not sep or key not in OVERRIDABLE:
             raise ValueError(f"stack {text!r}: override {item!r} must be FIELD=VALUE with "
                              f"FIELD one of {', '.join(OVERRIDABLE)}")
+        if key in out:
+            raise ValueError(f"stack {text!r}: {key} is given twice")
         if key == "region_lifts":
             out[key] = tuple(sorted({c.strip() for c in value.split("+") if c.strip()}))
         else:
             try:
                 out[key] = int(value) if key == "min_pts" else float(value)
             except ValueError:
-                raise ValueError(f"stack {text!r}: {key} needs a number, got {value!r}") \
+                what = "an integer" if key == "min_pts" else "a number"
+                raise ValueError(f"stack {text!r}: {key} needs {what}, got {value.strip()!r}") \
                     from None
     spec = tuple(sorted(out.items()))
     try:  # validate now, with SaferadParams' own messages
@@ -197,6 +200,9 @@ def make_planner(name: str, follower: PathFollower,
                          "(confirmation k of n cycles)")
     params = params or BrakeParams()
     if m.group(1):
-        params = BrakeParams(**{**params.__dict__, "confirm_k": int(m.group(1)),
-                                "confirm_n": int(m.group(2))})
+        try:
+            params = BrakeParams(**{**params.__dict__, "confirm_k": int(m.group(1)),
+                                    "confirm_n": int(m.group(2))})
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"planner {name!r}: {exc}") from None
     return ClusterBrakePlanner(follower, params)

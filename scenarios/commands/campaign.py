@@ -133,11 +133,13 @@ def _run(args: argparse.Namespace) -> int:
 def _dry_run(args: argparse.Namespace, campaign: object, n: int) -> int:
     """Print the episode count, what the store already holds and an ETA; write nothing."""
     from scenarios.campaign import run_key
+    from scenarios.provenance import check_campaign
     from scenarios.store import ResultStore
 
     todo, per_episode, source = n, None, ""
     if os.path.exists(args.out):
         with ResultStore(args.out, readonly=True) as store:
+            check_campaign(store, campaign, args.file, append=args.append)
             done = store.done_keys()
             if args.retry_failed:
                 done -= store.failed_keys()

@@ -44,20 +44,21 @@ def run(args: argparse.Namespace) -> int:
 
     from saferad.parallel import local_executor
     from scenarios.campaign import iter_results, load_campaign, run_campaign
+    from scenarios.provenance import begin_run, end_run, provenance_lines
     from scenarios.report import write_report
     from scenarios.store import ResultStore
 
-    if args.campaign:
-        campaign = load_campaign(args.campaign)
-    else:
-        ref = resources.files("scenarios") / "data" / "demo_campaign.toml"
-        with resources.as_file(ref) as path:
-            campaign = load_campaign(path)
-    with ResultStore(out / "results.sqlite") as store:
+    ref = resources.files("scenarios") / "data" / "demo_campaign.toml"
+    with resources.as_file(ref) as path, ResultStore(out / "results.sqlite") as store:
+        file = args.campaign or path
+        campaign = load_campaign(file)
+        run = begin_run(store, campaign, file, append=True)  # a demo folder takes any campaign
         with local_executor(args.workers) as ex:
             counts = run_campaign(campaign, store, ex)
+        end_run(store, run, "failed" if counts["failed"] else "complete", counts)
         rows = list(iter_results(store))
-    md = write_report(rows, out, source=str(out / "results.sqlite"))
+        extra = provenance_lines(store.meta())
+    md = write_report(rows, out, source=str(out / "results.sqlite"), extra=extra)
     print(f"campaign: {counts['total']} episodes ({counts['skipped']} already stored, "
           f"{counts['ran']} run, {counts['failed']} failed)")
     print(f"wrote {md}, {out / 'pipeline_birdseye.png'}, {out / 'pipeline_summary.txt'}")
