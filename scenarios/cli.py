@@ -57,6 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     cmd_parser = argparse.ArgumentParser(prog=f"saferad {name}", description=HELP.get(name))
     module.add_arguments(cmd_parser)
     args = cmd_parser.parse_args(argv[1:])
+    args.command_line = ["saferad", *argv]  # as typed, for the store's provenance
     try:
         return int(module.run(args) or 0)
     except BrokenPipeError:  # output piped into head & co.

@@ -40,6 +40,8 @@ FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 def export_format(out: str | os.PathLike[str], fmt: str | None) -> str:
     """The format to write: ``fmt`` if given (it must agree with a known extension of
     ``out``), else inferred from the extension."""
+    if FsPath(out).is_dir():
+        raise ValueError(f"--out {out} is a directory; give a file name, e.g. {out}/results.csv")
     ext = FsPath(out).suffix.lower()
     inferred = FORMATS.get(ext)
     if fmt is None:

@@ -102,8 +102,14 @@ def _run(args: argparse.Namespace) -> int:
     n = len(campaign.episodes())
     if args.dry_run:
         return _dry_run(args, campaign, n)
+    if os.path.isfile(args.out) and os.path.getsize(args.out):  # refuse before any write
+        from scenarios.provenance import check_campaign
+
+        with ResultStore(args.out, readonly=True) as probe:
+            check_campaign(probe, campaign, args.file, append=args.append)
     with _stop_on_signals() as (stop, got), ResultStore(args.out) as store:
-        record = begin_run(store, campaign, args.file, append=args.append)
+        record = begin_run(store, campaign, args.file, append=args.append,
+                           argv=getattr(args, "command_line", None))
         try:
             with open_executor(args.executor, args.workers, args.scheduler) as ex:
                 counts = run_campaign(campaign, store, ex, retry_failed=args.retry_failed,
