@@ -117,7 +117,7 @@ def _run(args: argparse.Namespace) -> int:
         except CampaignInterrupted as exc:
             counts = exc.counts
             end_run(store, record, "interrupted", counts)
-            stored = store.count()
+            stored = len(store.done_keys() & set(campaign.episodes()))
             name = signal.Signals(got[0]).name if got else "a signal"
             print(f"\nstopped by {name}: {counts['ran']} episodes run now, {stored} of {n} "
                   f"stored in {args.out}, {counts['cancelled']} not run; run the same "

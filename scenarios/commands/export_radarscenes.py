@@ -31,6 +31,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--sequences must be >= 1, got {args.sequences}")
     if not args.seconds > 0:
         raise ValueError(f"--seconds must be > 0, got {args.seconds}")
+    _refuse_older_sequences(args.out)
     recordings = []
     for k, child in enumerate(np.random.SeedSequence(args.seed).spawn(args.sequences)):
         rng = np.random.default_rng(child)
@@ -44,3 +45,14 @@ def run(args: argparse.Namespace) -> int:
     n_det = sum(len(s) for r in recordings for s in r.scans)
     print(f"wrote {args.sequences} sequences, {n_scans:,} scans, {n_det:,} detections to {data}")
     return 0
+
+
+def _refuse_older_sequences(out: str) -> None:
+    """Sequences of an earlier export would mix with the new ones: refuse, before any work."""
+    from pathlib import Path
+
+    old = sorted((Path(out) / "data").glob("sequence_*"))
+    if old:
+        raise ValueError(f"{Path(out) / 'data'} already holds {len(old)} sequences of an "
+                         f"earlier export ({old[0].name}, ...): remove them or give an empty "
+                         "--out")

@@ -288,3 +288,13 @@ def test_a_read_only_folder_is_named_as_such(folder, capsys, tmp_path):
     assert code == 2 and len(err) == 1
     assert f"cannot write results store {target}: Permission denied" in err[0], err
     assert not target.exists()
+
+
+def test_export_radarscenes_refuses_a_folder_with_older_sequences(tmp_path, capsys):
+    (tmp_path / "data" / "sequence_7").mkdir(parents=True)
+    before = snapshot(tmp_path)
+    code, err = run_cli(["export-radarscenes", "--out", tmp_path, "--sequences", "1",
+                         "--seconds", "0.5"], capsys)
+    assert code == 2 and len(err) == 1
+    assert "already holds 1 sequences of an earlier export (sequence_7, ...)" in err[0]
+    assert snapshot(tmp_path) == before
