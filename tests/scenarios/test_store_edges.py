@@ -13,6 +13,8 @@ import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from scenarios.campaign import parse_campaign, run_key
 from scenarios.cli import main
@@ -298,3 +300,29 @@ def test_export_radarscenes_refuses_a_folder_with_older_sequences(tmp_path, caps
     assert code == 2 and len(err) == 1
     assert "already holds 1 sequences of an earlier export (sequence_7, ...)" in err[0]
     assert snapshot(tmp_path) == before
+
+_values = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=5),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=4), inner,
+                                                                max_size=4),
+    max_leaves=20)
+
+
+def _expected(v):  # hand-written reference: non-finite floats become None
+    if isinstance(v, float):
+        return v if v == v and abs(v) != float("inf") else None
+    if isinstance(v, dict):
+        return {k: _expected(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_expected(x) for x in v]
+    return v
+
+
+@given(st.dictionaries(st.text(max_size=6), _values, max_size=6))
+def test_stored_results_are_strict_json(result):
+    from scenarios.store import _encode
+
+    def no_constants(name):
+        raise AssertionError(f"non-standard JSON token {name}")
+
+    assert json.loads(_encode(result), parse_constant=no_constants) == _expected(result)
