@@ -236,6 +236,9 @@ def run_campaign(campaign: Campaign, store: ResultStore, executor: Executor, *,
         while pending and not (stop is not None and stop.is_set()):
             finished, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
             for fut in finished:
+                if stop is not None and stop.is_set():  # Ctrl-C may have hit a worker too
+                    pending |= {fut}
+                    continue
                 finish(fut)
         if stop is not None and stop.is_set():
             _stop_executor(executor)

@@ -77,14 +77,16 @@ def run(args: argparse.Namespace) -> int:
 
 @contextmanager
 def _stop_on_signals() -> Iterator[tuple[threading.Event, list[int]]]:
-    """SIGINT and SIGTERM set an event (the campaign loop stops at its next check)."""
+    """SIGINT and SIGTERM set an event (the campaign loop stops at its next check). A signal
+    this process was started with ignored (``nohup``, ``cmd &`` in a script) stays ignored."""
     stop, got = threading.Event(), []
 
     def handler(signum: int, _frame: object) -> None:
         got.append(signum)
         stop.set()
 
-    old = {s: signal.signal(s, handler) for s in EXIT_SIGNAL}
+    old = {s: signal.signal(s, handler) for s in EXIT_SIGNAL
+           if signal.getsignal(s) is not signal.SIG_IGN}
     try:
         yield stop, got
     finally:

@@ -62,6 +62,13 @@ def stored(store: Path) -> int:
         return 0
 
 
+def _default_signals() -> None:
+    """The child starts with default SIGINT/SIGTERM even if this test runs with them ignored
+    (a background job of a script): an ignored signal stays ignored by design."""
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT, signal.SIGKILL],
                          ids=["SIGTERM", "SIGINT", "SIGKILL"])
 def test_signal_leaves_no_process_behind(tmp_path, sig):
@@ -71,7 +78,7 @@ def test_signal_leaves_no_process_behind(tmp_path, sig):
     proc = subprocess.Popen([sys.executable, "-m", "scenarios.cli", "campaign", "run",
                              str(campaign), "--out", str(store), "--workers", "2"],
                             start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=_default_signals)
     try:
         deadline = time.time() + 90
         tree: set[int] = set()
