@@ -155,8 +155,10 @@ def _dry_run(args: argparse.Namespace, campaign: object, n: int) -> int:
             per_episode = store.mean_wall_time()
             source = "the mean of the stored episodes"
     if per_episode is None and todo:
+        first = campaign.episodes()[0]
+        run_key(first)  # warm-up (imports, compiled-code cache); nothing is stored
         t0 = time.perf_counter()
-        run_key(campaign.episodes()[0])  # in this process; the result is not stored
+        run_key(first)
         per_episode, source = time.perf_counter() - t0, "one episode timed now"
     eta = (per_episode or 0.0) * todo / max(1, args.workers)
     print(f"{n} episodes ({len(campaign.scenarios)} scenario parameter sets x "

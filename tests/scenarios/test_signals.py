@@ -1,6 +1,7 @@
-"""Clean shutdown of ``saferad campaign run``: SIGTERM / SIGINT / the parent's SIGKILL leave
-no process of the tree behind within 2 s; SIGINT and SIGTERM keep the finished episodes,
-say how many are stored and how to resume, and exit 130 / 143.
+"""Clean shutdown of ``saferad campaign run``: SIGTERM to the parent, Ctrl-C's SIGINT to the
+process group and SIGKILL of the parent leave no process of the tree behind within 2 s;
+SIGINT and SIGTERM keep the finished episodes, say how many are stored and how to resume,
+and exit 130 / 143.
 
 Processes are found through /proc (Linux): the descendants are listed while the campaign
 runs, then each must be gone (no /proc entry, or a zombie: dead, waiting to be reaped by a
@@ -90,7 +91,10 @@ def test_signal_leaves_no_process_behind(tmp_path, sig):
         tree |= descendants(proc.pid)
         assert len(alive(tree)) >= 3, "expected two workers and the resource tracker"
         t0 = time.perf_counter()
-        os.kill(proc.pid, sig)  # the parent only, as a user's `kill PID` does
+        if sig == signal.SIGINT:  # Ctrl-C: the whole foreground group, workers included
+            os.killpg(proc.pid, sig)
+        else:  # the parent only, as a user's `kill PID` does
+            os.kill(proc.pid, sig)
         proc.wait(timeout=10)
         while alive(tree) and time.perf_counter() - t0 < 5:
             time.sleep(0.02)
