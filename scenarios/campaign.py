@@ -11,8 +11,9 @@ A campaign file is TOML::
     ego_speed = [10, 20, 30]       # a list: one value of a grid axis
     overlap = 0.25                 # a single value
 
-Unknown keys, unknown scenarios or parameters, values outside their ranges: errors, never
-silently ignored. Episodes run through any ``concurrent.futures.Executor``
+Unknown keys, unknown scenarios or parameters, values outside their ranges, seeds outside
+[0, 2**63 - 1], more than :data:`MAX_EPISODES` episodes (counted before the grid is
+built): errors, never silently ignored. Episodes run through any ``concurrent.futures.Executor``
 (:mod:`saferad.parallel`: a local process pool, spawn, one BLAS/OpenMP thread per worker;
 or Dask). Every episode depends only on its
 key, so results never depend on worker count or completion order.
