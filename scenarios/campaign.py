@@ -35,7 +35,7 @@ from typing import Any
 from tqdm import tqdm
 
 from scenarios.catalogue import build_scenario, get_scenario, resolve_params
-from scenarios.stacks import make_planner, parse_stack
+from scenarios.stacks import canonical_planner, parse_stack
 from scenarios.store import EpisodeKey, ResultStore, canonical_params
 
 TOP_KEYS = {"seeds", "stacks", "planners", "scenario"}
@@ -118,8 +118,8 @@ def parse_campaign(data: dict[str, Any], where: str = "campaign") -> Campaign:
     planners = data.get("planners", ["brake"])
     if not isinstance(planners, list) or not planners:
         raise ValueError(f"{where}: planners must be a non-empty list")
-    for p in planners:
-        _check_planner(p)
+    # one spelling per planner, as for stacks: " brake", "brake" and "brake@1/1" are one
+    planners = [canonical_planner(p) for p in planners]
     tables = data.get("scenario")
     if not isinstance(tables, list) or not tables:
         raise ValueError(f"{where}: needs at least one [[scenario]] table")
@@ -153,16 +153,13 @@ def parse_campaign(data: dict[str, Any], where: str = "campaign") -> Campaign:
             params = resolve_params(name, dict(zip(keys, combo, strict=True)))
             build_scenario(name, params)  # cross-parameter checks fail here, not mid-run
             grid.append((name, params))
-    for dup in {(n, canonical_params(p)) for n, p in grid if grid.count((n, p)) > 1}:
-        raise ValueError(f"{where}: scenario {dup[0]} with {dup[1]} appears twice")
+    seen: set[tuple[str, str]] = set()
+    for n, p in grid:
+        if (n, canonical_params(p)) in seen:
+            raise ValueError(f"{where}: scenario {n} with {canonical_params(p)} appears twice")
+        seen.add((n, canonical_params(p)))
     return Campaign(tuple(grid), tuple(dict.fromkeys(stacks)), tuple(dict.fromkeys(planners)),
                     tuple(seeds))
-
-
-def _check_planner(name: Any) -> None:
-    from agents import PathFollower, Route
-
-    make_planner(name, PathFollower(Route.straight((0, 0), 0.0, 1.0), 1.0))
 
 
 # -- running --------------------------------------------------------------------------------
