@@ -4,7 +4,8 @@ For every sequence (:mod:`saferad.openloop.sequence`): read, frame and compute t
 reachability ground truth once, then run the pipeline of every configuration over the same
 frames and accumulate SPEC 10's sets over the evaluated frames (``|vx| <= 30 km/h``).
 Sequences run in parallel through any ``concurrent.futures.Executor``; each finished
-sequence is cached as JSON in ``out/cache`` so an interrupted run resumes. The aggregate goes
+sequence is cached as JSON in ``out/cache`` so an interrupted run resumes; its key holds
+the SHA-256 of the two files (not size and mtime) and every setting. The aggregate goes
 to ``out/results.json``; the Markdown report and plots are
 :mod:`saferad.openloop.replay_report`.
 """
@@ -40,7 +41,7 @@ from saferad.radarscenes import (
     resolve_data_dir,
 )
 
-CACHE_VERSION = 2
+CACHE_VERSION = 3
 
 
 # ------------------------------------------------------------------------- a whole run
@@ -126,8 +127,9 @@ def _fingerprint(folder: FsPath, configs: Sequence[ReplayConfig], frames_mode: s
         path = folder / name
         if not path.is_file():
             raise RadarScenesFormatError(folder.name, name, "-", "file missing")
-        st = path.stat()
-        stats.append((name, st.st_size, st.st_mtime_ns))
+        with open(path, "rb") as fh:  # content, not size and mtime: a file rewritten in
+            digest = hashlib.file_digest(fh, "sha256").hexdigest()  # place keeps both
+        stats.append((name, digest))
     doc = {"v": CACHE_VERSION, "code": _code_hash(), "files": stats, "frames": frames_mode,
            "share": share,
            "configs": [c.key for c in configs], "params": _params_json(params),
@@ -237,6 +239,10 @@ def run_replay(data_dir: str | os.PathLike[str], out_dir: str | os.PathLike[str]
             for fut in as_completed(futures):
                 results[futures[fut]] = fut.result()
                 _advance(results[futures[fut]])
+    except KeyboardInterrupt:
+        if own and pool is not None:
+            pool.terminate()  # Ctrl-C: stop now (the workers ignore SIGINT)
+        raise
     finally:
         bar.close()
         if own and pool is not None:

@@ -330,3 +330,27 @@ def test_missing_file_is_a_format_error(data_dir, tmp_path):
     with pytest.raises(RadarScenesFormatError, match="sequence_2: radar_data.h5"):
         run_replay(copy, tmp_path / "out", configs=config_grid(rcs=(-10.0,), crit=(0.1,)),
                    progress=False)
+
+
+def test_a_file_rewritten_in_place_with_its_mtime_kept_is_not_served_from_cache(data_dir,
+                                                                                tmp_path):
+    import os
+
+    import h5py
+
+    cfgs = config_grid(rcs=(-10.0,), crit=(0.1,), treatments=("none",))
+    first = run_replay(data_dir, tmp_path / "out", configs=cfgs, sequences=["3"],
+                       progress=False).to_json()
+    h5 = data_dir / "sequence_3" / "radar_data.h5"
+    st = h5.stat()
+    with h5py.File(h5, "r+") as f:  # every point far below the RCS threshold, in place
+        radar = f["radar_data"][...]
+        radar["rcs"] = -40.0
+        f["radar_data"][...] = radar
+    os.utime(h5, ns=(st.st_atime_ns, st.st_mtime_ns))
+    assert (h5.stat().st_size, h5.stat().st_mtime_ns) == (st.st_size, st.st_mtime_ns)
+    again = run_replay(data_dir, tmp_path / "out", configs=cfgs, sequences=["3"],
+                       progress=False).to_json()
+    before = by_config(first, "drive_tube", "none", -10.0, 0.1)
+    after = by_config(again, "drive_tube", "none", -10.0, 0.1)
+    assert before["F"] > 0 and after["F"] == 0  # recomputed from the new content
