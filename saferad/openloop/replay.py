@@ -94,6 +94,7 @@ class ReplayRun:
             "frames_with_B": sum(s.frames_with_B for s in seqs),
             "frames_excluded_speed": sum(s.frames_excluded_speed for s in seqs),
             "rows_dropped_nan": sum(s.rows_dropped_nan for s in seqs),
+            "duplicate_scans": sum(s.duplicate_scans for s in seqs),
             "detections": sum(s.detections for s in seqs),
             "points_B": sum(s.points_B for s in seqs),
             "points_evaluated": sum(s.counts[self.configs[0].key].R for s in seqs),
@@ -103,6 +104,7 @@ class ReplayRun:
             "sequences": [{"name": s.name, "frames_total": s.frames_total,
                            "frames_with_B": s.frames_with_B, "points_B": s.points_B,
                            "detections": s.detections, "rows_dropped_nan": s.rows_dropped_nan,
+                           "duplicate_scans": s.duplicate_scans,
                            "frames_excluded_speed": s.frames_excluded_speed}
                           for s in seqs],
             "params": _params_json(self.params),

@@ -285,7 +285,8 @@ def write_report(doc: Mapping[str, Any], out_dir: str | os.PathLike[str]) -> FsP
         "",
         f"Frames: **{doc['frames']}**. Sequences: {doc['sequences_total']} "
         f"({doc['sequences_used']} with B). Detections: {doc['detections']:,} "
-        f"({doc['rows_dropped_nan']:,} rows dropped for NaN). Frames: {doc['frames_total']:,} "
+        f"({doc['rows_dropped_nan']:,} rows dropped for NaN"
+        f"{_duplicates(doc.get('duplicate_scans', 0))}). Frames: {doc['frames_total']:,} "
         f"({doc['frames_excluded_speed']:,} above 30 km/h left out, "
         f"{doc['frames_with_B']:,} evaluated frames with B, {doc['points_B']:,} points in B).",
         "",
@@ -298,3 +299,8 @@ def write_report(doc: Mapping[str, Any], out_dir: str | os.PathLike[str]) -> FsP
     path = out / "report.md"
     path.write_text("\n".join(head) + "\n" + body + pics, encoding="utf-8")
     return path
+
+
+def _duplicates(n: int) -> str:
+    return (f"; **{n:,} scans lost to a repeated timestamp** in scenes.json, not read"
+            if n else "")

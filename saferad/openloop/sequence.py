@@ -93,6 +93,8 @@ class SequenceResult:
     frames_with_B: int = 0
     frames_excluded_speed: int = 0
     rows_dropped_nan: int = 0
+    #: scans hidden by a repeated timestamp key in scenes.json (see RadarSequence)
+    duplicate_scans: int = 0
     detections: int = 0
     points_B: int = 0
     #: evaluated points with a VRU label (pedestrian, group, bicycle): the paper's 1.20 %
@@ -135,7 +137,8 @@ def evaluate_sequence(folder: str | os.PathLike[str], configs: Sequence[ReplayCo
         seq.name, frames_total=n, frames_evaluated=int(ev_frame.sum()),
         frames_with_B=int(np.count_nonzero(ev_frame & rc.has_B)),
         frames_excluded_speed=int(np.count_nonzero(~ev_frame)),
-        rows_dropped_nan=seq.rows_dropped_nan, detections=int(npts),
+        rows_dropped_nan=seq.rows_dropped_nan, duplicate_scans=seq.duplicate_scans,
+        detections=int(npts),
         points_B=int(np.count_nonzero(rc.B & ev)),
         points_vru=int(np.count_nonzero(
             ev & np.isin(frames.label, (reach_params or ReachabilityParams()).candidate_labels))))

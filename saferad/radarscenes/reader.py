@@ -100,6 +100,9 @@ class RadarSequence:
     code per row, equal codes = equal ``track_id``, ``-1`` for the empty id (no object).
     ``valid`` marks the rows inside a scan with no NaN in :data:`PIPELINE_FIELDS`;
     ``rows_dropped_nan`` counts the in-scan rows that failed that test.
+    ``duplicate_scans`` counts the scans lost to a repeated timestamp key in ``scenes.json``
+    (JSON keeps the last entry of a key; the earlier scan's rows then lie outside every
+    scan and are not read).
     """
 
     name: str
@@ -110,6 +113,7 @@ class RadarSequence:
     odometry: Mapping[str, np.ndarray]
     valid: np.ndarray
     rows_dropped_nan: int
+    duplicate_scans: int = 0
 
     @property
     def n_rows(self) -> int:
@@ -155,7 +159,8 @@ def read_sequence(folder: str | os.PathLike[str]) -> RadarSequence:
             raise RadarScenesFormatError(name, path.name, "-", f"file missing in {str(folder)!r}")
     try:
         with open(scenes_path, encoding="utf-8") as fh:
-            meta = json.load(fh)
+            text = fh.read()
+        meta = json.loads(text)
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise RadarScenesFormatError(name, "scenes.json", "-", f"not valid JSON: {exc}") from None
     radar_rec, odo_rec = _read_h5(name, h5_path)
@@ -176,7 +181,25 @@ def read_sequence(folder: str | os.PathLike[str]) -> RadarSequence:
     valid = in_scan & finite
     dropped = int(np.count_nonzero(in_scan & ~finite))
     return RadarSequence(name, folder, scans, radar, _track_codes(radar["track_id"]), odometry,
-                         valid, dropped)
+                         valid, dropped, _duplicate_scans(text, meta))
+
+
+def _duplicate_scans(text: str, meta: Any) -> int:
+    """Scan entries of ``scenes.json`` hidden by a later entry with the same timestamp key."""
+    scenes = meta.get("scenes") if isinstance(meta, dict) else None
+    if not isinstance(scenes, dict) or text.count('"next_timestamp"') <= len(scenes):
+        return 0  # one "next_timestamp" per scan entry: no key was repeated (the fast path)
+    hidden = 0
+
+    def pairs_hook(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+        nonlocal hidden
+        obj = dict(pairs)
+        if pairs and all(isinstance(v, dict) and "next_timestamp" in v for _, v in pairs):
+            hidden += len(pairs) - len(obj)  # the scenes object: timestamp -> scan entry
+        return obj
+
+    json.loads(text, object_pairs_hook=pairs_hook)
+    return hidden
 
 
 def iter_sequences(data_dir: str | os.PathLike[str], names: Sequence[str] | None = None

@@ -27,6 +27,10 @@ def write_sequence(folder: str | os.PathLike[str], radar: np.ndarray, odometry: 
     are written to ``radar_data.h5`` after ``radar_data`` and ``odometry`` (the official
     reader ignores them).
     """
+    n_dup = len(scans) - len({int(s[0]) for s in scans})
+    if n_dup:  # scenes.json keys scans by timestamp: a repeated one would be lost
+        raise ValueError(f"{n_dup} scans repeat an earlier scan's timestamp; RadarScenes keys "
+                         "scans by timestamp, so each must be unique")
     folder = FsPath(folder)
     folder.mkdir(parents=True, exist_ok=True)
     if image_names is not None and len(image_names) != len(scans):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 
 
 def _floats(text: str) -> tuple[float, ...]:
@@ -63,4 +64,7 @@ def run(args: argparse.Namespace) -> int:
     report = write_report(doc, args.out)
     print(f"{doc['sequences_total']} sequences, {doc['detections']:,} detections, "
           f"{doc['frames_with_B']:,} frames with B; wrote {args.out}/results.json and {report}")
+    if doc.get("duplicate_scans"):
+        print(f"warning: {doc['duplicate_scans']:,} scans were lost to a repeated timestamp "
+              "in scenes.json (see results.json, per sequence)", file=sys.stderr)
     return 0

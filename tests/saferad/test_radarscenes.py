@@ -336,3 +336,31 @@ def test_rows_outside_every_scan_are_ignored(tmp_path):
     frames = build_frames(seq, "per-scan")
     assert seq.rows_dropped_nan == 0 and 2 not in frames.row.tolist()
     assert frames.n_points == 6
+
+
+def test_a_repeated_scan_timestamp_is_counted_on_reading_and_refused_on_writing(tmp_path):
+    from saferad.openloop.replay import config_grid, evaluate_sequence
+    from saferad.radarscenes import read_sequence, write_sequence
+
+    pts = [Pt(10.0, 0.0, -1.0, -1.0, 0.0), Pt(12.0, 1.0, 0.0, 0.0, 5.0)]
+    radar, odo, _ = records([Scan(0, 1, pts), Scan(0, 2, pts), Scan(70000, 1, pts)])
+    with pytest.raises(ValueError, match="1 scans repeat an earlier scan's timestamp"):
+        write_sequence(tmp_path / "w", radar, odo, [(0, 1, 0, 2, 0), (0, 2, 2, 4, 1),
+                                                    (70000, 1, 4, 6, 2)])
+    assert not (tmp_path / "w").exists()
+    # foreign data: two scans keyed "0" in scenes.json (JSON keeps the last one)
+    folder = tmp_path / "sequence_1"
+    write_sequence(folder, radar, odo[[1, 2]], [(0, 2, 2, 4, 0), (70000, 1, 4, 6, 1)])
+    meta = json.loads((folder / "scenes.json").read_text())
+    hidden = dict(meta["scenes"]["0"], sensor_id=1, radar_indices=[0, 2], next_timestamp=0)
+    text = (folder / "scenes.json").read_text()
+    text = text.replace('"scenes": {', '"scenes": {"0": ' + json.dumps(hidden) + ", ", 1)
+    (folder / "scenes.json").write_text(text)
+    seq = read_sequence(folder)
+    assert len(seq) == 2 and seq.duplicate_scans == 1
+    assert seq.scans.sensor_id.tolist() == [2, 1]  # the later entry of key "0" was kept
+    res = evaluate_sequence(folder, config_grid(rcs=(-10.0,), crit=(0.1,)), "per-scan")
+    assert res.duplicate_scans == 1 and res.to_json()["duplicate_scans"] == 1
+    clean = tmp_path / "sequence_2"
+    write_sequence(clean, radar, odo[[1, 2]], [(0, 2, 2, 4, 0), (70000, 1, 4, 6, 1)])
+    assert read_sequence(clean).duplicate_scans == 0
