@@ -2,7 +2,10 @@
 
 The same campaign runs into a fresh results store with each worker count (spawned process
 pool, one BLAS thread per worker); the wall time includes the pool's start-up, reported
-separately. Results must be identical across worker counts, and the script checks it.
+separately. Results must be identical across worker counts, and the script checks it. The
+workers' CPU time per episode and the load average are printed too: on a machine busy with
+other work the wall-clock speed-up says little, while equal CPU per episode shows the pool
+adds no per-episode cost.
 
 Run: ``.venv/bin/python benchmarks/bench_campaign.py [--seeds 6]``
 """
@@ -11,6 +14,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import resource
 import tempfile
 import time
 from concurrent.futures import wait
@@ -28,22 +33,29 @@ def campaign(seeds: int):
                      {"name": "cpra_m"}, {"name": "benign"}]})
 
 
+def _children_cpu() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)  # of the reaped workers
+    return ru.ru_utime + ru.ru_stime
+
+
 def measure(workers: int, seeds: int, folder: Path, tag: str = ""
-            ) -> tuple[float, float, int, dict]:
+            ) -> tuple[float, float, int, dict, float]:
     c = campaign(seeds)
     with ResultStore(folder / f"w{workers}{tag}.sqlite") as store:
+        cpu0 = _children_cpu()
         t0 = time.perf_counter()
         with local_executor(workers) as ex:
             wait([ex.submit(int, 0) for _ in range(workers)])  # start every worker
             t1 = time.perf_counter()
             counts = run_campaign(c, store, ex, progress=False)
             t2 = time.perf_counter()
+        cpu = _children_cpu() - cpu0
         results = {}
         for r in store.rows():
             res = dict(r.result or {})
             res.pop("wall_time_s", None)
             results[r.key] = json.dumps(res, sort_keys=True)
-    return t1 - t0, t2 - t1, counts["ran"], results
+    return t1 - t0, t2 - t1, counts["ran"], results, cpu
 
 
 def main() -> None:
@@ -56,12 +68,15 @@ def main() -> None:
         rows: dict[int, list] = {1: [], 2: []}
         for k in range(args.rounds):
             for workers in ((1, 2) if k % 2 == 0 else (2, 1)):
-                start, run, n, results = measure(workers, args.seeds, Path(tmp), f"r{k}")
+                start, run, n, results, cpu = measure(workers, args.seeds, Path(tmp),
+                                                      f"r{k}")
                 rows[workers].append((start, run, n, results))
                 print(f"round {k + 1}, {workers} worker(s): {n} episodes in {run:.1f} s "
-                      f"-> {n / run:.2f} episodes/s (pool start-up {start:.2f} s)")
+                      f"-> {n / run:.2f} episodes/s (pool start-up {start:.2f} s; worker CPU "
+                      f"{cpu / n:.3f} s per episode incl. start-up; load average "
+                      f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
     # the fastest round of each: the one least disturbed by other load on the machine
-    (s1, r1, _, res1), (s2, r2, _, res2) = (min(rows[w], key=lambda r: r[1]) for w in (1, 2))
+    (s1, r1, _, _), (s2, r2, _, _) = (min(rows[w], key=lambda r: r[1]) for w in (1, 2))
     print(f"speed-up with 2 workers (best rounds): {r1 / r2:.2f}x (target >= 1.8x); "
           f"including start-up {(s1 + r1) / (s2 + r2):.2f}x")
     same = all(r[3] == rows[1][0][3] for w in (1, 2) for r in rows[w])
