@@ -175,7 +175,7 @@ class ResultStore:
         db = sqlite3.connect(_ro_uri(self.path), uri=True, timeout=30.0,
                              isolation_level=None)
         try:
-            self._n_at_open = _inspect(self.path, db)
+            _inspect(self.path, db)
         except BaseException:
             db.close()
             raise
@@ -218,18 +218,25 @@ class ResultStore:
                 from None
         try:
             db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
-            db.execute("PRAGMA journal_mode=WAL")
-            db.execute("PRAGMA synchronous=NORMAL")
         except sqlite3.OperationalError as exc:
             raise StoreError(f"cannot write results store {self.path}: {exc}") from None
-        if not existed:
-            db.executescript(SCHEMA)
-            db.executemany("INSERT OR IGNORE INTO meta VALUES (?, ?)", [
-                ("schema_version", str(SCHEMA_VERSION)), ("format", FORMAT),
-                ("created_at", iso_now())])
-        else:
-            _inspect(self.path, db)
-            db.execute("INSERT OR IGNORE INTO meta VALUES ('format', ?)", (FORMAT,))
+        try:
+            db.execute("PRAGMA journal_mode=WAL")
+            db.execute("PRAGMA synchronous=NORMAL")
+            if not existed:
+                db.executescript(SCHEMA)
+                db.executemany("INSERT OR IGNORE INTO meta VALUES (?, ?)", [
+                    ("schema_version", str(SCHEMA_VERSION)), ("format", FORMAT),
+                    ("created_at", iso_now())])
+            else:
+                _inspect(self.path, db)
+                db.execute("INSERT OR IGNORE INTO meta VALUES ('format', ?)", (FORMAT,))
+        except sqlite3.OperationalError as exc:
+            db.close()
+            raise StoreError(f"cannot write results store {self.path}: {exc}") from None
+        except BaseException:
+            db.close()
+            raise
         return db
 
     def _release(self) -> None:
