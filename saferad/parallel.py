@@ -105,6 +105,16 @@ def local_executor(workers: int) -> LocalPool:
     return LocalPool(workers)
 
 
+def check_executor(kind: str, workers: int, scheduler: str | None = None) -> None:
+    """The checks of :func:`open_executor`, to run before anything is written."""
+    if kind not in EXECUTORS:
+        raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}, got {kind!r}")
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {workers!r}")
+    if scheduler and kind != "dask":
+        raise ValueError("--scheduler goes with --executor dask")
+
+
 @contextmanager
 def open_executor(kind: str = "local", workers: int = 1, scheduler: str | None = None
                   ) -> Iterator[Executor]:
@@ -114,12 +124,7 @@ def open_executor(kind: str = "local", workers: int = 1, scheduler: str | None =
     without it a local Dask cluster of ``workers`` single-threaded processes is started.
     Dask workers must have this package installed.
     """
-    if kind not in EXECUTORS:
-        raise ValueError(f"executor must be one of {', '.join(EXECUTORS)}, got {kind!r}")
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {workers!r}")
-    if scheduler and kind != "dask":
-        raise ValueError("--scheduler goes with --executor dask")
+    check_executor(kind, workers, scheduler)
     if kind == "local":
         with local_executor(workers) as ex:
             yield ex

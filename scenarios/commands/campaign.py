@@ -95,11 +95,12 @@ def _stop_on_signals() -> Iterator[tuple[threading.Event, list[int]]]:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from saferad.parallel import open_executor
+    from saferad.parallel import check_executor, open_executor
     from scenarios.campaign import CampaignInterrupted, load_campaign, run_campaign
     from scenarios.provenance import begin_run, end_run
     from scenarios.store import ResultStore
 
+    check_executor(args.executor, args.workers, args.scheduler)
     campaign = load_campaign(args.file)
     n = len(campaign.episodes())
     if args.dry_run:
