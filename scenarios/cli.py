@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import sqlite3
 import sys
 
 #: command name -> module under scenarios.commands
@@ -66,10 +67,13 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"saferad {name}: interrupted", file=sys.stderr)
         return 130
-    except (TypeError, ValueError, OSError, RuntimeError) as exc:
+    except (TypeError, ValueError, OSError, RuntimeError, sqlite3.Error) as exc:
         if os.environ.get("SAFERAD_DEBUG"):
             raise
-        print(f"saferad {name}: error: {one_line(exc)}", file=sys.stderr)
+        text = one_line(exc)
+        if isinstance(exc, sqlite3.Error):  # e.g. a page of the store damaged mid-file
+            text = f"the results store is damaged or unreadable: {text}"
+        print(f"saferad {name}: error: {text}", file=sys.stderr)
         return 2
 
 

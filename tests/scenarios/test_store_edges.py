@@ -330,3 +330,22 @@ def test_stored_results_are_strict_json(result):
         raise AssertionError(f"non-standard JSON token {name}")
 
     assert json.loads(_encode(result), parse_constant=no_constants) == _expected(result)
+
+
+@pytest.mark.parametrize("action", ["export", "report"])
+def test_a_store_damaged_mid_file_is_one_line(folder, capsys, summary, action):
+    from scenarios.store import EpisodeKey
+
+    store = folder / "s.sqlite"
+    with ResultStore(store) as s:  # enough rows for several pages
+        for seed in range(60):
+            s.record(EpisodeKey("cpra_m", "{}", "blind", "brake", seed), "ok", result=summary)
+    size = store.stat().st_size
+    with open(store, "r+b") as fh:
+        fh.seek(size // 2)
+        fh.write(b"\xff" * 8192)
+    before = snapshot(folder)
+    out = folder / ("o.csv" if action == "export" else "rep")
+    code, err = run_cli(["campaign", action, store, "--out", out], capsys)
+    assert code == 2 and len(err) == 1 and "damaged" in err[0], err
+    assert snapshot(folder) == before
