@@ -43,6 +43,8 @@ def git_commit() -> str | None:
     """The commit of the source tree this package runs from, None if it is not a git
     checkout (an installed wheel) or git is missing."""
     root = FsPath(__file__).resolve().parents[1]
+    if not (root / ".git").exists():  # installed, or inside some other repository
+        return None
     try:
         out = subprocess.run(["git", "-C", str(root), "describe", "--always", "--dirty",
                               "--abbrev=40"], capture_output=True, text=True, timeout=5)
