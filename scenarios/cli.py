@@ -2,8 +2,9 @@
 
 Each command module defines ``add_arguments(parser)`` and ``run(args) -> int``; its one-line
 help sits in :data:`HELP` here, and the module is imported only when its command runs, so
-``saferad --help`` stays fast. Errors a user can fix (ValueError, missing files) become one
-line on stderr and exit code 2; set ``SAFERAD_DEBUG=1`` for the traceback.
+``saferad --help`` stays fast. Errors a user can fix (TypeError and ValueError alike, missing
+or unwritable files: any OSError) become one line on stderr and exit code 2; set
+``SAFERAD_DEBUG=1`` for the traceback. Ctrl-C outside a campaign run exits 130.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import sqlite3
 import sys
 
 #: command name -> module under scenarios.commands
@@ -58,16 +60,32 @@ def main(argv: list[str] | None = None) -> int:
     cmd_parser = argparse.ArgumentParser(prog=f"saferad {name}", description=HELP.get(name))
     module.add_arguments(cmd_parser)
     args = cmd_parser.parse_args(argv[1:])
+    args.command_line = ["saferad", *argv]  # as typed, for the store's provenance
     try:
         return int(module.run(args) or 0)
     except BrokenPipeError:  # output piped into head & co.
         sys.stderr.close()
         return 0
-    except (ValueError, FileNotFoundError, NotADirectoryError, RuntimeError) as exc:
+    except KeyboardInterrupt:
+        print(f"saferad {name}: interrupted", file=sys.stderr)
+        return 130
+    except (TypeError, ValueError, OSError, RuntimeError, sqlite3.Error) as exc:
         if os.environ.get("SAFERAD_DEBUG"):
             raise
-        print(f"saferad {name}: error: {exc}", file=sys.stderr)
+        text = one_line(exc)
+        if isinstance(exc, sqlite3.Error):  # e.g. a page of the store damaged mid-file
+            text = f"the results store is damaged or unreadable: {text}"
+        print(f"saferad {name}: error: {text}", file=sys.stderr)
         return 2
+
+
+def one_line(exc: BaseException) -> str:
+    """The message of ``exc`` on one line (an OSError as ``file: reason``)."""
+    if isinstance(exc, OSError) and exc.strerror:
+        text = f"{exc.filename}: {exc.strerror}" if exc.filename else exc.strerror
+    else:
+        text = str(exc) or type(exc).__name__
+    return " ".join(line.strip() for line in text.splitlines() if line.strip())
 
 
 if __name__ == "__main__":  # pragma: no cover

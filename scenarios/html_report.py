@@ -180,12 +180,33 @@ def write_html_report(rows: list[dict[str, Any]], out: str | FsPath, *, source: 
     return path
 
 
-def _provenance(provenance: dict[str, Any] | None) -> list[str]:
-    if not provenance:
+def _provenance(meta: dict[str, Any] | None) -> list[str]:
+    """The store's ``meta``: plain values as one table, JSON lists of records (campaigns,
+    runs) as a table each."""
+    plain, lists = [], []
+    for k, v in (meta or {}).items():
+        value = v
+        if isinstance(v, str) and v[:1] in "[{":
+            try:
+                value = json.loads(v)
+            except ValueError:
+                value = v
+        if isinstance(value, list) and value and all(isinstance(x, dict) for x in value):
+            lists.append((k, value))
+        elif not (isinstance(value, list) and not value):
+            plain.append((k, value))
+    if not lists:
         return ['<h2>Provenance</h2><p class="note">Not recorded: this store holds no '
                 "campaign record (campaign file hash, version, commit, command line).</p>"]
-    body = "".join(f"<tr>{_text(k)}{_text(v)}</tr>" for k, v in provenance.items())
-    return [f'<h2>Provenance</h2><table id="provenance"><tbody>{body}</tbody></table>']
+    body = "".join(f"<tr>{_text(k)}{_text(v)}</tr>" for k, v in plain)
+    out = [f'<h2>Provenance</h2><table id="provenance"><tbody>{body}</tbody></table>']
+    for k, records in lists:
+        head = list(dict.fromkeys(c for r in records for c in r))
+        rows = ["<tr>" + "".join(_text("–" if r.get(c) is None else
+                                       json.dumps(r[c]) if isinstance(r.get(c), (dict, list))
+                                       else r[c]) for c in head) + "</tr>" for r in records]
+        out += [f"<h3>{_e(k)}</h3>", _table(f"provenance-{k}", head, rows, left=len(head))]
+    return out
 
 
 def _outcomes(points, labels, series, cells) -> list[str]:

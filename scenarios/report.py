@@ -125,13 +125,16 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = "",
-                 html: bool = False) -> FsPath:
+                 extra: list[str] | None = None, html: bool = False) -> FsPath:
     """Write ``report.md`` and its PNG plots into ``out``; returns the Markdown path.
-    ``html``: link the HTML report (``index.html``) written beside it."""
+    ``extra``: Markdown lines appended (the store's provenance); ``html``: link the HTML
+    report (``index.html``) written beside it."""
     out = FsPath(out)
-    out.mkdir(parents=True, exist_ok=True)
     if not rows:
         raise ValueError("the results store holds no episodes")
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"report folder {out} is a file")
+    out.mkdir(parents=True, exist_ok=True)
     # one column per perception stack, or per stack and planner when planners vary
     several_planners = len({r["planner"] for r in rows}) > 1
 
@@ -225,7 +228,10 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
         for line in (__doc__ or "").split("Metric definitions (written into every report):")[1]
         .strip().splitlines()] + [""]
     md = out / "report.md"
-    md.write_text("\n".join(lines))
+    lines += extra or []
+    tmp = md.with_name(f".{md.name}.tmp")
+    tmp.write_text("\n".join(lines))
+    tmp.replace(md)
     return md
 
 

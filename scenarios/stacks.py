@@ -99,13 +99,16 @@ def _parse_overrides(text: str, body: str) -> tuple[tuple[str, Any], ...]:
         if not sep or key not in OVERRIDABLE:
             raise ValueError(f"stack {text!r}: override {item!r} must be FIELD=VALUE with "
                              f"FIELD one of {', '.join(OVERRIDABLE)}")
+        if key in out:
+            raise ValueError(f"stack {text!r}: {key} is given twice")
         if key == "region_lifts":
             out[key] = tuple(sorted({c.strip() for c in value.split("+") if c.strip()}))
         else:
             try:
                 out[key] = int(value) if key == "min_pts" else float(value)
             except ValueError:
-                raise ValueError(f"stack {text!r}: {key} needs a number, got {value!r}") \
+                what = "an integer" if key == "min_pts" else "a number"
+                raise ValueError(f"stack {text!r}: {key} needs {what}, got {value.strip()!r}") \
                     from None
     spec = tuple(sorted(out.items()))
     try:  # validate now, with SaferadParams' own messages

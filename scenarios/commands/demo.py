@@ -55,27 +55,29 @@ def run(args: argparse.Namespace) -> int:
     from scenarios.campaign import iter_results, load_campaign, run_campaign
     from scenarios.drilldown import pick_episodes, show_row
     from scenarios.html_report import episode_slug, write_html_report
+    from scenarios.provenance import begin_run, end_run, provenance_lines
     from scenarios.report import write_report
     from scenarios.store import ResultStore
 
-    if args.campaign:
-        campaign = load_campaign(args.campaign)
-    else:
-        ref = resources.files("scenarios") / "data" / "demo_campaign.toml"
-        with resources.as_file(ref) as path:
-            campaign = load_campaign(path)
-    with ResultStore(out / "results.sqlite") as store:
+    ref = resources.files("scenarios") / "data" / "demo_campaign.toml"
+    with resources.as_file(ref) as path, ResultStore(out / "results.sqlite") as store:
+        file = args.campaign or path
+        campaign = load_campaign(file)
+        run = begin_run(store, campaign, file, append=True)  # a demo folder takes any campaign
         with local_executor(args.workers) as ex:
             counts = run_campaign(campaign, store, ex)
+        end_run(store, run, "failed" if counts["failed"] else "complete", counts)
         rows = list(iter_results(store))
-        md = write_report(rows, out, source=str(out / "results.sqlite"), html=True)
+        meta = store.meta()
+        md = write_report(rows, out, source=str(out / "results.sqlite"),
+                          extra=provenance_lines(meta), html=True)
         for row in pick_episodes(rows, args.drilldowns):
             rec = show_row(store, row, out / "episodes" / episode_slug(row))
             if not rec["identical"]:
                 raise RuntimeError(f"the re-run of {row['scenario']} {row['stack']} seed "
                                    f"{row['seed']} differs from the store in "
                                    f"{rec['differing_fields']}")
-    page = write_html_report(rows, out, source=str(out / "results.sqlite"))
+    page = write_html_report(rows, out, source=str(out / "results.sqlite"), provenance=meta)
     print(f"campaign: {counts['total']} episodes ({counts['skipped']} already stored, "
           f"{counts['ran']} run, {counts['failed']} failed)")
     print(f"wrote {page}, {md}, {out / 'pipeline_birdseye.png'}, "

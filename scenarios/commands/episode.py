@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
         raise FileNotFoundError(f"results store {args.store} does not exist")
     params = dict(parse_param(p) for p in args.param)
     key = episode_key(args.scenario, args.stack, args.planner, args.seed, params)
-    with ResultStore(args.store) as store:
+    with ResultStore(args.store, readonly=True) as store:
         stored = stored_result(store, key)
     result = rerun(key)
     command = shlex.join(["saferad", "episode", "show", *sys.argv[3:]]) \

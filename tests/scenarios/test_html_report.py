@@ -4,6 +4,7 @@ inline SVG, the drill-down commands, and the page rendered by a real headless Ch
 from __future__ import annotations
 
 import html
+import json
 import re
 import shutil
 import subprocess
@@ -108,9 +109,17 @@ def test_drill_down_commands_rerun_the_stored_key(report):
 def test_provenance_and_paired_sections_render_what_they_are_given(tmp_path):
     page = write_html_report(_rows(), tmp_path).read_text()
     assert "Not recorded" in page and "Not available for this store" in page
-    page = write_html_report(_rows(), tmp_path, provenance={"campaign_sha256": "ab12"},
+    meta = {"format": "saferad-results", "created_at": "2026-12-15T21:00:00Z",
+            "campaigns": json.dumps([{"sha256": "ab12", "file": "c.toml", "episodes": 20}]),
+            "runs": json.dumps([{"campaign": "ab12", "command": "saferad campaign run c.toml",
+                                 "git": None, "outcome": "complete"}])}
+    page = write_html_report(_rows(), tmp_path, provenance=meta,
                              paired=[{"grid point": "cpna ego_speed=10", "p": 0.125}]).read_text()
-    assert "ab12" in page and "Not recorded" not in page
+    assert "Not recorded" not in page
+    assert _table(page, "provenance-campaigns") == [["ab12", "c.toml", "20"]]
+    assert _table(page, "provenance-runs") == [["ab12", "saferad campaign run c.toml", "–",
+                                                "complete"]]
+    assert "2026-12-15T21:00:00Z" in page
     assert _table(page, "paired") == [["cpna ego_speed=10", "0.125"]]
     with pytest.raises(ValueError, match="no episodes"):
         write_html_report([], tmp_path)
