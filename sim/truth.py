@@ -7,7 +7,7 @@ times are the current pose (k = 0) and the plan's states k = 1..N at ``t + k dt`
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -18,7 +18,7 @@ from saferad.vehicle import VehicleGeometry
 from sim.geometry import box_corners, box_distance, boxes_overlap
 
 if TYPE_CHECKING:
-    from sim.actors import ActorSet
+    from sim.actors import ActorSet, ActorStates
     from sim.scan import RadarScan
 
 
@@ -95,12 +95,69 @@ class Conflicts:
         return np.isin(tid, ids) & (tid != b"")
 
 
+def states_rows(st: ActorStates, rows, copy: bool = False) -> ActorStates:
+    """The states ``st`` (times first) at the time rows ``rows`` (a slice or index)."""
+    if copy:
+        return type(st)(*(getattr(st, f.name)[rows].copy() for f in fields(st)))
+    return type(st)(*(getattr(st, f.name)[rows] for f in fields(st)))
+
+
+class ActorStatesCache:
+    """Actor states evaluated once per time and shared by a cycle's ground truth, plan
+    conflicts and brake judge (issue 15: ``ActorSet.states`` was evaluated 4x per cycle).
+
+    It holds the states at the plan times ``t0 + dt * k``, ``k = 0..K-1`` of one cycle
+    start ``t0`` (s) and plan step ``dt`` (s); a request for the same ``(t0, dt)`` and at
+    most ``K`` states is a slice. ``K`` and ``dt`` follow the largest and the latest
+    request, so the next cycle's plan times can be computed ahead, in one
+    ``ActorSet.states`` call with the world step's own times (:meth:`with_next`). The
+    values are those of ``actors.states(t0 + dt * np.arange(n))`` bit for bit (numpy
+    evaluates each time independently of the others).
+    """
+
+    def __init__(self, actors: ActorSet, dt: float = 0.2, n: int = 16) -> None:
+        self.actors = actors
+        self.dt, self.n = float(dt), int(n)
+        self._key: tuple[float, float] | None = None
+        self._states: ActorStates | None = None
+
+    def _times(self, t0: float) -> np.ndarray:
+        return t0 + self.dt * np.arange(self.n)
+
+    def plan_times(self, t0: float, dt: float, n: int) -> ActorStates:
+        """States at ``t0 + dt * k``, ``k = 0..n-1`` (arrays of shape (n, A))."""
+        t0, dt = float(t0), float(dt)
+        if self._key != (t0, dt) or n > self._states.x.shape[0]:
+            self.dt, self.n = dt, max(self.n, int(n))
+            self._key, self._states = (t0, dt), self.actors.states(self._times(t0))
+        return states_rows(self._states, slice(0, n))
+
+    def at(self, t0: float) -> ActorStates:
+        """States at ``t0`` (arrays of shape (A,)), from the cached plan times if any."""
+        t0 = float(t0)
+        if self._key is None or self._key[0] != t0:
+            self.plan_times(t0, self.dt, self.n)
+        return states_rows(self._states, 0, copy=True)  # no view keeping the cycle's rows alive
+
+    def with_next(self, times: np.ndarray, t_next: float) -> ActorStates:
+        """States at ``times`` (shape (T,)), computed together with (and caching) the plan
+        times of the next cycle start ``t_next``."""
+        t_next = float(t_next)
+        ahead = self._times(t_next)
+        st = self.actors.states(np.concatenate([times, ahead]))
+        k = times.shape[0]
+        self._key, self._states = (t_next, self.dt), states_rows(st, slice(k, None))
+        return states_rows(st, slice(0, k))
+
+
 def ground_truth(t: float, ego, geometry: VehicleGeometry, actors: ActorSet,
                  track_ids: tuple[str, ...], labels: np.ndarray,
-                 static_footprints: np.ndarray) -> GroundTruth:
+                 static_footprints: np.ndarray, states: ActorStates | None = None
+                 ) -> GroundTruth:
     """The :class:`GroundTruth` at time ``t`` for an ego state ``ego`` (rear-axle ``pose``,
-    ``v``, ``yaw_rate``) of footprint ``geometry`` among ``actors`` (the VRUs)."""
-    st = actors.states(t)
+    ``v``, ``yaw_rate``) of footprint ``geometry`` among ``actors`` (the VRUs); ``states``
+    are the actors' states at ``t`` if already evaluated."""
+    st = actors.states(t) if states is None else states
     la, wa = actors.length / 2, actors.width / 2
     corners = box_corners(st.x, st.y, st.heading, la, wa)
     ebox = geometry.box(ego.x, ego.y, ego.yaw)
@@ -115,10 +172,11 @@ def ground_truth(t: float, ego, geometry: VehicleGeometry, actors: ActorSet,
 
 def conflicts_for_path(actors: ActorSet, track_ids: tuple[str, ...], geometry: VehicleGeometry,
                        path: Path, t: float, pose: tuple[float, float, float],
-                       margin: float) -> Conflicts:
+                       margin: float, cache: ActorStatesCache | None = None) -> Conflicts:
     """VRUs of ``actors`` whose true footprint overlaps the footprint ``geometry`` of the ego
     driving ``path`` (vehicle frame of ``pose`` at ``t``), inflated by ``margin`` m, at a
-    common plan time (see :meth:`sim.world.World.conflicts`)."""
+    common plan time (see :meth:`sim.world.World.conflicts`); ``cache`` shares the actor
+    states between calls."""
     if not isinstance(path, Path):
         raise TypeError(f"path must be a saferad.Path, got {type(path).__name__}")
     if not margin >= 0:
@@ -132,7 +190,7 @@ def conflicts_for_path(actors: ActorSet, track_ids: tuple[str, ...], geometry: V
     if len(actors) == 0:
         return Conflicts(np.zeros(0, bool), np.zeros(0), ())
     ebox = geometry.box(xw[:, None], yw[:, None], yaw[:, None], margin)
-    st = actors.states(times)
+    st = actors.states(times) if cache is None else cache.plan_times(t, path.dt, times.size)
     hit = boxes_overlap(ebox, (st.x, st.y, st.heading, actors.length / 2,
                                actors.width / 2))  # (N+1, A)
     any_hit = hit.any(axis=0)

@@ -32,7 +32,14 @@ from sim.geometry import box_corners, box_distance, boxes_overlap
 from sim.radar import RadarParams, ScanRequests, Targets, simulate_scans
 from sim.scan import RadarScan, merge_cycle
 from sim.scenario import Scenario
-from sim.truth import Conflicts, GroundTruth, conflicts_for_path, ground_truth
+from sim.truth import (
+    ActorStatesCache,
+    Conflicts,
+    GroundTruth,
+    conflicts_for_path,
+    ground_truth,
+    states_rows,
+)
 
 #: Origin of the microsecond clock of timestamps (arbitrary, as in RadarScenes).
 TIME_ORIGIN_US = 1_000_000_000
@@ -116,6 +123,7 @@ class World:
         self.ego = EgoState(float(x), float(y), float(yaw), float(v))
         self.t = 0.0
         self.actors = ActorSet(scenario.vrus)
+        self._vru_states = ActorStatesCache(self.actors)  # one evaluation per time
         self.track_ids = tuple(
             vru.track_id or str(uuidlib.UUID(bytes=self.rng.bytes(16), version=4))
             for vru in scenario.vrus)
@@ -255,7 +263,7 @@ class World:
         """Poses, velocities and footprints of every actor now, and the ego's distances."""
         return ground_truth(self.t, self.ego, self.ego_spec.geometry, self.actors,
                             self.track_ids, self.targets.label[: len(self.actors)],
-                            self._static_corners)
+                            self._static_corners, self._vru_states.at(self.t))
 
     def conflicts(self, path, *, t: float | None = None,
                   pose: tuple[float, float, float] | None = None,
@@ -269,7 +277,7 @@ class World:
         t = self.t if t is None else float(t)
         pose = self.ego.pose if pose is None else pose
         return conflicts_for_path(self.actors, self.track_ids, self.ego_spec.geometry, path, t,
-                                  pose, margin)
+                                  pose, margin, self._vru_states)
 
     # -- stepping --------------------------------------------------------------------------
     def step(self, accel: float, steer: float) -> StepResult:
@@ -327,17 +335,21 @@ class World:
         result = StepResult([], {"t": grid[~kind], "x": states[~kind, 0], "y": states[~kind, 1],
                                  "yaw": states[~kind, 2], "v": states[~kind, 3],
                                  "yaw_rate": states[~kind, 4]})
-        self._check_contacts(grid, states, result)
+        # the VRUs at the step's times, with the next cycle's plan times (one evaluation)
+        vru = self._vru_states.with_next(grid, t1) if len(self.actors) else None
+        self._check_contacts(grid, states, result, vru)
         if scan_t.size:
-            result.scans = self._scan(scan_t, scan_m, states[kind])
+            result.scans = self._scan(scan_t, scan_m, states[kind],
+                                      None if vru is None else states_rows(vru, kind))
         self.last_scans = result.scans
         return result
 
-    def _check_contacts(self, grid: np.ndarray, states: np.ndarray, result: StepResult) -> None:
+    def _check_contacts(self, grid: np.ndarray, states: np.ndarray, result: StepResult,
+                        vru: ActorStates | None) -> None:
         ebox = self.ego_spec.geometry.box(states[:, 0, None], states[:, 1, None],
                                           states[:, 2, None])
         if self.contact is None and len(self.actors):
-            st = self.actors.states(grid)
+            st = vru
             hit = boxes_overlap(ebox, (st.x, st.y, st.heading, self.actors.length / 2,
                                        self.actors.width / 2))
             if hit.any():
@@ -350,7 +362,8 @@ class World:
                 self.obstacle_contact = True
                 result.obstacle_contact = True
 
-    def _scan(self, scan_t: np.ndarray, scan_m: np.ndarray, ego: np.ndarray) -> list[RadarScan]:
+    def _scan(self, scan_t: np.ndarray, scan_m: np.ndarray, ego: np.ndarray,
+              vru: ActorStates | None = None) -> list[RadarScan]:
         us = TIME_ORIGIN_US + np.round(scan_t * 1e6).astype(np.int64)
         for i in range(us.size):  # unique, increasing microsecond keys across sensors
             if us[i] <= self._last_us:
@@ -360,7 +373,7 @@ class World:
         sb = self.statics.box
         n = scan_t.size
         if a:
-            st = self.actors.states(scan_t)
+            st = self.actors.states(scan_t) if vru is None else vru
             la = np.broadcast_to(self.actors.length / 2, (n, a))
             wa = np.broadcast_to(self.actors.width / 2, (n, a))
             dyn = (st.x, st.y, st.heading, la, wa)
