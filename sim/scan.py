@@ -34,6 +34,8 @@ FIELDS: tuple[tuple[str, str], ...] = (
     ("label_id", "uint8"),         # RadarScenes raw label id
 )
 FIELD_NAMES: tuple[str, ...] = tuple(n for n, _ in FIELDS) + ("actor",)
+_DTYPES: tuple[tuple[str, np.dtype], ...] = tuple(
+    (n, np.dtype(d)) for n, d in (*FIELDS, ("actor", "int32")))
 
 
 class RadarScan:
@@ -52,10 +54,12 @@ class RadarScan:
                  sensor: int | None = None, timestamp_us: int | None = None,
                  time_s: float | None = None, **fields: np.ndarray) -> None:
         n = None
-        for name, dtype in (*FIELDS, ("actor", "int32")):
+        for name, dtype in _DTYPES:
             if name not in fields:
                 raise ValueError(f"RadarScan is missing field {name!r}")
-            arr = np.asarray(fields.pop(name), dtype=dtype)
+            arr = fields.pop(name)
+            if type(arr) is not np.ndarray or (arr.dtype is not dtype and arr.dtype != dtype):
+                arr = np.asarray(arr, dtype=dtype)  # (an array of the dtype is kept as is)
             if arr.ndim != 1 or (n is not None and arr.shape[0] != n):
                 raise ValueError(f"RadarScan field {name!r} has shape {arr.shape}, expected "
                                  f"({n if n is not None else 'n'},)")
@@ -69,6 +73,19 @@ class RadarScan:
         self.sensor = sensor
         self.timestamp_us = timestamp_us
         self.time_s = time_s
+
+    @classmethod
+    def _trusted(cls, like: RadarScan, sensor: int | None, timestamp_us: int | None,
+                 arrays: Iterable[np.ndarray]) -> RadarScan:
+        """A scan of ``arrays`` (in :data:`FIELD_NAMES` order, of the right dtypes and one
+        length, as made from valid scans) with the ego scalars of ``like``: no checks."""
+        out = object.__new__(cls)
+        for name, arr in zip(FIELD_NAMES, arrays, strict=True):
+            setattr(out, name, arr)
+        out.ego_pose, out.ego_speed = like.ego_pose, like.ego_speed
+        out.ego_yaw_rate, out.time_s = like.ego_yaw_rate, like.time_s
+        out.sensor, out.timestamp_us = sensor, timestamp_us
+        return out
 
     timestamp: np.ndarray
     sensor_id: np.ndarray
@@ -105,9 +122,8 @@ class RadarScan:
         index = np.asarray(index)
         if index.dtype == bool and index.shape != (len(self),):
             raise ValueError(f"mask has shape {index.shape}, expected ({len(self)},)")
-        return RadarScan(self.ego_pose, self.ego_speed, self.ego_yaw_rate, sensor=self.sensor,
-                         timestamp_us=self.timestamp_us, time_s=self.time_s,
-                         **{n: getattr(self, n)[index] for n in FIELD_NAMES})
+        return RadarScan._trusted(self, self.sensor, self.timestamp_us,
+                                  [getattr(self, n)[index] for n in FIELD_NAMES])
 
     @classmethod
     def concatenate(cls, scans: Iterable[RadarScan]) -> RadarScan:
@@ -117,10 +133,9 @@ class RadarScan:
             return cls.empty()
         last = scans[-1]
         one = len(scans) == 1
-        return cls(last.ego_pose, last.ego_speed, last.ego_yaw_rate,
-                   sensor=last.sensor if one else None,
-                   timestamp_us=last.timestamp_us if one else None, time_s=last.time_s,
-                   **{n: np.concatenate([getattr(s, n) for s in scans]) for n in FIELD_NAMES})
+        return cls._trusted(last, last.sensor if one else None,
+                            last.timestamp_us if one else None,
+                            [np.concatenate([getattr(s, n) for s in scans]) for n in FIELD_NAMES])
 
     def in_frame_of(self, pose: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
         """Positions re-projected from the world frame into the car frame at ``pose``, m.
