@@ -15,7 +15,7 @@ import numpy as np
 from saferad import Path, PointCloud
 from saferad.frames import vehicle_to_world
 from saferad.vehicle import VehicleGeometry
-from sim.geometry import box_corners, box_distance, boxes_overlap
+from sim import boxkernels
 
 if TYPE_CHECKING:
     from sim.actors import ActorSet, ActorStates
@@ -159,13 +159,14 @@ def ground_truth(t: float, ego, geometry: VehicleGeometry, actors: ActorSet,
     are the actors' states at ``t`` if already evaluated."""
     st = actors.states(t) if states is None else states
     la, wa = actors.length / 2, actors.width / 2
-    corners = box_corners(st.x, st.y, st.heading, la, wa)
+    corners = boxkernels.footprints(st.x, st.y, st.heading, la, wa)
     ebox = geometry.box(ego.x, ego.y, ego.yaw)
-    dist = box_distance(ebox, (st.x, st.y, st.heading, la, wa)) if len(actors) else \
-        np.empty(0)
+    ego_corners = boxkernels.footprints(*ebox)[0]
+    dist = boxkernels.box_distance_one(ebox, ego_corners, (st.x, st.y, st.heading, la, wa),
+                                       corners) if len(actors) else np.empty(0)
     return GroundTruth(
         t=t, ego_pose=ego.pose, ego_speed=ego.v, ego_yaw_rate=ego.yaw_rate,
-        ego_footprint=box_corners(*ebox), x=st.x, y=st.y, heading=st.heading, vx=st.vx,
+        ego_footprint=ego_corners, x=st.x, y=st.y, heading=st.heading, vx=st.vx,
         vy=st.vy, footprints=corners, track_ids=track_ids, labels=labels, distance=dist,
         static_footprints=static_footprints, half_length=la, half_width=wa)
 
@@ -189,10 +190,10 @@ def conflicts_for_path(actors: ActorSet, track_ids: tuple[str, ...], geometry: V
     times = t + path.dt * np.arange(len(path) + 1)
     if len(actors) == 0:
         return Conflicts(np.zeros(0, bool), np.zeros(0), ())
-    ebox = geometry.box(xw[:, None], yw[:, None], yaw[:, None], margin)
+    ex, ey, eh, ea, eb = geometry.box(xw, yw, yaw, margin)
     st = actors.states(times) if cache is None else cache.plan_times(t, path.dt, times.size)
-    hit = boxes_overlap(ebox, (st.x, st.y, st.heading, actors.length / 2,
-                               actors.width / 2))  # (N+1, A)
+    hit = boxkernels.overlap_matrix(ex, ey, eh, ea, eb, st.x, st.y, st.heading,
+                                    actors.length / 2, actors.width / 2)  # (N+1, A)
     any_hit = hit.any(axis=0)
     first = np.where(any_hit, times[np.argmax(hit, axis=0)], np.nan)
     return Conflicts(any_hit, first, track_ids)

@@ -27,8 +27,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from saferad.kinematics import advance
+from sim import boxkernels
 from sim.actors import PARKED_CAR, PILLAR, WALL, ActorSet, ActorStates, TargetClass
-from sim.geometry import box_corners, box_distance, boxes_overlap
+from sim.geometry import box_corners, box_distance
 from sim.radar import RadarParams, ScanRequests, Targets, simulate_scans
 from sim.scan import RadarScan, merge_cycle
 from sim.scenario import Scenario
@@ -346,19 +347,18 @@ class World:
 
     def _check_contacts(self, grid: np.ndarray, states: np.ndarray, result: StepResult,
                         vru: ActorStates | None) -> None:
-        ebox = self.ego_spec.geometry.box(states[:, 0, None], states[:, 1, None],
-                                          states[:, 2, None])
+        ex, ey, eh, ea, eb = self.ego_spec.geometry.box(states[:, 0], states[:, 1], states[:, 2])
         if self.contact is None and len(self.actors):
-            st = vru
-            hit = boxes_overlap(ebox, (st.x, st.y, st.heading, self.actors.length / 2,
-                                       self.actors.width / 2))
-            if hit.any():
-                k, a = np.argwhere(hit)[0]
+            k, a = boxkernels.first_overlap(ex, ey, eh, ea, eb, vru.x, vru.y, vru.heading,
+                                            self.actors.length / 2, self.actors.width / 2)
+            if k >= 0:
                 self.contact = Contact(float(grid[k]), float(abs(states[k, 3])), int(a),
                                        self.track_ids[a])
                 result.contact = self.contact
-        if not self.obstacle_contact and self.statics.box[0].size:
-            if boxes_overlap(ebox, self.statics.box).any():
+        sb = self.statics.box
+        if not self.obstacle_contact and sb[0].size:
+            if boxkernels.any_overlap_static(ex, ey, eh, ea, eb, sb[0], sb[1], np.cos(sb[2]),
+                                             np.sin(sb[2]), sb[3], sb[4]):
                 self.obstacle_contact = True
                 result.obstacle_contact = True
 

@@ -1,0 +1,162 @@
+"""Compiled box tests of the closed loop (issue 15): the same arithmetic as the numpy
+functions of :mod:`sim.geometry`, evaluated per box pair in numba, so each result is
+bit-identical to the numpy one (``tests/sim/test_boxkernels.py`` checks this).
+
+Boxes are ``(cx, cy, h, a, b)`` as in :mod:`sim.geometry`. Only element-wise IEEE
+arithmetic, ``abs``, ``min``/``max`` and ``cos``/``sin`` are used here (the last two are the
+C library's in numba and in numpy); ``np.hypot`` and ``np.arctan2`` are left to numpy,
+whose SIMD versions round differently from the C library.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _overlap(cx1, cy1, c1, s1, a1, b1, cx2, cy2, c2, s2, a2, b2):
+    """:func:`sim.geometry.boxes_overlap` of one pair, given the headings' cos and sin."""
+    dx, dy = cx2 - cx1, cy2 - cy1
+    cc = abs(c1 * c2 + s1 * s2)
+    cs = abs(-c1 * s2 + s1 * c2)
+    if abs(dx * c1 + dy * s1) > a1 + a2 * cc + b2 * cs:
+        return False
+    if abs(-dx * s1 + dy * c1) > b1 + a2 * cs + b2 * cc:
+        return False
+    if abs(dx * c2 + dy * s2) > a2 + a1 * cc + b1 * cs:
+        return False
+    return not abs(-dx * s2 + dy * c2) > b2 + a1 * cs + b1 * cc
+
+
+@numba.njit(cache=True, nogil=True)
+def overlap_matrix(ex, ey, eh, ea, eb, cx, cy, h, a, b):
+    """Overlap of ego box ``k`` (arrays (T,); ``ea, eb`` scalars) with box ``(k, j)`` of
+    arrays (T, A) (``a, b``: (A,)): bool (T, A), as ``boxes_overlap`` broadcast."""
+    t, n = cx.shape
+    out = np.zeros((t, n), dtype=np.bool_)
+    for k in range(t):
+        c1, s1 = math.cos(eh[k]), math.sin(eh[k])
+        for j in range(n):
+            out[k, j] = _overlap(ex[k], ey[k], c1, s1, ea, eb, cx[k, j], cy[k, j],
+                                 math.cos(h[k, j]), math.sin(h[k, j]), a[j], b[j])
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def first_overlap(ex, ey, eh, ea, eb, cx, cy, h, a, b):
+    """The first ``(k, j)`` in row-major order where ego box ``k`` (arrays (T,)) overlaps
+    box ``(k, j)`` (arrays (T, A); ``a, b``: (A,)), or ``(-1, -1)``."""
+    t, n = cx.shape
+    for k in range(t):
+        c1, s1 = math.cos(eh[k]), math.sin(eh[k])
+        for j in range(n):
+            if _overlap(ex[k], ey[k], c1, s1, ea, eb, cx[k, j], cy[k, j],
+                        math.cos(h[k, j]), math.sin(h[k, j]), a[j], b[j]):
+                return k, j
+    return -1, -1
+
+
+@numba.njit(cache=True, nogil=True)
+def any_overlap_static(ex, ey, eh, ea, eb, cx, cy, c, s, a, b):
+    """Whether any ego box ``k`` (arrays (T,)) overlaps any fixed box ``j`` (arrays (M,),
+    headings given by ``c = cos(h)``, ``s = sin(h)``)."""
+    for k in range(ex.shape[0]):
+        c1, s1 = math.cos(eh[k]), math.sin(eh[k])
+        for j in range(cx.shape[0]):
+            if _overlap(ex[k], ey[k], c1, s1, ea, eb, cx[j], cy[j], c[j], s[j], a[j], b[j]):
+                return True
+    return False
+
+
+@numba.njit(cache=True, nogil=True)
+def first_ttc_row(tau, ecx, ecy, ceh, seh, vcos, ea, eb, cx, cy, h, a, b, vx, vy):
+    """:func:`scenarios.metrics.time_to_collision` without the numpy temporaries: the first
+    index ``k`` of ``tau`` (T,) at which the ego box advanced by ``vcos, vsin = v cos(eh),
+    v sin(eh)`` times ``tau[k]`` (``vcos`` holds both, shape (2,)) overlaps a VRU box
+    (arrays (A,)) advanced by ``(vx, vy) tau[k]``; -1 if none."""
+    n = cx.shape[0]
+    for k in range(tau.shape[0]):
+        tk = tau[k]
+        ex, ey = ecx + vcos[0] * tk, ecy + vcos[1] * tk
+        for j in range(n):
+            if _overlap(ex, ey, ceh, seh, ea, eb, cx[j] + vx[j] * tk, cy[j] + vy[j] * tk,
+                        math.cos(h[j]), math.sin(h[j]), a[j], b[j]):
+                return k
+    return -1
+
+
+@numba.njit(cache=True, nogil=True)
+def corners(cx, cy, h, a, b):
+    """:func:`sim.geometry.box_corners` of boxes given as arrays (A,): (A, 4, 2)."""
+    n = cx.shape[0]
+    out = np.empty((n, 4, 2))
+    for i in range(n):
+        c, s = math.cos(h[i]), math.sin(h[i])
+        for q in range(4):
+            lx = a[i] if q == 1 or q == 2 else -a[i]
+            ly = b[i] if q >= 2 else -b[i]
+            out[i, q, 0] = cx[i] + c * lx - s * ly
+            out[i, q, 1] = cy[i] + s * lx + c * ly
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def distance_residuals(k1, k2):
+    """For one box of corners ``k1`` (4, 2) against boxes of corners ``k2`` (A, 4, 2): the
+    offsets (A, 32) in x and y from each vertex of one box to its nearest point on each
+    edge of the other, in the order of :func:`sim.geometry.box_distance` (whose minimum
+    of ``np.hypot`` over them is the distance)."""
+    n = k2.shape[0]
+    rx = np.empty((n, 32))
+    ry = np.empty((n, 32))
+    for i in range(n):
+        m = 0
+        for side in range(2):
+            for v in range(4):
+                if side == 0:
+                    px, py = k1[v, 0], k1[v, 1]
+                else:
+                    px, py = k2[i, v, 0], k2[i, v, 1]
+                for e in range(4):
+                    f = (e + 1) % 4
+                    if side == 0:
+                        ax, ay, bx, by = k2[i, e, 0], k2[i, e, 1], k2[i, f, 0], k2[i, f, 1]
+                    else:
+                        ax, ay, bx, by = k1[e, 0], k1[e, 1], k1[f, 0], k1[f, 1]
+                    ex, ey = bx - ax, by - ay
+                    den = ex * ex + ey * ey
+                    t = ((px - ax) * ex + (py - ay) * ey) / (den if den > 0 else 1.0)
+                    t = t if t > 0.0 else 0.0  # np.clip's order of comparisons
+                    t = t if t < 1.0 else 1.0
+                    rx[i, m] = px - ax - t * ex
+                    ry[i, m] = py - ay - t * ey
+                    m += 1
+    return rx, ry
+
+
+def _f(v) -> np.ndarray:
+    return np.ascontiguousarray(v, dtype=np.float64)
+
+
+def footprints(cx, cy, h, a, b) -> np.ndarray:
+    """Corners (A, 4, 2) of boxes given as arrays (A,) (or scalars, A = 1): the values of
+    :func:`sim.geometry.box_corners`."""
+    cx, cy, h, a, b = np.broadcast_arrays(*(np.atleast_1d(_f(v)) for v in (cx, cy, h, a, b)))
+    return corners(_f(cx), _f(cy), _f(h), _f(a), _f(b))
+
+
+def box_distance_one(box1, corners1: np.ndarray, box2, corners2: np.ndarray) -> np.ndarray:
+    """:func:`sim.geometry.box_distance` of one box ``box1`` (scalars, corners (4, 2))
+    against boxes ``box2`` (arrays (A,), corners (A, 4, 2)), bit for bit: (A,), m."""
+    cx, cy, h, a, b = (np.atleast_1d(_f(v)) for v in box2)
+    n = corners2.shape[0]
+    a, b = np.broadcast_to(a, (n,)), np.broadcast_to(b, (n,))
+    rx, ry = distance_residuals(corners1, corners2)
+    best = np.hypot(rx, ry).min(axis=1)
+    e = tuple(np.atleast_1d(_f(v)) for v in box1)
+    hit = overlap_matrix(e[0], e[1], e[2], float(e[3][0]), float(e[4][0]), cx[None], cy[None],
+                         h[None], _f(a), _f(b))[0]
+    return np.where(hit, 0.0, best)

@@ -1,0 +1,100 @@
+"""The compiled box tests give the numpy functions' values bit for bit (issue 15: the
+closed loop must stay identical by seed)."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sim import boxkernels as bk
+from sim.geometry import box_corners, box_distance, boxes_overlap
+
+
+def _boxes(rng, shape, spread=3.0):
+    return (rng.uniform(-spread, spread, shape), rng.uniform(-spread, spread, shape),
+            rng.uniform(-4, 4, shape), rng.uniform(0.1, 2.5, shape[-1:]),
+            rng.uniform(0.1, 1.0, shape[-1:]))
+
+
+def _touching(rng, n):
+    """Pairs placed so that one box's side lies exactly on the other's (ties of the test)."""
+    a1, b1, a2, b2 = (rng.choice([0.25, 0.5, 1.0, 2.25], n) for _ in range(4))
+    h = rng.choice([0.0, np.pi / 2, np.pi / 4, 0.3], n)
+    gap = rng.choice([-1e-12, 0.0, 1e-12, 0.1], n)
+    cx2 = (a1 + a2 + gap) * np.cos(h)
+    cy2 = (a1 + a2 + gap) * np.sin(h)
+    return (np.zeros(n), np.zeros(n), h, a1, b1), (cx2, cy2, h, a2, b2)
+
+
+def test_overlap_matrix_and_first_overlap_equal_numpy():
+    rng = np.random.default_rng(5)
+    for t, a in ((1, 1), (12, 3), (41, 7), (5, 0)):
+        ex, ey, eh = (rng.uniform(-3, 3, t), rng.uniform(-3, 3, t), rng.uniform(-4, 4, t))
+        ea, eb = 2.4, 0.95
+        cx, cy, h, la, wa = _boxes(rng, (t, a))
+        want = boxes_overlap((ex[:, None], ey[:, None], eh[:, None], ea, eb), (cx, cy, h, la, wa))
+        got = bk.overlap_matrix(ex, ey, eh, ea, eb, cx, cy, h, la, wa)
+        np.testing.assert_array_equal(got, want)
+        k, j = bk.first_overlap(ex, ey, eh, ea, eb, cx, cy, h, la, wa)
+        hits = np.argwhere(want)
+        assert (k, j) == (tuple(hits[0]) if hits.size else (-1, -1))
+
+
+def test_touching_boxes_decided_as_numpy():
+    rng = np.random.default_rng(6)
+    b1, b2 = _touching(rng, 4000)
+    want = boxes_overlap(b1, b2)
+    assert 0 < want.sum() < want.size
+    got = np.array([bk.overlap_matrix(np.array([b1[0][i]]), np.array([b1[1][i]]),
+                                      np.array([b1[2][i]]), b1[3][i], b1[4][i],
+                                      np.array([[b2[0][i]]]), np.array([[b2[1][i]]]),
+                                      np.array([[b2[2][i]]]), np.array([b2[3][i]]),
+                                      np.array([b2[4][i]]))[0, 0] for i in range(want.size)])
+    np.testing.assert_array_equal(got, want)
+
+
+def test_static_overlap_equals_numpy():
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        t, m = rng.integers(1, 12), rng.integers(0, 30)
+        ex, ey, eh = (rng.uniform(-6, 6, t), rng.uniform(-6, 6, t), rng.uniform(-4, 4, t))
+        sb = tuple(rng.uniform(-6, 6, m) for _ in range(3)) + (rng.uniform(0.1, 2.5, m),
+                                                               rng.uniform(0.1, 1.0, m))
+        want = boxes_overlap((ex[:, None], ey[:, None], eh[:, None], 2.4, 0.95), sb).any()
+        got = bk.any_overlap_static(ex, ey, eh, 2.4, 0.95, sb[0], sb[1], np.cos(sb[2]),
+                                    np.sin(sb[2]), sb[3], sb[4])
+        assert got == want
+
+
+def test_corners_and_distance_equal_numpy():
+    rng = np.random.default_rng(8)
+    for a in (0, 1, 2, 9):
+        box2 = _boxes(rng, (a,))
+        box1 = tuple(float(v) for v in (rng.uniform(-3, 3), rng.uniform(-3, 3),
+                                        rng.uniform(-4, 4), 2.4, 0.95))
+        k2 = bk.footprints(*box2)
+        np.testing.assert_array_equal(k2, box_corners(*box2))
+        k1 = bk.footprints(*box1)[0]
+        np.testing.assert_array_equal(k1, box_corners(*box1))
+        np.testing.assert_array_equal(bk.box_distance_one(box1, k1, box2, k2),
+                                      box_distance(box1, box2))
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.floats(-5, 5), min_size=5, max_size=5),
+       st.floats(0.05, 3), st.floats(0.05, 3), st.floats(-8, 8), st.floats(-8, 8))
+def test_ttc_row_equals_numpy(vals, a, b, vx, vy):
+    ecx, ecy, eh, cx, cy = vals
+    tau = np.arange(0.0, 5.0 + 1e-9, 0.05)
+    ev = 4.0
+    e = (ecx + ev * np.cos(eh) * tau[:, None], ecy + ev * np.sin(eh) * tau[:, None], eh, 2.4,
+         0.95)
+    v = (cx + vx * tau[:, None], cy + vy * tau[:, None], 0.7, a, b)
+    hit = boxes_overlap(e, v).any(axis=1)
+    want = int(np.argmax(hit)) if hit.any() else -1
+    got = bk.first_ttc_row(tau, ecx, ecy, np.cos(eh), np.sin(eh),
+                           np.array([ev * np.cos(eh), ev * np.sin(eh)]), 2.4, 0.95,
+                           np.array([cx]), np.array([cy]), np.array([0.7]), np.array([a]),
+                           np.array([b]), np.array([vx]), np.array([vy]))
+    assert got == want
