@@ -19,6 +19,7 @@ from collections.abc import Callable
 import numpy as np
 
 from saferad.vehicle import VehicleGeometry
+from sim.boxkernels import first_ttc_row
 from sim.geometry import boxes_overlap
 
 
@@ -27,15 +28,16 @@ def time_to_collision(ego: tuple, ego_v: float, vru: tuple, vru_vx: np.ndarray,
     """Smallest TTC (s) of the ego against any VRU; boxes as in the module docstring."""
     if np.size(vru[0]) == 0:
         return float("inf")
-    tau = np.arange(0.0, horizon + 1e-9, step)[:, None]  # (T, 1)
+    tau = np.arange(0.0, horizon + 1e-9, step)  # (T,)
     ecx, ecy, eh, ea, eb = ego
-    e = (ecx + ego_v * np.cos(eh) * tau, ecy + ego_v * np.sin(eh) * tau, eh, ea, eb)
-    cx, cy, h, a, b = vru
-    v = (cx + vru_vx * tau, cy + vru_vy * tau, h, a, b)
-    hit = boxes_overlap(e, v)  # (T, A)
-    if not hit.any():
-        return float("inf")
-    return float(tau[np.argmax(hit.any(axis=1)), 0])
+    ceh, seh = math.cos(eh), math.sin(eh)
+    cx, cy, h, a, b = (np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float),
+                                                            np.shape(vru[0]))) for v in vru)
+    # per sample k: the ego at its box + (v cos, v sin) tau_k, each VRU at + (vx, vy) tau_k
+    k = first_ttc_row(tau, float(ecx), float(ecy), ceh, seh,
+                      np.array([ego_v * ceh, ego_v * seh]), float(ea), float(eb), cx, cy, h, a,
+                      b, np.asarray(vru_vx, dtype=float), np.asarray(vru_vy, dtype=float))
+    return float("inf") if k < 0 else float(tau[k])
 
 
 def post_encroachment_time(times: np.ndarray, ego_boxes: tuple, vru_boxes: tuple
