@@ -137,6 +137,24 @@ def distance_residuals(k1, k2):
     return rx, ry
 
 
+@numba.njit(cache=True, nogil=True)
+def ego_among(ex, ey, eh, ea, eb, cx, cy, h, a, b):
+    """One ego box (scalars) among boxes (arrays (A,)): the boxes' corners (A, 4, 2), the
+    ego's (4, 2), the distance offsets of :func:`distance_residuals` (A, 32) twice and the
+    overlaps (A,) (see :func:`box_distance_one`)."""
+    k1 = corners(np.array([ex]), np.array([ey]), np.array([eh]), np.array([ea]),
+                 np.array([eb]))[0]
+    k2 = corners(cx, cy, h, a, b)
+    rx, ry = distance_residuals(k1, k2)
+    n = cx.shape[0]
+    hit = np.empty(n, dtype=np.bool_)
+    c1, s1 = math.cos(eh), math.sin(eh)
+    for j in range(n):
+        hit[j] = _overlap(ex, ey, c1, s1, ea, eb, cx[j], cy[j], math.cos(h[j]), math.sin(h[j]),
+                          a[j], b[j])
+    return k2, k1, rx, ry, hit
+
+
 def _f(v) -> np.ndarray:
     return np.ascontiguousarray(v, dtype=np.float64)
 

@@ -7,7 +7,7 @@ times are the current pose (k = 0) and the plan's states k = 1..N at ``t + k dt`
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -98,8 +98,8 @@ class Conflicts:
 def states_rows(st: ActorStates, rows, copy: bool = False) -> ActorStates:
     """The states ``st`` (times first) at the time rows ``rows`` (a slice or index)."""
     if copy:
-        return type(st)(*(getattr(st, f.name)[rows].copy() for f in fields(st)))
-    return type(st)(*(getattr(st, f.name)[rows] for f in fields(st)))
+        return type(st)(**{k: a[rows].copy() for k, a in vars(st).items()})
+    return type(st)(**{k: a[rows] for k, a in vars(st).items()})
 
 
 class ActorStatesCache:
@@ -159,11 +159,11 @@ def ground_truth(t: float, ego, geometry: VehicleGeometry, actors: ActorSet,
     are the actors' states at ``t`` if already evaluated."""
     st = actors.states(t) if states is None else states
     la, wa = actors.length / 2, actors.width / 2
-    corners = boxkernels.footprints(st.x, st.y, st.heading, la, wa)
-    ebox = geometry.box(ego.x, ego.y, ego.yaw)
-    ego_corners = boxkernels.footprints(*ebox)[0]
-    dist = boxkernels.box_distance_one(ebox, ego_corners, (st.x, st.y, st.heading, la, wa),
-                                       corners) if len(actors) else np.empty(0)
+    ebox = tuple(float(v) for v in geometry.box(ego.x, ego.y, ego.yaw))
+    # footprints and distances as sim.geometry's box_corners and box_distance, compiled
+    corners, ego_corners, rx, ry, hit = boxkernels.ego_among(*ebox, st.x, st.y, st.heading,
+                                                              la, wa)
+    dist = np.where(hit, 0.0, np.hypot(rx, ry).min(axis=1)) if len(actors) else np.empty(0)
     return GroundTruth(
         t=t, ego_pose=ego.pose, ego_speed=ego.v, ego_yaw_rate=ego.yaw_rate,
         ego_footprint=ego_corners, x=st.x, y=st.y, heading=st.heading, vx=st.vx,
