@@ -120,6 +120,7 @@ class ActorStatesCache:
         self.dt, self.n = float(dt), int(n)
         self._key: tuple[float, float] | None = None
         self._states: ActorStates | None = None
+        self._step: tuple[np.ndarray, ActorStates] | None = None  # the last step's times
 
     def _times(self, t0: float) -> np.ndarray:
         return t0 + self.dt * np.arange(self.n)
@@ -147,7 +148,18 @@ class ActorStatesCache:
         st = self.actors.states(np.concatenate([times, ahead]))
         k = times.shape[0]
         self._key, self._states = (t_next, self.dt), states_rows(st, slice(k, None))
-        return states_rows(st, slice(0, k))
+        self._step = (times, states_rows(st, slice(0, k)))
+        return self._step[1]
+
+    def at_times(self, times: np.ndarray) -> ActorStates:
+        """States at ``times`` (shape (T,)): rows of the last :meth:`with_next` when it
+        held every one of them (its times sorted), else evaluated."""
+        if self._step is not None:
+            known, st = self._step
+            idx = np.minimum(np.searchsorted(known, times), known.size - 1)
+            if known.size and np.array_equal(known[idx], times):
+                return states_rows(st, idx)
+        return self.actors.states(times)
 
 
 def ground_truth(t: float, ego, geometry: VehicleGeometry, actors: ActorSet,

@@ -39,7 +39,6 @@ from sim.truth import (
     GroundTruth,
     conflicts_for_path,
     ground_truth,
-    states_rows,
 )
 
 #: Origin of the microsecond clock of timestamps (arbitrary, as in RadarScenes).
@@ -336,18 +335,18 @@ class World:
         result = StepResult([], {"t": grid[~kind], "x": states[~kind, 0], "y": states[~kind, 1],
                                  "yaw": states[~kind, 2], "v": states[~kind, 3],
                                  "yaw_rate": states[~kind, 4]})
-        # the VRUs at the step's times, with the next cycle's plan times (one evaluation)
-        vru = self._vru_states.with_next(grid, t1) if len(self.actors) else None
-        self._check_contacts(grid, states, result, vru)
+        self._check_contacts(grid, states, result)
         if scan_t.size:
-            result.scans = self._scan(scan_t, scan_m, states[kind],
-                                      None if vru is None else states_rows(vru, kind))
+            result.scans = self._scan(scan_t, scan_m, states[kind])
         self.last_scans = result.scans
         return result
 
-    def _check_contacts(self, grid: np.ndarray, states: np.ndarray, result: StepResult,
-                        vru: ActorStates | None) -> None:
+    def _check_contacts(self, grid: np.ndarray, states: np.ndarray, result: StepResult) -> None:
         ex, ey, eh, ea, eb = self.ego_spec.geometry.box(states[:, 0], states[:, 1], states[:, 2])
+        if len(self.actors):
+            # the VRUs at the step's times, with the next cycle's plan times (one evaluation;
+            # the scans of the step take their rows)
+            vru = self._vru_states.with_next(grid, self.t)
         if self.contact is None and len(self.actors):
             k, a = boxkernels.first_overlap(ex, ey, eh, ea, eb, vru.x, vru.y, vru.heading,
                                             self.actors.length / 2, self.actors.width / 2)
@@ -362,8 +361,7 @@ class World:
                 self.obstacle_contact = True
                 result.obstacle_contact = True
 
-    def _scan(self, scan_t: np.ndarray, scan_m: np.ndarray, ego: np.ndarray,
-              vru: ActorStates | None = None) -> list[RadarScan]:
+    def _scan(self, scan_t: np.ndarray, scan_m: np.ndarray, ego: np.ndarray) -> list[RadarScan]:
         us = TIME_ORIGIN_US + np.round(scan_t * 1e6).astype(np.int64)
         for i in range(us.size):  # unique, increasing microsecond keys across sensors
             if us[i] <= self._last_us:
@@ -373,7 +371,7 @@ class World:
         sb = self.statics.box
         n = scan_t.size
         if a:
-            st = self.actors.states(scan_t) if vru is None else vru
+            st = self._vru_states.at_times(scan_t)
             la = np.broadcast_to(self.actors.length / 2, (n, a))
             wa = np.broadcast_to(self.actors.width / 2, (n, a))
             dyn = (st.x, st.y, st.heading, la, wa)
