@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import stats
 
 
 def _check_detection_args(pfa: float, swerling: int) -> float:
@@ -33,6 +32,8 @@ def detection_probability(snr_db, pfa: float, swerling: int) -> np.ndarray:
     t = _check_detection_args(pfa, swerling)
     snr = 10.0 ** (np.asarray(snr_db, dtype=float) / 10.0)
     if swerling == 0:
+        from scipy import stats  # here: importing scipy.stats costs the closed loop ~0.5-1.4 s
+
         return stats.ncx2.sf(2.0 * t, 2, 2.0 * snr)
     if swerling == 1:
         return np.exp(-t / (1.0 + snr))
