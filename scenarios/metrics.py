@@ -23,6 +23,14 @@ from sim.boxkernels import first_ttc_row
 from sim.geometry import boxes_overlap
 
 
+def _vector(v, shape: tuple[int, ...]) -> np.ndarray:
+    """``v`` as a contiguous float array of ``shape`` (as it is when it already is one)."""
+    if type(v) is np.ndarray and v.dtype == np.float64 and v.shape == shape and \
+            v.flags.c_contiguous:
+        return v
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), shape))
+
+
 def time_to_collision(ego: tuple, ego_v: float, vru: tuple, vru_vx: np.ndarray,
                       vru_vy: np.ndarray, horizon: float = 5.0, step: float = 0.05) -> float:
     """Smallest TTC (s) of the ego against any VRU; boxes as in the module docstring."""
@@ -31,12 +39,11 @@ def time_to_collision(ego: tuple, ego_v: float, vru: tuple, vru_vx: np.ndarray,
     tau = np.arange(0.0, horizon + 1e-9, step)  # (T,)
     ecx, ecy, eh, ea, eb = ego
     ceh, seh = math.cos(eh), math.sin(eh)
-    cx, cy, h, a, b = (np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float),
-                                                            np.shape(vru[0]))) for v in vru)
+    cx, cy, h, a, b = (_vector(v, np.shape(vru[0])) for v in vru)
     # per sample k: the ego at its box + (v cos, v sin) tau_k, each VRU at + (vx, vy) tau_k
     k = first_ttc_row(tau, float(ecx), float(ecy), ceh, seh,
                       np.array([ego_v * ceh, ego_v * seh]), float(ea), float(eb), cx, cy, h, a,
-                      b, np.asarray(vru_vx, dtype=float), np.asarray(vru_vy, dtype=float))
+                      b, _vector(vru_vx, cx.shape), _vector(vru_vy, cx.shape))
     return float("inf") if k < 0 else float(tau[k])
 
 
