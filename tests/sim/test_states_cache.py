@@ -6,7 +6,9 @@ from __future__ import annotations
 from dataclasses import fields
 
 import numpy as np
+from sim_fixtures import bare_world
 
+from saferad import Path
 from sim.actors import CYCLIST, PEDESTRIAN, VRU, ActorSet
 from sim.truth import ActorStatesCache
 
@@ -53,7 +55,41 @@ def test_step_times_are_shared_with_the_next_cycle_and_the_scans():
         t0 = t1
 
 
+def test_step_times_need_not_be_sorted():
+    actors = _actors()
+    cache = ActorStatesCache(actors)
+    sub = 0.0735 * np.arange(1, 11) / 10
+    scans = np.array([0.05, 0.01, 0.07])
+    cache.with_next(np.concatenate([sub, scans]), 0.0735)
+    _equal(cache.at_times(scans), actors.states(scans))
+    _equal(cache.at_times(sub[::-1]), actors.states(sub[::-1]))
+
+
 def test_no_actors():
     cache = ActorStatesCache(ActorSet([]))
     assert cache.at(1.0).x.shape == (0,)
     assert cache.plan_times(1.0, 0.2, 16).x.shape == (16, 0)
+
+
+def test_a_world_cycle_evaluates_the_vrus_once(monkeypatch):
+    """Ground truth, plan conflicts (15 and 40 states) and the step's contacts and scans of
+    one cycle share one ActorSet.states evaluation (after the first cycle)."""
+    vru = VRU.walking(PEDESTRIAN, [(8, -4), (8, 4)], 1.2)
+    world = bare_world([vru], ego=(0.0, 0.0, 0.0, 2.0), dt=0.0735)
+    calls = []
+    real = ActorSet.states
+    monkeypatch.setattr(ActorSet, "states", lambda self, t: calls.append(1) or real(self, t))
+
+    def plan(n):
+        k = np.arange(1, n + 1)
+        return Path(np.column_stack([0.4 * k, 0 * k, 2.0 + 0 * k, 0 * k, 0 * k, 0 * k]))
+
+    for cycle in range(12):
+        before = len(calls)
+        truth = world.ground_truth()
+        world.conflicts(plan(15))
+        world.conflicts(plan(40))
+        world.step(0.0, 0.0)
+        if cycle >= 1:
+            assert len(calls) - before == 1, cycle
+        np.testing.assert_array_equal(truth.x, real(ActorSet([vru]), truth.t).x)
