@@ -3,6 +3,9 @@
 A VRU is *in conflict* with a plan when its true footprint at some plan time overlaps the
 ego's planned footprint at the same time, inflated by a margin (0.3 m, issue #3). Plan
 times are the current pose (k = 0) and the plan's states k = 1..N at ``t + k dt``.
+
+The VRU states of a cycle are evaluated once (:class:`ActorStatesCache`) and the box tests
+run compiled (:mod:`sim.boxkernels`), with the values of the numpy definitions bit for bit.
 """
 
 from __future__ import annotations
