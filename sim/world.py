@@ -27,12 +27,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from saferad.kinematics import advance
+from sim import boxkernels
 from sim.actors import PARKED_CAR, PILLAR, WALL, ActorSet, ActorStates, TargetClass
-from sim.geometry import box_corners, box_distance, boxes_overlap
+from sim.geometry import box_corners, box_distance
 from sim.radar import RadarParams, ScanRequests, Targets, simulate_scans
 from sim.scan import RadarScan, merge_cycle
 from sim.scenario import Scenario
-from sim.truth import Conflicts, GroundTruth, conflicts_for_path, ground_truth
+from sim.truth import (
+    ActorStatesCache,
+    Conflicts,
+    GroundTruth,
+    conflicts_for_path,
+    ground_truth,
+)
 
 #: Origin of the microsecond clock of timestamps (arbitrary, as in RadarScenes).
 TIME_ORIGIN_US = 1_000_000_000
@@ -116,6 +123,7 @@ class World:
         self.ego = EgoState(float(x), float(y), float(yaw), float(v))
         self.t = 0.0
         self.actors = ActorSet(scenario.vrus)
+        self._vru_states = ActorStatesCache(self.actors)  # one evaluation per time
         self.track_ids = tuple(
             vru.track_id or str(uuidlib.UUID(bytes=self.rng.bytes(16), version=4))
             for vru in scenario.vrus)
@@ -255,7 +263,7 @@ class World:
         """Poses, velocities and footprints of every actor now, and the ego's distances."""
         return ground_truth(self.t, self.ego, self.ego_spec.geometry, self.actors,
                             self.track_ids, self.targets.label[: len(self.actors)],
-                            self._static_corners)
+                            self._static_corners, self._vru_states.at(self.t))
 
     def conflicts(self, path, *, t: float | None = None,
                   pose: tuple[float, float, float] | None = None,
@@ -269,7 +277,7 @@ class World:
         t = self.t if t is None else float(t)
         pose = self.ego.pose if pose is None else pose
         return conflicts_for_path(self.actors, self.track_ids, self.ego_spec.geometry, path, t,
-                                  pose, margin)
+                                  pose, margin, self._vru_states)
 
     # -- stepping --------------------------------------------------------------------------
     def step(self, accel: float, steer: float) -> StepResult:
@@ -334,19 +342,22 @@ class World:
         return result
 
     def _check_contacts(self, grid: np.ndarray, states: np.ndarray, result: StepResult) -> None:
-        ebox = self.ego_spec.geometry.box(states[:, 0, None], states[:, 1, None],
-                                          states[:, 2, None])
+        ex, ey, eh, ea, eb = self.ego_spec.geometry.box(states[:, 0], states[:, 1], states[:, 2])
+        if len(self.actors):
+            # the VRUs at the step's times, with the next cycle's plan times (one evaluation;
+            # the scans of the step take their rows)
+            vru = self._vru_states.with_next(grid, self.t)
         if self.contact is None and len(self.actors):
-            st = self.actors.states(grid)
-            hit = boxes_overlap(ebox, (st.x, st.y, st.heading, self.actors.length / 2,
-                                       self.actors.width / 2))
-            if hit.any():
-                k, a = np.argwhere(hit)[0]
+            k, a = boxkernels.first_overlap(ex, ey, eh, ea, eb, vru.x, vru.y, vru.heading,
+                                            self.actors.length / 2, self.actors.width / 2)
+            if k >= 0:
                 self.contact = Contact(float(grid[k]), float(abs(states[k, 3])), int(a),
                                        self.track_ids[a])
                 result.contact = self.contact
-        if not self.obstacle_contact and self.statics.box[0].size:
-            if boxes_overlap(ebox, self.statics.box).any():
+        sb = self.statics.box
+        if not self.obstacle_contact and sb[0].size:
+            if boxkernels.any_overlap_static(ex, ey, eh, ea, eb, sb[0], sb[1], np.cos(sb[2]),
+                                             np.sin(sb[2]), sb[3], sb[4]):
                 self.obstacle_contact = True
                 result.obstacle_contact = True
 
@@ -360,7 +371,7 @@ class World:
         sb = self.statics.box
         n = scan_t.size
         if a:
-            st = self.actors.states(scan_t)
+            st = self._vru_states.at_times(scan_t)
             la = np.broadcast_to(self.actors.length / 2, (n, a))
             wa = np.broadcast_to(self.actors.width / 2, (n, a))
             dyn = (st.x, st.y, st.heading, la, wa)
