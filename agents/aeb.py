@@ -1,0 +1,292 @@
+"""AEB decision: time to collision along the nominal plan, Euro NCAP-style staging, hold and
+release.
+
+**Conflicts.** The ego's footprint is swept along its *nominal* plan (what it would drive
+without braking; states every 0.2 s over the 3 s horizon, interpolated every
+``sample_dt``), inflated by ``track_margin`` per side. A track (world frame, constant
+velocity) is in conflict at the first sample time at which its predicted oriented box
+overlaps the swept footprint: that time is its TTC. An occupied grid cell is a conflict when
+it lies in the drive tube of the plan (``W/2 + grid_margin`` of the leading edge's
+polyline, the drive-tube geometry of SPEC 3); its TTC is the plan time at which the leading
+edge reaches it.
+
+**Staging** (research note section 6, from the MathWorks AEB example and Euro NCAP): full
+braking (``a_full``) when TTC <= T_FB(v) = d_stop(v) / v + ``ttc_margin``, with d_stop the
+stopping distance after the actuation dead time ``latency`` and a jerk-limited build-up
+(section 1b); partial braking (``a_partial``) when TTC <= T_FB + ``partial_lead``; a warning
+when TTC <= max(T_FB + ``warning_lead``, ``warning_min``). A threat brakes once it was staged
+in ``threat_cycles`` consecutive cycles, at once when TTC <= T_FB - 0.2 s.
+
+**Hold and release.** A stage is kept until the TTC has exceeded ``release_factor`` times
+its threshold for ``release_time`` (openPASS' hysteresis); once stopped, the ego holds while
+any conflict is predicted within the horizon and releases only after the path has been clear
+for ``release_time``.
+
+Not here: where tracks and cells come from (:mod:`agents.tracker`, :mod:`agents.grid`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+
+from agents.tracker import Tracks
+from saferad import Path, SaferadParams, point_criticality
+from saferad._validation import positive_float, positive_int
+
+NONE, WARNING, PARTIAL, FULL = 0, 1, 2, 3
+STAGES = ("none", "warning", "partial", "full")
+
+
+@dataclass(frozen=True)
+class AebParams:
+    """Parameters of the AEB decision (module doc).
+
+    Parameters
+    ----------
+    a_partial, a_full : float, default 3.0, 6.0
+        Deceleration of partial and full braking, m/s^2 (the ego brakes at up to 6).
+    latency : float, default 0.2
+        Actuation dead time assumed by the staging, s (the world's brake build-up).
+    jerk : float, default 20.0
+        Deceleration build-up rate, m/s^3, assumed by the staging and commanded.
+    ttc_margin : float, default 0.3
+        Added to the stopping time for the full-braking threshold, s.
+    partial_lead, warning_lead : float, default 0.6, 1.2
+        Partial braking and warning start this much before full braking, s.
+    warning_min : float, default 1.7
+        Earliest warning threshold, s (Euro NCAP FCW is red below 1.7 s).
+    sample_dt : float, default 0.05
+        Spacing of the footprint samples along the plan, s.
+    track_margin : float, default 0.3
+        Ego footprint inflation per side against tracks, m.
+    grid_margin : float, default 0.2
+        Tube inflation beyond the ego's half width against grid cells, m.
+    min_age : int, default 3
+        Only confirmed tracks at least this many cycles old can brake.
+    threat_cycles : int, default 2
+        Consecutive staged cycles before braking (skipped when TTC <= T_FB - 0.2 s).
+    release_factor, release_time : float, default 1.5, 0.5
+        Hysteresis: a stage releases after TTC > factor x threshold for this long, s.
+    stop_speed : float, default 0.1
+        Below this speed (m/s) a braking ego counts as stopped and holds.
+    track_exclusion : float, default 1.0
+        Grid cells within this distance of a confirmed moving track are ignored, m (a
+        crossing pedestrian's points look static to the cascade).
+    moving_speed : float, default 0.5
+        A track at least this fast counts as moving, m/s.
+    geometry : SaferadParams
+        Ego dimensions (the perception's).
+    """
+
+    a_partial: float = 3.0
+    a_full: float = 6.0
+    latency: float = 0.2
+    jerk: float = 20.0
+    ttc_margin: float = 0.3
+    partial_lead: float = 0.6
+    warning_lead: float = 1.2
+    warning_min: float = 1.7
+    sample_dt: float = 0.05
+    track_margin: float = 0.3
+    grid_margin: float = 0.2
+    min_age: int = 3
+    threat_cycles: int = 2
+    release_factor: float = 1.5
+    release_time: float = 0.5
+    stop_speed: float = 0.1
+    track_exclusion: float = 1.0
+    moving_speed: float = 0.5
+    geometry: SaferadParams = field(default_factory=SaferadParams)
+
+    def __post_init__(self) -> None:
+        for name in ("a_partial", "a_full", "jerk", "sample_dt", "release_factor"):
+            positive_float(name, getattr(self, name))
+        for name in ("latency", "ttc_margin", "partial_lead", "warning_lead", "warning_min",
+                     "track_margin", "grid_margin", "release_time", "stop_speed",
+                     "track_exclusion", "moving_speed"):
+            positive_float(name, getattr(self, name), allow_zero=True)
+        positive_int("min_age", self.min_age)
+        positive_int("threat_cycles", self.threat_cycles)
+        if self.a_partial > self.a_full:
+            raise ValueError(f"a_partial ({self.a_partial}) must be <= a_full ({self.a_full})")
+        if not isinstance(self.geometry, SaferadParams):
+            raise TypeError("geometry must be SaferadParams")
+
+
+def stopping_distance(v: float, a: float, latency: float, jerk: float) -> float:
+    """Distance (m) to stop from speed ``v`` (m/s): ``latency`` s at ``v``, then the
+    deceleration ramps at ``jerk`` (m/s^3) up to ``a`` (m/s^2) and holds (research note
+    section 1b)."""
+    v = abs(v)
+    t_r = a / jerk
+    if v <= a * t_r / 2:  # stops during the ramp: v(t) = v - jerk t^2 / 2
+        t_s = math.sqrt(2 * v / jerk)
+        return v * latency + v * t_s - jerk * t_s ** 3 / 6
+    return v * latency + v * t_r - a * t_r * t_r / 6 + (v - a * t_r / 2) ** 2 / (2 * a)
+
+
+def thresholds(v: float, p: AebParams) -> tuple[float, float, float]:
+    """TTC thresholds (s) of warning, partial and full braking at ego speed ``v``."""
+    v = abs(v)
+    stop_time = stopping_distance(v, p.a_full, p.latency, p.jerk) / v if v > 1e-6 else \
+        p.latency
+    t_fb = stop_time + p.ttc_margin
+    return max(t_fb + p.warning_lead, p.warning_min), t_fb + p.partial_lead, t_fb
+
+
+def stage_for(ttc: float, th: tuple[float, float, float]) -> int:
+    return FULL if ttc <= th[2] else PARTIAL if ttc <= th[1] else WARNING if ttc <= th[0] \
+        else NONE
+
+
+# -- conflicts --------------------------------------------------------------------------------
+def footprint_samples(plan: Path, pose: tuple[float, float, float], sample_dt: float
+                      ) -> tuple[np.ndarray, ...]:
+    """Rear-axle poses (world) along the plan every ``sample_dt`` s from now (t = 0) to its
+    horizon, linearly interpolated between states: ``t, x, y, yaw`` of shape (K,)."""
+    n, dt = len(plan), plan.dt
+    tk = dt * np.arange(n + 1)
+    t = np.arange(0.0, tk[-1] + 1e-9, sample_dt)
+    xv = np.interp(t, tk, np.concatenate(([0.0], plan.x)))
+    yv = np.interp(t, tk, np.concatenate(([0.0], plan.y)))
+    yaw = np.interp(t, tk, np.concatenate(([0.0], plan.yaw)))
+    px, py, pyaw = pose
+    c, s = math.cos(pyaw), math.sin(pyaw)
+    return t, px + c * xv - s * yv, py + s * xv + c * yv, yaw + pyaw
+
+
+@numba.njit(cache=True, nogil=True)
+def track_ttc_kernel(t, ex, ey, eyaw, off, ehl, ehw, tx, ty, tvx, tvy, th, thl, thw):
+    """Per track, the first sample time at which its box (centre + velocity * t) overlaps
+    the ego's box at that sample (separating axes); inf when never."""
+    k_n, n = t.shape[0], tx.shape[0]
+    out = np.full(n, np.inf)
+    e_r = math.sqrt(ehl * ehl + ehw * ehw)
+    for j in range(n):
+        ct, st = math.cos(th[j]), math.sin(th[j])
+        t_r = math.sqrt(thl[j] * thl[j] + thw[j] * thw[j])
+        for k in range(k_n):
+            ce, se = math.cos(eyaw[k]), math.sin(eyaw[k])
+            cx, cy = ex[k] + off * ce, ey[k] + off * se
+            dx = tx[j] + tvx[j] * t[k] - cx
+            dy = ty[j] + tvy[j] * t[k] - cy
+            if dx * dx + dy * dy > (e_r + t_r) ** 2:
+                continue
+            cd = abs(ce * ct + se * st)  # |cos| of the angle between the boxes
+            sd = abs(se * ct - ce * st)
+            # axes of the ego box
+            if abs(dx * ce + dy * se) > ehl + thl[j] * cd + thw[j] * sd:
+                continue
+            if abs(-dx * se + dy * ce) > ehw + thl[j] * sd + thw[j] * cd:
+                continue
+            # axes of the track box
+            if abs(dx * ct + dy * st) > thl[j] + ehl * cd + ehw * sd:
+                continue
+            if abs(-dx * st + dy * ct) > thw[j] + ehl * sd + ehw * cd:
+                continue
+            out[j] = t[k]
+            break
+    return out
+
+
+def track_ttc(samples: tuple[np.ndarray, ...], tracks: Tracks, p: AebParams) -> np.ndarray:
+    """TTC (s) of each track along the swept footprint ``samples``; inf when no conflict."""
+    if not len(tracks):
+        return np.empty(0)
+    g = p.geometry
+    t, ex, ey, eyaw = samples
+    return track_ttc_kernel(t, ex, ey, eyaw, (g.d_front - g.d_rear) / 2,
+                            (g.d_front + g.d_rear) / 2 + p.track_margin,
+                            g.ego_width / 2 + p.track_margin, tracks.x, tracks.y, tracks.vx,
+                            tracks.vy, tracks.heading, tracks.half_length, tracks.half_width)
+
+
+def cell_ttc(plan: Path, pose: tuple[float, float, float], cx: np.ndarray, cy: np.ndarray,
+             p: AebParams) -> np.ndarray:
+    """TTC (s) of grid cells at world ``cx, cy``: the plan time at which the leading edge
+    reaches a cell in the drive tube; inf outside it."""
+    if not cx.size:
+        return np.empty(0)
+    px, py, yaw = pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    dx, dy = cx - px, cy - py
+    geo = point_criticality(c * dx + s * dy, -s * dx + c * dy, plan, p.geometry)
+    inside = geo.in_scope & (geo.d_tube <= p.geometry.ego_width / 2 + p.grid_margin)
+    if not inside.any():
+        return np.full(cx.shape, np.inf)
+    # plan time at which the travelled arc reaches d_dist (rear-axle arc = leading-edge arc
+    # on the straight; the tube's own geometry decides membership)
+    arc = np.concatenate(([0.0], np.cumsum(np.hypot(np.diff(np.concatenate(([0.0], plan.x))),
+                                                    np.diff(np.concatenate(([0.0], plan.y)))))))
+    tk = plan.dt * np.arange(len(plan) + 1)
+    d = geo.d_dist[inside]
+    t_hit = np.where(d <= arc[-1], np.interp(d, arc, tk), np.inf) if arc[-1] > 0 else \
+        np.where(d <= 0, 0.0, np.inf)
+    out = np.full(cx.shape, np.inf)
+    out[inside] = t_hit
+    return out
+
+
+@dataclass(frozen=True)
+class BrakeEvent:
+    """What started one brake event: the planner ``cycle`` (0-based), the ``source``
+    (``"track"``, ``"grid"`` or ``"cluster"``), the track id (-1 if none) or grid cell
+    (world cell index, None if none), the trigger's world position ``x, y`` (m) and
+    velocity ``vx, vy`` (m/s), its TTC (s; NaN when the planner does not compute one) and
+    the stage started."""
+
+    cycle: int
+    source: str
+    track_id: int
+    cell: tuple[int, int] | None
+    x: float
+    y: float
+    vx: float
+    vy: float
+    ttc: float
+    stage: str
+
+
+@dataclass
+class Decision:
+    """The staging state between cycles and what this cycle decided."""
+
+    stage: int = NONE  # active stage
+    staged_cycles: int = 0  # consecutive cycles with a braking stage pending
+    clear_for: float = 0.0  # s the release condition has held
+    braking: bool = False
+    ttc: float = math.inf  # smallest TTC this cycle, s
+
+
+def decide(state: Decision, ttc: float, speed: float, dt: float, p: AebParams) -> bool:
+    """Advance the staging with this cycle's smallest TTC; True when a brake event starts."""
+    th = thresholds(speed, p)
+    new = stage_for(ttc, th)
+    state.ttc = ttc
+    started = False
+    stopped = state.braking and abs(speed) < p.stop_speed
+    if new >= PARTIAL:
+        state.staged_cycles += 1
+    else:
+        state.staged_cycles = 0
+    if new >= state.stage:
+        state.stage, state.clear_for = new, 0.0
+    elif stopped:  # holds while any conflict is predicted, releases once clear
+        state.clear_for = state.clear_for + dt if not math.isfinite(ttc) else 0.0
+        if state.clear_for >= p.release_time - 1e-9:
+            state.stage, state.clear_for = new, 0.0
+    else:
+        limit = p.release_factor * th[state.stage - 1] if state.stage >= WARNING else 0.0
+        state.clear_for = state.clear_for + dt if ttc > limit else 0.0
+        if state.clear_for >= p.release_time - 1e-9:
+            state.stage, state.clear_for = new, 0.0
+    if state.stage >= PARTIAL and not state.braking:
+        if state.staged_cycles >= p.threat_cycles or ttc <= th[2] - 0.2:
+            state.braking = started = True
+    elif state.stage < PARTIAL:
+        state.braking = False
+    return started

@@ -1,0 +1,205 @@
+"""The tracking AEB planner: tracker + static occupancy grid + TTC staging on the nominal plan.
+
+Each cycle :class:`TrackPlanner` (1) tracks the perception's clusters in the world frame
+(:mod:`agents.tracker`) -- or takes perfect tracks from a ground-truth stack --, (2) adds the
+cycle's static points to its occupancy grid (:mod:`agents.grid`, unless ``static`` is off),
+(3) sweeps the ego's footprint along the follower's *nominal* plan and finds the first
+conflict with a confirmed track or an occupied cell (:mod:`agents.aeb`), (4) stages,
+holds and releases braking by that TTC, and records every brake event with its trigger.
+While braking, it publishes the follower's braking plan and commands the stage's
+deceleration, ramped at the staging's jerk; the world adds the actuation dead time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from agents.aeb import (
+    FULL,
+    NONE,
+    PARTIAL,
+    STAGES,
+    WARNING,
+    AebParams,
+    BrakeEvent,
+    Decision,
+    cell_ttc,
+    decide,
+    footprint_samples,
+    track_ttc,
+)
+from agents.follower import Command, EgoLike, PathFollower
+from agents.grid import GridParams, OccupancyGrid
+from agents.tracker import Tracker, TrackerParams, Tracks
+from saferad import ClusterSummaries, Path
+from saferad._validation import positive_float
+
+
+@dataclass(frozen=True)
+class TrackPlannerParams:
+    """Parameters of :class:`TrackPlanner`: its tracker, grid and decision, and ``static``
+    (False: no grid, the dynamic path alone)."""
+
+    tracker: TrackerParams = field(default_factory=TrackerParams)
+    grid: GridParams = field(default_factory=GridParams)
+    aeb: AebParams = field(default_factory=AebParams)
+    static: bool = True
+
+    def __post_init__(self) -> None:
+        for name, kind in (("tracker", TrackerParams), ("grid", GridParams),
+                           ("aeb", AebParams)):
+            if not isinstance(getattr(self, name), kind):
+                raise TypeError(f"{name} must be {kind.__name__}")
+        if not isinstance(self.static, bool):
+            raise TypeError(f"static must be a bool, got {self.static!r}")
+
+
+@dataclass
+class TrackPlannerState:
+    """What the planner remembers between cycles besides its tracker and grid."""
+
+    decision: Decision = field(default_factory=Decision)
+    decel: float = 0.0  # commanded deceleration, m/s^2
+    cycle: int = 0
+    events: int = 0  # brake events started
+    warnings: int = 0  # warnings issued (stage none -> warning)
+    published_nominal: bool = True
+    tracks: Tracks = field(default_factory=Tracks.empty)
+
+
+class TrackPlanner:
+    """Wraps a :class:`PathFollower`; brakes for predicted conflicts (module doc)."""
+
+    def __init__(self, follower: PathFollower, params: TrackPlannerParams | None = None
+                 ) -> None:
+        self.follower = follower
+        self.params = params or TrackPlannerParams()
+        if not isinstance(self.params, TrackPlannerParams):
+            raise TypeError("params must be TrackPlannerParams")
+        self.tracker = Tracker(self.params.tracker)
+        self.grid = OccupancyGrid(self.params.grid)
+        self.reset()
+
+    def reset(self) -> None:
+        self.tracker.reset()
+        self.grid.reset()
+        self.state = TrackPlannerState()
+        self.events: list[BrakeEvent] = []
+
+    @property
+    def braking(self) -> bool:
+        return self.state.decision.braking
+
+    def _target(self) -> float:
+        a = self.params.aeb
+        return a.a_full if self.state.decision.stage >= FULL else a.a_partial
+
+    def plan(self, ego: EgoLike) -> Path:
+        """The plan to publish: the follower's, braking at the stage's deceleration (ramped
+        at the staging's jerk) while the planner brakes."""
+        st = self.state
+        st.published_nominal = not self.braking
+        if st.published_nominal:
+            return self.follower.plan(ego)
+        return self.follower.plan(ego, decel=self._target(), decel_now=st.decel,
+                                  jerk=self.params.aeb.jerk)
+
+    def act(self, ego: EgoLike, clusters: ClusterSummaries, plan: Path, dt: float, *,
+            static_points: tuple[np.ndarray, np.ndarray] | None = None,
+            tracks: Tracks | None = None) -> Command:
+        """The command for the next ``dt`` s.
+
+        ``clusters`` (vehicle frame) feed the tracker unless ``tracks`` (world frame, e.g.
+        perfect tracks from ground truth) are given; ``static_points`` (x, y in the vehicle
+        frame, m) are the cycle's static points for the grid; ``plan`` is the plan published
+        this cycle.
+        """
+        p, st = self.params, self.state
+        a = p.aeb
+        dt = positive_float("dt", dt)
+        pose = (ego.x, ego.y, ego.yaw)
+        nominal = plan if st.published_nominal else self.follower.plan(ego)
+        if tracks is None:
+            tracks = self.tracker.step(dt, clusters, pose)
+        st.tracks = tracks
+        c, s = math.cos(ego.yaw), math.sin(ego.yaw)
+        eligible = tracks.select(tracks.confirmed & (tracks.age >= a.min_age))
+        if p.static and static_points is not None:
+            sx, sy = static_points
+            wx, wy = ego.x + c * sx - s * sy, ego.y + s * sx + c * sy
+            near = self._near_moving(wx, wy, eligible)
+            self.grid.update(wx[~near], wy[~near], (ego.x, ego.y))
+        samples = footprint_samples(nominal, pose, a.sample_dt)
+        t_trk = track_ttc(samples, eligible, a)
+        best, source, index = math.inf, "", -1
+        if t_trk.size and t_trk.min() < best:
+            index = int(np.argmin(t_trk))
+            best, source = float(t_trk[index]), "track"
+        cells = None
+        if p.static:
+            cells = self._cells(samples, eligible)
+            t_cell = cell_ttc(nominal, pose, cells[0], cells[1], a)
+            if t_cell.size and t_cell.min() < best:
+                index = int(np.argmin(t_cell))
+                best, source = float(t_cell[index]), "grid"
+        stage_before = st.decision.stage
+        started = decide(st.decision, best, ego.v, dt, a)
+        if st.decision.stage == WARNING and stage_before == NONE:
+            st.warnings += 1
+        if started:
+            st.events += 1
+            self.events.append(self._event(source, index, eligible, cells, best))
+        st.cycle += 1
+        steer = self.follower.steer(ego.x, ego.y, ego.yaw, ego.v)
+        if not self.braking:
+            st.decel = 0.0
+            return Command(self.follower.nominal_accel(ego.x, ego.y, ego.v), steer)
+        target = self._target()
+        step = a.jerk * dt
+        st.decel = min(max(target, st.decel - step), st.decel + step)
+        if ego.v == 0.0:  # stopped: the brakes hold
+            return Command(0.0, steer)
+        return Command(-math.copysign(st.decel, ego.v), steer)
+
+    def _cells(self, samples: tuple[np.ndarray, ...], tracks: Tracks):
+        """Occupied cells near the swept footprint, without those next to moving tracks."""
+        a = self.params.aeb
+        _, ex, ey, _ = samples
+        g = a.geometry
+        reach = max(g.d_front, g.d_rear) + g.ego_width / 2 + a.grid_margin
+        cx, cy, ij = self.grid.occupied_cells(ex.min() - reach, ex.max() + reach,
+                                              ey.min() - reach, ey.max() + reach)
+        if cx.size:
+            keep = ~self._near_moving(cx, cy, tracks)
+            cx, cy, ij = cx[keep], cy[keep], ij[keep]
+        return cx, cy, ij
+
+    def _near_moving(self, x: np.ndarray, y: np.ndarray, tracks: Tracks) -> np.ndarray:
+        """Points (world) within ``track_exclusion`` of a confirmed moving track: a walker's
+        returns look static to the cascade when it moves across the line of sight."""
+        a = self.params.aeb
+        if not x.size or not len(tracks):
+            return np.zeros(x.shape, bool)
+        moving = np.hypot(tracks.vx, tracks.vy) >= a.moving_speed
+        if not moving.any():
+            return np.zeros(x.shape, bool)
+        d2 = (x[:, None] - tracks.x[moving]) ** 2 + (y[:, None] - tracks.y[moving]) ** 2
+        return (d2 <= a.track_exclusion ** 2).any(axis=1)
+
+    def _event(self, source: str, index: int, tracks: Tracks, cells, ttc: float
+               ) -> BrakeEvent:
+        stage = STAGES[self.state.decision.stage]
+        cycle = self.state.cycle
+        if source == "track":
+            return BrakeEvent(cycle, "track", int(tracks.ids[index]), None,
+                              float(tracks.x[index]), float(tracks.y[index]),
+                              float(tracks.vx[index]), float(tracks.vy[index]), ttc, stage)
+        cx, cy, ij = cells
+        return BrakeEvent(cycle, "grid", -1, (int(ij[index, 0]), int(ij[index, 1])),
+                          float(cx[index]), float(cy[index]), 0.0, 0.0, ttc, stage)
+
+
+__all__ = ["BrakeEvent", "PARTIAL", "TrackPlanner", "TrackPlannerParams", "TrackPlannerState"]

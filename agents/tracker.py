@@ -1,0 +1,342 @@
+"""Multi-object tracking of the perception's clusters in the world frame.
+
+One constant-velocity Kalman filter per track, state ``[x, y, vx, vy]`` (world frame, m and
+m/s), continuous white-noise acceleration ``Q = q [[T^3/3, T^2/2], [T^2/2, T]]`` per axis
+(filterpy's ``Q_continuous_white_noise``), isotropic centroid noise ``R = sigma^2 I``. Each
+cycle: predict every track, gate the cluster centroids by the squared Mahalanobis distance
+of the innovation (chi^2, 2 dof) and a Euclidean cap, assign globally by
+``scipy.optimize.linear_sum_assignment`` (gated-out pairs get a large finite cost and are
+dropped afterwards), update the assigned tracks (Joseph form), start a tentative track at
+every unassigned centroid (one-point initialisation: zero velocity, prior ``sigma_v0``).
+A track is confirmed once it was updated in M of the last N cycles and stays so; it survives
+missed cycles (coasting on its prediction) until it has gone ``coast_time`` s without an
+update (``tentative_misses`` cycles for a track never confirmed). Its extent is the smoothed
+half size of its clusters' boxes along and across its heading, floored at ``min_half``.
+Defaults and their sources: ``shared/research/aeb-tracking.md`` sections 2 and 6.
+
+Not here: what the tracks mean for braking (:mod:`agents.aeb`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from saferad import ClusterSummaries
+from saferad._validation import positive_float, positive_int
+
+_GATED_OUT = 1e6  # finite cost of a gated-out pair: an all-inf row makes the LSA infeasible
+
+
+@dataclass(frozen=True)
+class TrackerParams:
+    """Parameters of :class:`Tracker`.
+
+    Parameters
+    ----------
+    q : float, default 1.5
+        Spectral density of the white-noise acceleration, m^2/s^3 (pedestrian 1.0, cyclist
+        3.0, unknown class 1.5: Monte-Carlo sizing, research note section 2).
+    sigma_meas : float, default 0.25
+        Standard deviation of a cluster centroid per axis, m (pedestrian 0.2, cyclist 0.3).
+    sigma_v0 : float, default 1.5
+        Prior standard deviation of a new track's velocity per axis, m/s (pedestrians).
+    gate : float, default 9.21
+        Squared Mahalanobis gate of the innovation, chi^2 with 2 dof at 99 %.
+    gate_distance : float, default 2.0
+        Euclidean cap on a centroid's distance from the predicted track, m.
+    confirm_m, confirm_n : int, default 2, 3
+        A track is confirmed once updated in M of the last N cycles (MathWorks [2 3]).
+    coast_time : float, default 0.37
+        A confirmed track is deleted after this long without an update, s (5 cycles).
+    tentative_misses : int, default 2
+        A tentative track is deleted after this many consecutive misses.
+    min_half : float, default 0.25
+        Floor of a track's half length and half width, m (a child is 0.30 m wide).
+    extent_alpha : float, default 0.3
+        Weight of a new cluster box in the smoothed extent.
+    heading_speed : float, default 0.5
+        Below this speed (m/s) a track keeps its last heading for its extent.
+    max_tracks : int, default 64
+        Unassigned clusters start no new track beyond this many.
+    """
+
+    q: float = 1.5
+    sigma_meas: float = 0.25
+    sigma_v0: float = 1.5
+    gate: float = 9.21
+    gate_distance: float = 2.0
+    confirm_m: int = 2
+    confirm_n: int = 3
+    coast_time: float = 0.37
+    tentative_misses: int = 2
+    min_half: float = 0.25
+    extent_alpha: float = 0.3
+    heading_speed: float = 0.5
+    max_tracks: int = 64
+
+    def __post_init__(self) -> None:
+        for name in ("q", "sigma_meas", "sigma_v0", "gate", "gate_distance", "coast_time",
+                     "min_half", "extent_alpha"):
+            positive_float(name, getattr(self, name))
+        positive_float("heading_speed", self.heading_speed, allow_zero=True)
+        m, n = positive_int("confirm_m", self.confirm_m), positive_int("confirm_n",
+                                                                        self.confirm_n)
+        positive_int("tentative_misses", self.tentative_misses)
+        positive_int("max_tracks", self.max_tracks)
+        if m > n or n > 30:
+            raise ValueError(f"need confirm_m <= confirm_n <= 30, got {m} of {n}")
+        if self.extent_alpha > 1:
+            raise ValueError(f"extent_alpha must be <= 1, got {self.extent_alpha}")
+
+
+@dataclass(frozen=True)
+class Tracks:
+    """Tracks as struct of arrays, shape (N,): ``ids`` (int64, unique within an episode),
+    centre ``x, y`` and velocity ``vx, vy`` (world frame, m, m/s), ``heading`` (rad, world)
+    with ``half_length`` along and ``half_width`` across it (m), ``confirmed``, ``age``
+    (cycles since birth, 1 on the first) and ``misses`` (consecutive cycles without an
+    update)."""
+
+    ids: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    heading: np.ndarray
+    half_length: np.ndarray
+    half_width: np.ndarray
+    confirmed: np.ndarray
+    age: np.ndarray
+    misses: np.ndarray
+
+    def __len__(self) -> int:
+        return self.ids.shape[0]
+
+    def select(self, mask: np.ndarray) -> Tracks:
+        return Tracks(*(getattr(self, f)[mask] for f in self.__dataclass_fields__))
+
+    @classmethod
+    def empty(cls) -> Tracks:
+        z = np.empty(0)
+        return cls(np.empty(0, np.int64), z, z, z, z, z, z, z, np.empty(0, bool),
+                   np.empty(0, np.int64), np.empty(0, np.int64))
+
+
+# -- the filter ------------------------------------------------------------------------------
+@numba.njit(cache=True, nogil=True)
+def predict_kernel(x, P, dt, q):
+    """CV prediction over ``dt`` s of every track, in place: ``x`` (N, 4), ``P`` (N, 4, 4)."""
+    q11, q12, q22 = q * dt ** 3 / 3.0, q * dt * dt / 2.0, q * dt
+    for i in range(x.shape[0]):
+        x[i, 0] += dt * x[i, 2]
+        x[i, 1] += dt * x[i, 3]
+        # P <- F P F^T with F = [[I, dt I], [0, I]]: rows then columns
+        for c in range(4):
+            P[i, 0, c] += dt * P[i, 2, c]
+            P[i, 1, c] += dt * P[i, 3, c]
+        for r in range(4):
+            P[i, r, 0] += dt * P[i, r, 2]
+            P[i, r, 1] += dt * P[i, r, 3]
+        for a in range(2):
+            P[i, a, a] += q11
+            P[i, a, a + 2] += q12
+            P[i, a + 2, a] += q12
+            P[i, a + 2, a + 2] += q22
+
+
+@numba.njit(cache=True, nogil=True)
+def gate_kernel(x, P, zx, zy, r2):
+    """Squared Mahalanobis distance (N, M) of each centroid from each predicted track, with
+    the innovation covariance ``S = H P H^T + r2 I``; and the Euclidean distance (N, M)."""
+    n, m = x.shape[0], zx.shape[0]
+    d2 = np.empty((n, m))
+    de = np.empty((n, m))
+    for i in range(n):
+        s00, s01, s11 = P[i, 0, 0] + r2, P[i, 0, 1], P[i, 1, 1] + r2
+        det = s00 * s11 - s01 * s01
+        for j in range(m):
+            ex, ey = zx[j] - x[i, 0], zy[j] - x[i, 1]
+            d2[i, j] = (s11 * ex * ex - 2.0 * s01 * ex * ey + s00 * ey * ey) / det
+            de[i, j] = math.sqrt(ex * ex + ey * ey)
+    return d2, de
+
+
+@numba.njit(cache=True, nogil=True)
+def update_kernel(x, P, rows, zx, zy, r2):
+    """Kalman update of tracks ``rows`` with centroids ``(zx, zy)`` (same length), in place,
+    Joseph form ``P = (I - K H) P (I - K H)^T + K R K^T``; returns each update's NIS."""
+    nis = np.empty(rows.shape[0])
+    A = np.empty((4, 4))
+    for k in range(rows.shape[0]):
+        i = rows[k]
+        s00, s01, s11 = P[i, 0, 0] + r2, P[i, 0, 1], P[i, 1, 1] + r2
+        det = s00 * s11 - s01 * s01
+        i00, i01, i11 = s11 / det, -s01 / det, s00 / det
+        ex, ey = zx[k] - x[i, 0], zy[k] - x[i, 1]
+        nis[k] = ex * (i00 * ex + i01 * ey) + ey * (i01 * ex + i11 * ey)
+        K = np.empty((4, 2))  # K = P H^T S^-1
+        for r in range(4):
+            K[r, 0] = P[i, r, 0] * i00 + P[i, r, 1] * i01
+            K[r, 1] = P[i, r, 0] * i01 + P[i, r, 1] * i11
+        for r in range(4):
+            x[i, r] += K[r, 0] * ex + K[r, 1] * ey
+        for r in range(4):  # A = I - K H
+            for c in range(4):
+                A[r, c] = (1.0 if r == c else 0.0) - (K[r, c] if c < 2 else 0.0)
+        AP = A @ P[i]
+        Pn = AP @ A.T
+        for r in range(4):
+            for c in range(4):
+                Pn[r, c] += r2 * (K[r, 0] * K[c, 0] + K[r, 1] * K[c, 1])
+        P[i] = Pn
+    return nis
+
+
+def _popcount(v: np.ndarray) -> np.ndarray:
+    return np.bitwise_count(v) if hasattr(np, "bitwise_count") else np.array(
+        [bin(int(b)).count("1") for b in v], dtype=np.int64)
+
+
+class Tracker:
+    """Tracks the clusters of each cycle in the world frame (module doc).
+
+    ``step(dt, clusters, pose)`` predicts by ``dt`` s, associates the clusters (vehicle frame
+    of ``pose``, world) and returns the tracks after the update; ``tracks()`` the same
+    without stepping.
+    """
+
+    def __init__(self, params: TrackerParams | None = None) -> None:
+        self.params = params or TrackerParams()
+        if not isinstance(self.params, TrackerParams):
+            raise TypeError("params must be TrackerParams")
+        self.reset()
+
+    def reset(self) -> None:
+        self._x = np.empty((0, 4))
+        self._P = np.empty((0, 4, 4))
+        self._ids = np.empty(0, np.int64)
+        self._hist = np.empty(0, np.int64)  # bit k: updated k cycles ago
+        self._age = np.empty(0, np.int64)
+        self._misses = np.empty(0, np.int64)
+        self._since = np.empty(0)  # s since the last update
+        self._confirmed = np.empty(0, bool)
+        self._ext = np.empty((0, 3))  # heading, half length, half width
+        self._next_id = 0
+        self.last_assignment: dict[int, int] = {}  # track id -> cluster index, last step
+
+    def __len__(self) -> int:
+        return self._ids.shape[0]
+
+    def tracks(self) -> Tracks:
+        x = self._x
+        return Tracks(self._ids.copy(), x[:, 0].copy(), x[:, 1].copy(), x[:, 2].copy(),
+                      x[:, 3].copy(), self._ext[:, 0].copy(), self._ext[:, 1].copy(),
+                      self._ext[:, 2].copy(), self._confirmed.copy(), self._age.copy(),
+                      self._misses.copy())
+
+    def covariance(self) -> np.ndarray:
+        """State covariances (N, 4, 4), order ``[x, y, vx, vy]``."""
+        return self._P.copy()
+
+    def step(self, dt: float, clusters: ClusterSummaries, pose: tuple[float, float, float]
+             ) -> Tracks:
+        p = self.params
+        dt = positive_float("dt", dt)
+        px, py, yaw = pose
+        c, s = math.cos(yaw), math.sin(yaw)
+        cx, cy = clusters.centroid_x, clusters.centroid_y
+        zx, zy = px + c * cx - s * cy, py + s * cx + c * cy
+        m, n = zx.shape[0], self._ids.shape[0]
+        r2 = p.sigma_meas ** 2
+        predict_kernel(self._x, self._P, dt, p.q)
+        rows = cols = np.empty(0, np.int64)
+        if n and m:
+            d2, de = gate_kernel(self._x, self._P, zx, zy, r2)
+            ok = (d2 <= p.gate) & (de <= p.gate_distance)
+            if ok.any():
+                r, k = linear_sum_assignment(np.where(ok, d2, _GATED_OUT))
+                keep = ok[r, k]
+                rows, cols = r[keep].astype(np.int64), k[keep].astype(np.int64)
+        if rows.size:
+            update_kernel(self._x, self._P, rows, zx[cols], zy[cols], r2)
+        hit = np.zeros(n, bool)
+        hit[rows] = True
+        window = (1 << p.confirm_n) - 1
+        self._hist = ((self._hist << 1) | hit) & window
+        self._age += 1
+        self._misses = np.where(hit, 0, self._misses + 1)
+        self._since = np.where(hit, 0.0, self._since + dt)
+        self._confirmed |= _popcount(self._hist) >= p.confirm_m
+        self._update_extent(rows, cols, clusters, c, s)
+        self.last_assignment = {int(self._ids[i]): int(j) for i, j in zip(rows, cols,
+                                                                           strict=True)}
+        alive = np.where(self._confirmed, self._since <= p.coast_time + 1e-9,
+                         self._misses < p.tentative_misses)
+        if not alive.all():
+            self._keep(alive)
+        free = np.ones(m, bool)
+        free[cols] = False
+        self._birth(np.flatnonzero(free)[: max(0, p.max_tracks - len(self))], zx, zy,
+                    clusters, c, s)
+        return self.tracks()
+
+    # -- management ----------------------------------------------------------------------
+    def _keep(self, mask: np.ndarray) -> None:
+        for name in ("_x", "_P", "_ids", "_hist", "_age", "_misses", "_since", "_confirmed",
+                     "_ext"):
+            setattr(self, name, getattr(self, name)[mask])
+
+    def _birth(self, idx: np.ndarray, zx, zy, clusters, c, s) -> None:
+        k = idx.shape[0]
+        if not k:
+            return
+        p = self.params
+        x = np.zeros((k, 4))
+        x[:, 0], x[:, 1] = zx[idx], zy[idx]
+        P = np.zeros((k, 4, 4))
+        P[:, 0, 0] = P[:, 1, 1] = p.sigma_meas ** 2
+        P[:, 2, 2] = P[:, 3, 3] = p.sigma_v0 ** 2
+        heading = np.full(k, math.atan2(s, c))  # the ego's heading until the track moves
+        hl, hw = _box_extent(clusters, idx, heading, c, s)
+        ext = np.stack([heading, np.maximum(hl, p.min_half), np.maximum(hw, p.min_half)], 1)
+        ids = np.arange(self._next_id, self._next_id + k, dtype=np.int64)
+        self._next_id += k
+        self._x = np.concatenate([self._x, x])
+        self._P = np.concatenate([self._P, P])
+        self._ids = np.concatenate([self._ids, ids])
+        self._hist = np.concatenate([self._hist, np.ones(k, np.int64)])
+        self._age = np.concatenate([self._age, np.ones(k, np.int64)])
+        self._misses = np.concatenate([self._misses, np.zeros(k, np.int64)])
+        self._since = np.concatenate([self._since, np.zeros(k)])
+        self._confirmed = np.concatenate([self._confirmed,
+                                          np.full(k, p.confirm_m <= 1, dtype=bool)])
+        self._ext = np.concatenate([self._ext, ext])
+
+    def _update_extent(self, rows, cols, clusters, c, s) -> None:
+        if not rows.size:
+            return
+        p = self.params
+        vx, vy = self._x[rows, 2], self._x[rows, 3]
+        moving = np.hypot(vx, vy) >= p.heading_speed
+        heading = np.where(moving, np.arctan2(vy, vx), self._ext[rows, 0])
+        hl, hw = _box_extent(clusters, cols, heading, c, s)
+        a = p.extent_alpha
+        self._ext[rows, 0] = heading
+        self._ext[rows, 1] = np.maximum((1 - a) * self._ext[rows, 1] + a * hl, p.min_half)
+        self._ext[rows, 2] = np.maximum((1 - a) * self._ext[rows, 2] + a * hw, p.min_half)
+
+
+def _box_extent(clusters: ClusterSummaries, idx: np.ndarray, heading: np.ndarray, c: float,
+                s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Half extents (m) of the clusters' vehicle-frame boxes along and across ``heading``
+    (world): the box's corners projected on the two axes."""
+    hx = (clusters.x_max[idx] - clusters.x_min[idx]) / 2
+    hy = (clusters.y_max[idx] - clusters.y_min[idx]) / 2
+    rel = heading - math.atan2(s, c)  # heading in the vehicle frame
+    cr, sr = np.abs(np.cos(rel)), np.abs(np.sin(rel))
+    return hx * cr + hy * sr, hx * sr + hy * cr
