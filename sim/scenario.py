@@ -86,7 +86,8 @@ class EgoSpec:
     wheelbase 2.9 m (SPEC 11), steering lock ``max_steer`` 0.6 rad (≈34 deg, a typical
     passenger car [K]), ``accel_range`` (-6, 2) m/s^2 (strong braking / gentle parking-lot
     acceleration [K]; mirrored when reversing), ``max_speed`` 30 km/h (SPEC 4 v_max),
-    ``allow_reverse`` False."""
+    ``allow_reverse`` False; ``actuation_delay`` 0.2 s between a longitudinal command and its
+    effect (brake build-up, :mod:`sim.actuation`)."""
 
     width: float = 1.9
     d_front: float = 3.8
@@ -96,11 +97,16 @@ class EgoSpec:
     accel_range: tuple[float, float] = (-6.0, 2.0)
     max_speed: float = 30 / 3.6
     allow_reverse: bool = False
+    actuation_delay: float = 0.2
 
     def __post_init__(self) -> None:
         for name in ("width", "d_front", "d_rear", "wheelbase", "max_steer", "max_speed"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if not (isinstance(self.actuation_delay, (int, float))
+                and 0 <= self.actuation_delay < math.inf):
+            raise ValueError(f"actuation_delay must be a number >= 0 s, got "
+                             f"{self.actuation_delay!r}")
         lo, hi = self.accel_range
         if not lo < 0 < hi:
             raise ValueError(f"accel_range must be (min < 0, max > 0), got {self.accel_range}")

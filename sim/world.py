@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from saferad.kinematics import advance
+from sim.actuation import DelayedActuator
 from sim.actors import PARKED_CAR, PILLAR, WALL, ActorSet, ActorStates, TargetClass
 from sim.geometry import box_corners, box_distance, boxes_overlap
 from sim.radar import RadarParams, ScanRequests, Targets, simulate_scans
@@ -114,6 +115,7 @@ class World:
         self.ego_spec = spec
         x, y, yaw, v = scenario.ego_start
         self.ego = EgoState(float(x), float(y), float(yaw), float(v))
+        self.actuator = DelayedActuator(spec.actuation_delay)
         self.t = 0.0
         self.actors = ActorSet(scenario.vrus)
         self.track_ids = tuple(
@@ -318,9 +320,13 @@ class World:
         scan_m = np.asarray(scan_m, dtype=int)
         order = np.argsort(scan_t, kind="stable")
         scan_t, scan_m = scan_t[order], scan_m[order]
-        # one time grid: sub-steps and scan times, integrated in order
-        grid = np.concatenate([sub, scan_t])
-        kind = np.concatenate([np.zeros(sub.size, dtype=bool), np.ones(scan_t.size, dtype=bool)])
+        # one time grid: sub-steps, scan times and actuator switches, integrated in order
+        act = self.actuator
+        act.push(t0, accel, math.copysign(1.0, v) if v != 0.0 else 0.0)
+        switch = np.asarray(act.switch_times(t0, t1), dtype=float)
+        grid = np.concatenate([sub, scan_t, switch])
+        kind = np.concatenate([np.zeros(sub.size, np.int8), np.ones(scan_t.size, np.int8),
+                               np.full(switch.size, 2, np.int8)])
         go = np.argsort(grid, kind="stable")
         grid, kind = grid[go], kind[go]
         states = np.empty((grid.size, 5))  # x, y, yaw, v, yaw_rate
@@ -329,21 +335,26 @@ class World:
         kappa = math.tan(steer) / spec.wheelbase
         v_lo = -spec.max_speed if spec.allow_reverse else 0.0
         tp = t0
+        applied = act.effective(*act.at(t0), v)
         for i, tg in enumerate(grid):
             h = tg - tp
             if h > 0:
-                x, y, yaw, v = advance(x, y, yaw, v, accel, kappa, h, v_lo, spec.max_speed)
+                applied = act.effective(*act.at(tp), v)
+                x, y, yaw, v = advance(x, y, yaw, v, applied, kappa, h, v_lo, spec.max_speed)
             states[i] = (x, y, yaw, v, v * kappa)
             tp = tg
-        self.ego = EgoState(float(x), float(y), float(yaw), float(v), float(v * kappa), accel,
-                            steer)
+        self.ego = EgoState(float(x), float(y), float(yaw), float(v), float(v * kappa),
+                            float(applied), steer)
         self.t = t1
-        result = StepResult([], {"t": grid[~kind], "x": states[~kind, 0], "y": states[~kind, 1],
-                                 "yaw": states[~kind, 2], "v": states[~kind, 3],
-                                 "yaw_rate": states[~kind, 4]})
+        odo = kind == 0
+        result = StepResult([], {"t": grid[odo], "x": states[odo, 0], "y": states[odo, 1],
+                                 "yaw": states[odo, 2], "v": states[odo, 3],
+                                 "yaw_rate": states[odo, 4]})
+        keep = kind != 2
+        grid, kind, states = grid[keep], kind[keep], states[keep]
         self._check_contacts(grid, states, result)
         if scan_t.size:
-            result.scans = self._scan(scan_t, scan_m, states[kind])
+            result.scans = self._scan(scan_t, scan_m, states[kind == 1])
             for s in result.scans:
                 self.latest_scans[s.sensor] = s
         return result
