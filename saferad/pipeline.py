@@ -58,6 +58,10 @@ class CycleResult:
         The active regions' centres in this cycle's VF and their radii, m.
     criticality : Criticality or None
         The drive-tube components (None for the velocity metric).
+    static_removed : ndarray of bool, (n,)
+        Removed by the static criterion alone: the point passes every other criterion
+        (with the region lifts) but fails the static one -- what a static world model
+        (an occupancy grid) receives from this cascade.
     """
 
     cycle: int
@@ -72,6 +76,7 @@ class CycleResult:
     region_y: np.ndarray
     region_radius: np.ndarray
     criticality: Criticality | None
+    static_removed: np.ndarray
 
     @property
     def clustered(self) -> np.ndarray:
@@ -150,10 +155,14 @@ class Pipeline:
         if posteriori:
             self._regions.set_state(*new_state)
         self._cycle = t + 1
+        # the same cascade with the static criterion always passed: what it removed alone
+        passes_static = np.full(len(cloud), np.inf)
+        static_removed = filter_kernel(cloud.x, cloud.y, cloud.vr, passes_static, cloud.rcs,
+                                       in_region, self._filter_cfg) & ~kept
         return CycleResult(t, crit_parts[0], critical, in_region, kept, labels,
                            ClusterSummaries(*summaries), int(region_r.shape[0]), region_x,
                            region_y, region_r,
-                           Criticality(*crit_parts) if drive_tube else None)
+                           Criticality(*crit_parts) if drive_tube else None, static_removed)
 
 
 @numba.njit(cache=True, nogil=True)
