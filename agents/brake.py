@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from agents.aeb import BrakeEvent
 from agents.follower import Command, EgoLike, PathFollower
 from saferad import ClusterSummaries, Path, SaferadParams, point_criticality
 from saferad._validation import positive_float, positive_int
@@ -122,10 +123,11 @@ class ClusterBrakePlanner:
     def __init__(self, follower: PathFollower, params: BrakeParams | None = None) -> None:
         self.follower = follower
         self.params = params or BrakeParams()
-        self.state = BrakeState()
+        self.reset()
 
     def reset(self) -> None:
         self.state = BrakeState()
+        self.events: list[BrakeEvent] = []
 
     @property
     def braking(self) -> bool:
@@ -172,6 +174,9 @@ class ClusterBrakePlanner:
             if st.braking or a_req >= p.a_trigger or free <= p.hold_margin:
                 if not st.braking:
                     st.events += 1
+                    wx, wy = st.seen[-1]
+                    self.events.append(BrakeEvent(-1, "cluster", -1, None, wx, wy,
+                                                  0.0, 0.0, math.nan, "brake"))
                 st.braking, st.clear_for = True, 0.0
                 st.target = max(a_req, p.a_trigger) if speed > 0 else max(st.target,
                                                                            p.a_trigger)
@@ -197,10 +202,11 @@ class BlindPlanner:
 
     def __init__(self, follower: PathFollower) -> None:
         self.follower = follower
-        self.state = BrakeState()
+        self.reset()
 
     def reset(self) -> None:
         self.state = BrakeState()
+        self.events: list[BrakeEvent] = []
 
     @property
     def braking(self) -> bool:

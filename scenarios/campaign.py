@@ -4,7 +4,7 @@ A campaign file is TOML::
 
     seeds = 5                      # a count (seeds 0..4) or a list [0, 3, 7]
     stacks = ["rcs@-10", "saferad@-10", "oracle", "blind"]
-    planners = ["brake"]           # optional, default ["brake"]
+    planners = ["track", "brake"]  # optional, default ["track"]
 
     [[scenario]]
     name = "cpna"
@@ -85,7 +85,7 @@ def parse_campaign(data: dict[str, Any], where: str = "campaign") -> Campaign:
     if not isinstance(stacks, list) or not stacks:
         raise ValueError(f"{where}: stacks must be a non-empty list, e.g. ['saferad@-10']")
     stacks = [parse_stack(s).name for s in stacks]
-    planners = data.get("planners", ["brake"])
+    planners = data.get("planners", ["track"])
     if not isinstance(planners, list) or not planners:
         raise ValueError(f"{where}: planners must be a non-empty list")
     for p in planners:

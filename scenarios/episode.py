@@ -28,10 +28,17 @@ from typing import Any
 import numpy as np
 
 from agents import PathFollower
+from agents.track_planner import TrackPlanner
 from saferad import SaferadParams, SetCounts
+from scenarios.attribution import (
+    AttributedEvent,
+    attribute,
+    false_brakes_by_cause,
+    vru_justified,
+)
 from scenarios.catalogue import EpisodeSetup, build_scenario
 from scenarios.metrics import ego_box, post_encroachment_time, time_to_collision
-from scenarios.stacks import Perception, make_planner, parse_stack
+from scenarios.stacks import Perception, make_planner, oracle_tracks, parse_stack
 from sim import RadarScan, World
 
 CYCLE_TIME = 0.0735  # s, the radar cycle of the simulator's sensors
@@ -90,6 +97,9 @@ class EpisodeResult:
     duration_s: float
     cycles: int
     set_counts: dict[str, float] | None
+    false_brakes_by_cause: dict[str, int] = field(default_factory=dict)
+    brake_log: list[dict] = field(default_factory=list)
+    warnings: int = 0
     wall_time_s: float = 0.0
     trace: list[CycleRecord] | None = field(default=None, repr=False)
 
@@ -97,6 +107,8 @@ class EpisodeResult:
         """The result without the trace, JSON-ready."""
         d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "trace"}
         d["params"] = dict(self.params)
+        d["false_brakes_by_cause"] = dict(self.false_brakes_by_cause)
+        d["brake_log"] = [dict(e) for e in self.brake_log]
         if self.set_counts is not None:
             d["set_counts"] = dict(self.set_counts)
         return d
@@ -143,7 +155,7 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
 
     min_gap, min_ttc, max_decel = math.inf, math.inf, 0.0
     time_to_goal = math.nan
-    event_justified: list[bool] = []  # per brake event: did a VRU ever conflict during it
+    attributed: list[AttributedEvent] = []  # per brake event: trigger and ground truth
     driven = 0.0
     times, ego_poses, vru_boxes = [], [], []
     records: list[CycleRecord] | None = [] if trace else None
@@ -159,6 +171,7 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
         merged = RadarScan.concatenate(latest[k] for k in sorted(latest))
         cloud = merged.to_pointcloud(pose=ego.pose)
         # 2.-4. plan, perceive, ground truth
+        plan_braking = agent.braking
         plan = agent.plan(ego)
         result, clusters = perception.step(cloud, ego.pose, plan, truth.footprints)
         conflicts = world.conflicts(plan)
@@ -166,14 +179,27 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
         if counts is not None:
             counts.update(result, b_mask)
         # 5. act
-        events_before = agent.state.events
-        cmd = agent.act(ego, clusters, plan, cycle_time) if spec.kind != "blind" else \
-            follower.command(ego)
-        if agent.state.events > events_before:
-            event_justified.append(False)
-        if agent.braking and not event_justified[-1]:
-            # justified once a VRU conflicts with the plan the ego would drive unbraked
-            event_justified[-1] = bool(world.conflicts(judge.plan(ego)).in_conflict.any())
+        events_before = len(agent.events)
+        if spec.kind == "blind":
+            cmd = follower.command(ego)
+        elif isinstance(agent, TrackPlanner):
+            static = None
+            if result is not None:
+                m = result.static_removed
+                static = (cloud.x[m], cloud.y[m])
+            cmd = agent.act(ego, clusters, plan, cycle_time, static_points=static,
+                            tracks=oracle_tracks(truth) if spec.kind == "oracle" else None)
+        else:
+            cmd = agent.act(ego, clusters, plan, cycle_time)
+        for ev in agent.events[events_before:]:
+            attributed.append(attribute(world, ev))
+        if agent.braking and attributed and not attributed[-1].justified \
+                and attributed[-1].actor >= 0:
+            # justified once the triggering VRU conflicts with the plan the ego would
+            # drive unbraked (or is followed in the lane)
+            nominal = follower.plan(ego) if plan_braking else plan
+            attributed[-1].justified = vru_justified(world, attributed[-1].actor, nominal,
+                                                     judge.plan(ego))
         # metrics at this moment
         if truth.distance.size:
             min_gap = min(min_gap, truth.min_distance)
@@ -227,8 +253,11 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
         impact_speed_mps=contact.impact_speed if contact else 0.0,
         contact_time_s=contact.time if contact else math.nan,
         min_gap_m=float(min_gap), min_ttc_s=float(min_ttc), pet_s=pet,
-        max_decel_mps2=float(max_decel), brake_events=agent.state.events,
-        false_brakes=event_justified.count(False), time_to_goal_s=time_to_goal,
+        max_decel_mps2=float(max_decel), brake_events=len(attributed),
+        false_brakes=sum(e.false for e in attributed), time_to_goal_s=time_to_goal,
         distance_m=driven, duration_s=world.t,
         cycles=cycles, set_counts=counts.as_dict() if counts is not None else None,
+        false_brakes_by_cause=false_brakes_by_cause(attributed),
+        brake_log=[e.summary() for e in attributed],
+        warnings=int(getattr(agent.state, "warnings", 0)),
         wall_time_s=time.perf_counter() - wall0, trace=records)

@@ -31,6 +31,7 @@ import numpy as np
 from saferad import SetCounts
 from saferad.evaluation import COUNT_KEYS
 from saferad.plotting import new_figure
+from scenarios.attribution import CAUSES
 
 NEAR_MISS_TTC = 1.0  # s
 NEAR_MISS_GAP = 0.5  # m
@@ -96,6 +97,9 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "near_miss_rate": len(near) / n if n else math.nan,
         "false_brakes_per_km": (sum(r["false_brakes"] for r in ok) / km) if km > 0
         else math.nan,
+        "false_brakes_by_cause_per_km": {
+            c: (sum((r.get("false_brakes_by_cause") or {}).get(c, 0) for r in ok) / km)
+            if km > 0 else math.nan for c in CAUSES},
         "time_to_goal": float(np.mean(reached)) if reached else math.nan,
         "goal_share": len(reached) / n if n else math.nan,
     }
@@ -157,6 +161,17 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
                      _num(m["false_brakes_per_km"]),
                      f"{_num(m['time_to_goal'], '.1f')} ({_pct(m['goal_share'])})"])
     lines += _table(hdr, body)
+
+    lines += ["## False brakes per km by cause", "",
+              "A false brake is triggered by anything but a VRU in conflict with the nominal "
+              "plan (or followed in the lane); causes from the ground truth at the trigger "
+              "(`scenarios.attribution`).", ""]
+    causes = [c for c in CAUSES if any(summaries[s]["false_brakes_by_cause_per_km"][c]
+                                       for s in stacks)]
+    body = [[f"`{s}`", _num(summaries[s]["false_brakes_per_km"]),
+             *(_num(summaries[s]["false_brakes_by_cause_per_km"][c]) for c in causes)]
+            for s in stacks]
+    lines += _table(["stack", "all", *causes], body)
 
     lines += ["## Per scenario and stack", ""]
     hdr = ["scenario", "stack", "episodes", "contact rate [95 % CI]", "impact km/h",

@@ -24,12 +24,14 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from agents import BrakeParams, ClusterBrakePlanner, PathFollower
+from agents.track_planner import TrackPlanner, TrackPlannerParams
+from agents.tracker import Tracks
 from saferad import ClusterSummaries, CycleResult, Path, Pipeline, PointCloud, SaferadParams
 from saferad.frames import world_to_vehicle
 
@@ -185,18 +187,68 @@ def footprint_clusters(footprints: np.ndarray, pose: tuple[float, float, float]
                             np.full(a, 4, dtype=np.int64), z, z)
 
 
-PLANNER_RE = re.compile(r"^brake(?:@(\d+)/(\d+))?$")
+PLANNER_RE = re.compile(r"^(?P<kind>brake|track)(?:@(?P<k>\d+)/(?P<n>\d+))?"
+                        r"(?:\[(?P<body>[^\]]*)\])?$")
+#: Planner names: the kind, then ``@k/n`` and (for ``track``) ``[static=on|off]``.
+PLANNERS: dict[str, str] = {
+    "brake": "reactive: brakes for clusters in its drive tube; @k/n: seen in k of n cycles",
+    "track": "tracker + static grid + TTC staging on the nominal plan; @k/n: M-of-N "
+             "confirmation; [static=off]: no grid",
+}
 
 
-def make_planner(name: str, follower: PathFollower,
-                 params: BrakeParams | None = None) -> ClusterBrakePlanner:
-    """``brake`` or ``brake@k/n`` wrapped around ``follower``."""
+def parse_planner(name: str) -> tuple[str, tuple[int, int] | None, bool]:
+    """``"track@3/5[static=off]"`` -> ``("track", (3, 5), False)``; clear errors otherwise."""
     m = PLANNER_RE.match(name.strip()) if isinstance(name, str) else None
     if m is None:
-        raise ValueError(f"unknown planner {name!r}; valid: 'brake' or 'brake@k/n' "
-                         "(confirmation k of n cycles)")
+        raise ValueError(f"unknown planner {name!r}; valid: 'brake', 'brake@k/n', 'track', "
+                         "'track@k/n', 'track[static=off]'")
+    kind = m.group("kind")
+    kn = (int(m.group("k")), int(m.group("n"))) if m.group("k") else None
+    static = True
+    if m.group("body") is not None:
+        items = [i.strip() for i in m.group("body").split(",") if i.strip()]
+        for item in items:
+            key, _, value = item.partition("=")
+            if kind != "track" or key.strip() != "static" or value.strip() not in ("on", "off"):
+                raise ValueError(f"planner {name!r}: valid option is [static=on|off] on "
+                                 "'track'")
+            static = value.strip() == "on"
+    return kind, kn, static
+
+
+def canonical_planner(name: str) -> str:
+    """The one spelling of a planner name (``track[static=on]`` is ``track``)."""
+    kind, kn, static = parse_planner(name)
+    text = kind + (f"@{kn[0]}/{kn[1]}" if kn else "")
+    return text + ("" if static else "[static=off]")
+
+
+def make_planner(name: str, follower: PathFollower, params: BrakeParams | None = None
+                 ) -> ClusterBrakePlanner | TrackPlanner:
+    """``brake``, ``brake@k/n``, ``track``, ``track@k/n``, ``track[static=off]`` around
+    ``follower``; ``params`` (``BrakeParams``) apply to ``brake`` only."""
+    kind, kn, static = parse_planner(name)
+    if kind == "track":
+        tp = TrackPlannerParams(static=static)
+        if kn:
+            tp = replace(tp, tracker=replace(tp.tracker, confirm_m=kn[0], confirm_n=kn[1]))
+        return TrackPlanner(follower, tp)
     params = params or BrakeParams()
-    if m.group(1):
-        params = BrakeParams(**{**params.__dict__, "confirm_k": int(m.group(1)),
-                                "confirm_n": int(m.group(2))})
+    if kn:
+        params = replace(params, confirm_k=kn[0], confirm_n=kn[1])
     return ClusterBrakePlanner(follower, params)
+
+
+def oracle_tracks(truth) -> Tracks:
+    """Perfect tracks from ground truth (``sim.GroundTruth``): every VRU with its true centre,
+    velocity, heading and size, confirmed."""
+    a = truth.x.shape[0]
+    fp = truth.footprints  # (A, 4, 2), corners rear-right, front-right, front-left, rear-left
+    half_l = np.hypot(*(fp[:, 1] - fp[:, 0]).T) / 2 if a else np.empty(0)
+    half_w = np.hypot(*(fp[:, 2] - fp[:, 1]).T) / 2 if a else np.empty(0)
+    big = np.full(a, 1 << 30, dtype=np.int64)
+    return Tracks(np.arange(a, dtype=np.int64), np.asarray(truth.x, float),
+                  np.asarray(truth.y, float), np.asarray(truth.vx, float),
+                  np.asarray(truth.vy, float), np.asarray(truth.heading, float), half_l, half_w,
+                  np.ones(a, bool), big, np.zeros(a, np.int64))

@@ -31,8 +31,10 @@ def test_blind_collides_at_full_speed_when_timed_to_collide(cpna_runs):
     assert r.contact_time_s == pytest.approx(build_scenario("cpna", seed=2).t_impact, abs=0.2)
 
 
-def test_oracle_stops_before_contact_and_its_plan_brakes(cpna_runs):
-    r = cpna_runs["oracle"]
+def test_oracle_stops_before_contact_and_its_plan_brakes():
+    # the tracking AEB: with the 0.2 s actuation dead time the reactive planner is too late
+    # here even with perfect perception (the reason for the track planner)
+    r = run_episode("cpna", "oracle", "track", seed=2, trace=True)
     assert not r.contact and r.min_gap_m > 0 and r.brake_events >= 1
     assert 0 < r.max_decel_mps2 <= BrakeParams().a_max + 1e-9
     # a cycle's plan is published before its decision: after a braking decision the next
