@@ -57,7 +57,7 @@ class GridParams:
     hit: float = 0.85
     leak: float = 0.2
     clamp: float = 3.5
-    occupied: float = 1.5
+    occupied: float = 2.2
 
     def __post_init__(self) -> None:
         for name in ("cell", "size", "hit", "clamp", "occupied"):

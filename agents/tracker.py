@@ -6,7 +6,8 @@ m/s), continuous white-noise acceleration ``Q = q [[T^3/3, T^2/2], [T^2/2, T]]``
 cycle: predict every track, gate the cluster centroids by the squared Mahalanobis distance
 of the innovation (chi^2, 2 dof) and a Euclidean cap, assign globally by
 ``scipy.optimize.linear_sum_assignment`` (gated-out pairs get a large finite cost and are
-dropped afterwards), update the assigned tracks (Joseph form), start a tentative track at
+dropped afterwards), update the assigned tracks (Joseph form; the centroid variance grows
+with the cluster's size, :func:`measurement_variance`), start a tentative track at
 every unassigned centroid (one-point initialisation: zero velocity, prior ``sigma_v0``).
 A track is confirmed once it was updated in M of the last N cycles and stays so; it survives
 missed cycles (coasting on its prediction) until it has gone ``coast_time`` s without an
@@ -152,14 +153,14 @@ def predict_kernel(x, P, dt, q):
 @numba.njit(cache=True, nogil=True)
 def gate_kernel(x, P, zx, zy, r2):
     """Squared Mahalanobis distance (N, M) of each centroid from each predicted track, with
-    the innovation covariance ``S = H P H^T + r2 I``; and the Euclidean distance (N, M)."""
+    the innovation covariance ``S = H P H^T + r2[j] I``; and the Euclidean distance (N, M)."""
     n, m = x.shape[0], zx.shape[0]
     d2 = np.empty((n, m))
     de = np.empty((n, m))
     for i in range(n):
-        s00, s01, s11 = P[i, 0, 0] + r2, P[i, 0, 1], P[i, 1, 1] + r2
-        det = s00 * s11 - s01 * s01
         for j in range(m):
+            s00, s01, s11 = P[i, 0, 0] + r2[j], P[i, 0, 1], P[i, 1, 1] + r2[j]
+            det = s00 * s11 - s01 * s01
             ex, ey = zx[j] - x[i, 0], zy[j] - x[i, 1]
             d2[i, j] = (s11 * ex * ex - 2.0 * s01 * ex * ey + s00 * ey * ey) / det
             de[i, j] = math.sqrt(ex * ex + ey * ey)
@@ -168,13 +169,14 @@ def gate_kernel(x, P, zx, zy, r2):
 
 @numba.njit(cache=True, nogil=True)
 def update_kernel(x, P, rows, zx, zy, r2):
-    """Kalman update of tracks ``rows`` with centroids ``(zx, zy)`` (same length), in place,
-    Joseph form ``P = (I - K H) P (I - K H)^T + K R K^T``; returns each update's NIS."""
+    """Kalman update of tracks ``rows`` with centroids ``(zx, zy)`` of variances ``r2`` (all
+    the same length), in place, Joseph form ``P = (I - K H) P (I - K H)^T + K R K^T``;
+    returns each update's NIS."""
     nis = np.empty(rows.shape[0])
     A = np.empty((4, 4))
     for k in range(rows.shape[0]):
         i = rows[k]
-        s00, s01, s11 = P[i, 0, 0] + r2, P[i, 0, 1], P[i, 1, 1] + r2
+        s00, s01, s11 = P[i, 0, 0] + r2[k], P[i, 0, 1], P[i, 1, 1] + r2[k]
         det = s00 * s11 - s01 * s01
         i00, i01, i11 = s11 / det, -s01 / det, s00 / det
         ex, ey = zx[k] - x[i, 0], zy[k] - x[i, 1]
@@ -192,7 +194,7 @@ def update_kernel(x, P, rows, zx, zy, r2):
         Pn = AP @ A.T
         for r in range(4):
             for c in range(4):
-                Pn[r, c] += r2 * (K[r, 0] * K[c, 0] + K[r, 1] * K[c, 1])
+                Pn[r, c] += r2[k] * (K[r, 0] * K[c, 0] + K[r, 1] * K[c, 1])
         P[i] = Pn
     return nis
 
@@ -252,7 +254,7 @@ class Tracker:
         cx, cy = clusters.centroid_x, clusters.centroid_y
         zx, zy = px + c * cx - s * cy, py + s * cx + c * cy
         m, n = zx.shape[0], self._ids.shape[0]
-        r2 = p.sigma_meas ** 2
+        r2 = measurement_variance(clusters, p.sigma_meas)
         predict_kernel(self._x, self._P, dt, p.q)
         rows = cols = np.empty(0, np.int64)
         if n and m:
@@ -263,7 +265,7 @@ class Tracker:
                 keep = ok[r, k]
                 rows, cols = r[keep].astype(np.int64), k[keep].astype(np.int64)
         if rows.size:
-            update_kernel(self._x, self._P, rows, zx[cols], zy[cols], r2)
+            update_kernel(self._x, self._P, rows, zx[cols], zy[cols], r2[cols])
         hit = np.zeros(n, bool)
         hit[rows] = True
         window = (1 << p.confirm_n) - 1
@@ -281,7 +283,7 @@ class Tracker:
             self._keep(alive)
         free = np.ones(m, bool)
         free[cols] = False
-        self._birth(np.flatnonzero(free)[: max(0, p.max_tracks - len(self))], zx, zy,
+        self._birth(np.flatnonzero(free)[: max(0, p.max_tracks - len(self))], zx, zy, r2,
                     clusters, c, s)
         return self.tracks()
 
@@ -291,7 +293,7 @@ class Tracker:
                      "_ext"):
             setattr(self, name, getattr(self, name)[mask])
 
-    def _birth(self, idx: np.ndarray, zx, zy, clusters, c, s) -> None:
+    def _birth(self, idx: np.ndarray, zx, zy, r2, clusters, c, s) -> None:
         k = idx.shape[0]
         if not k:
             return
@@ -299,7 +301,7 @@ class Tracker:
         x = np.zeros((k, 4))
         x[:, 0], x[:, 1] = zx[idx], zy[idx]
         P = np.zeros((k, 4, 4))
-        P[:, 0, 0] = P[:, 1, 1] = p.sigma_meas ** 2
+        P[:, 0, 0] = P[:, 1, 1] = r2[idx]
         P[:, 2, 2] = P[:, 3, 3] = p.sigma_v0 ** 2
         heading = np.full(k, math.atan2(s, c))  # the ego's heading until the track moves
         hl, hw = _box_extent(clusters, idx, heading, c, s)
@@ -329,6 +331,15 @@ class Tracker:
         self._ext[rows, 0] = heading
         self._ext[rows, 1] = np.maximum((1 - a) * self._ext[rows, 1] + a * hl, p.min_half)
         self._ext[rows, 2] = np.maximum((1 - a) * self._ext[rows, 2] + a * hw, p.min_half)
+
+
+def measurement_variance(clusters: ClusterSummaries, sigma: float) -> np.ndarray:
+    """Per cluster, the variance (m^2, per axis) of its centroid as a measurement of the
+    object's centre: ``sigma^2`` plus that of a uniform spread over the box's longer side
+    (``L^2 / 12``) -- which of an extended object's points return changes from cycle to
+    cycle, so a car's centroid wanders by metres while a pedestrian's stays put."""
+    side = np.maximum(clusters.x_max - clusters.x_min, clusters.y_max - clusters.y_min)
+    return sigma * sigma + side * side / 12.0
 
 
 def _box_extent(clusters: ClusterSummaries, idx: np.ndarray, heading: np.ndarray, c: float,

@@ -27,8 +27,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from saferad.kinematics import advance
-from sim.actuation import DelayedActuator
 from sim.actors import PARKED_CAR, PILLAR, WALL, ActorSet, ActorStates, TargetClass
+from sim.actuation import DelayedActuator
 from sim.geometry import box_corners, box_distance, boxes_overlap
 from sim.radar import RadarParams, ScanRequests, Targets, simulate_scans
 from sim.scan import RadarScan
