@@ -8,7 +8,9 @@ by construction. Evidence per cell is in log-odds: a cycle with at least one poi
 cell adds ``hit`` (OctoMap's hit probability 0.7 gives +0.85) and counts one more hit cycle;
 every cycle without one takes ``leak / hits`` away, never below 0 (unknown: radar free space
 is unreliable, so no cell is ever believed free), and the value is clamped at ``clamp``
-(OctoMap +3.5). A cell is occupied at ``occupied`` log-odds (1.5: two hits in a row).
+(OctoMap +3.5). A cell is occupied at ``occupied`` log-odds (2.2: three hit cycles; two, the
+research note's 1.5, let ground patches inside SAFERad's regions brake the ego on benign
+drives).
 Forgetting slows with support: a clutter point or the trail of a walker (one to three hit
 cycles) fades within a second, an obstacle seen over many cycles stays remembered while the
 ego closes in on it -- where a small target's returns fall below the stack's RCS threshold
@@ -48,8 +50,8 @@ class GridParams:
         research note's weak miss for a cell hit once).
     clamp : float, default 3.5
         Largest log-odds of a cell.
-    occupied : float, default 1.5
-        A cell is occupied from this log-odds on (p >= 0.82, at least two hits).
+    occupied : float, default 2.2
+        A cell is occupied from this log-odds on (p >= 0.9, three hit cycles in a row).
     """
 
     cell: float = 0.2
@@ -95,6 +97,11 @@ class OccupancyGrid:
         di, dj = ci - n // 2 - self._i0, cj - n // 2 - self._j0
         if max(abs(di), abs(dj)) < n // 4:
             return
+        self._i0 += di
+        self._j0 += dj
+        if max(abs(di), abs(dj)) >= n:  # nothing of the old window is kept
+            self._l[:], self._last[:], self._hits[:] = 0.0, 0, 1.0
+            return
         l_new, last_new = np.zeros_like(self._l), np.zeros_like(self._last)
         hits_new = np.ones_like(self._hits)
         src = (slice(max(di, 0), n + min(di, 0)), slice(max(dj, 0), n + min(dj, 0)))
@@ -102,16 +109,14 @@ class OccupancyGrid:
         l_new[dst], last_new[dst], hits_new[dst] = self._l[src], self._last[src], \
             self._hits[src]
         self._l, self._last, self._hits = l_new, last_new, hits_new
-        self._i0 += di
-        self._j0 += dj
 
     def update(self, x: np.ndarray, y: np.ndarray, ego_xy: tuple[float, float]) -> None:
         """One cycle: static points at world ``x, y`` (m, shape (k,)); ``ego_xy`` keeps the
         window around the ego."""
         p = self.params
-        self.cycle += 1
         self._recentre(*ego_xy)
         if not x.size:
+            self.cycle += 1
             return
         i = np.floor(x / p.cell).astype(np.int64) - self._i0
         j = np.floor(y / p.cell).astype(np.int64) - self._j0
@@ -119,7 +124,8 @@ class OccupancyGrid:
         flat = np.unique(i[ok] * self.n + j[ok])
         l_flat, last_flat = self._l.reshape(-1), self._last.reshape(-1)
         hits_flat = self._hits.reshape(-1)
-        now = self.eval(flat)
+        now = self.eval(flat)  # after the cycles without a hit since the last one
+        self.cycle += 1
         hits_flat[flat] = np.where(last_flat[flat] > 0, hits_flat[flat] + 1, 1)
         l_flat[flat] = np.minimum(now + p.hit, p.clamp)
         last_flat[flat] = self.cycle

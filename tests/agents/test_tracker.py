@@ -1,0 +1,143 @@
+"""Tracker: the CV Kalman filter against filterpy, velocity convergence, coasting, M-of-N."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from agents.tracker import Tracker, TrackerParams, measurement_variance
+from saferad import ClusterSummaries
+
+T = 0.0735
+EGO = (0.0, 0.0, 0.0)
+
+
+def boxes(cx, cy, hx=0.25, hy=0.3):
+    """Oracle-like clusters: centroids with a box of half sizes (hx, hy), vehicle frame."""
+    cx, cy = np.atleast_1d(np.asarray(cx, float)), np.atleast_1d(np.asarray(cy, float))
+    n = cx.size
+    return ClusterSummaries(cx, cy, cx - hx, cx + hx, cy - hy, cy + hy, np.full(n, 4),
+                            np.zeros(n), np.zeros(n))
+
+
+def test_filter_matches_filterpy_step_by_step():
+    fp = pytest.importorskip("filterpy.kalman")
+    common = pytest.importorskip("filterpy.common")
+    p = TrackerParams(q=1.5, sigma_meas=0.25)
+    rng = np.random.default_rng(5)
+    tr = Tracker(p)
+    # filterpy orders the state [x, vx, y, vy]; ours is [x, y, vx, vy]
+    perm = [0, 2, 1, 3]
+    kf = fp.KalmanFilter(dim_x=4, dim_z=2)
+    kf.F = np.array([[1, T, 0, 0], [0, 1, 0, 0], [0, 0, 1, T], [0, 0, 0, 1]], float)
+    kf.Q = common.Q_continuous_white_noise(dim=2, dt=T, spectral_density=p.q, block_size=2)
+    kf.H = np.array([[1, 0, 0, 0], [0, 0, 1, 0]], float)
+    x, y, vx, vy = 6.0, -3.0, 0.2, 1.4
+    for k in range(40):
+        zx, zy = x + rng.normal(0, 0.2), y + rng.normal(0, 0.2)
+        c = boxes(zx, zy, 0.1, 0.1)
+        r2 = float(measurement_variance(c, p.sigma_meas)[0])
+        if k == 0:
+            kf.x = np.array([[zx], [0.0], [zy], [0.0]])
+            kf.P = np.diag([r2, p.sigma_v0 ** 2, r2, p.sigma_v0 ** 2])
+            tr.step(T, c, EGO)
+        else:
+            kf.R = np.eye(2) * r2
+            kf.predict()
+            kf.update(np.array([[zx], [zy]]))
+            tr.step(T, c, EGO)
+            ours = tr.tracks()
+            assert len(ours) == 1
+            xs = np.array([ours.x[0], ours.vx[0], ours.y[0], ours.vy[0]])
+            np.testing.assert_allclose(xs, kf.x[:, 0], atol=1e-9)
+            np.testing.assert_allclose(tr.covariance()[0][np.ix_(perm, perm)], kf.P,
+                                       atol=1e-9)
+        x, y = x + vx * T, y + vy * T
+
+
+def test_velocity_of_a_crossing_pedestrian_within_0p3_after_half_a_second():
+    # a scripted pedestrian crossing at 5 km/h in front of a moving ego, world frame; the
+    # clusters are oracle-like (its true centre, its footprint box) in the ego's frame
+    v_ped = 5 / 3.6
+    tr = Tracker()
+    for k in range(int(math.ceil(0.5 / T)) + 1):
+        t = k * T
+        ego = (-20.0 + 4.0 * t, -1.75, 0.0)
+        px, py = 0.0, -5.0 + v_ped * t
+        trk = tr.step(T, boxes(px - ego[0], py - ego[1]), ego)
+    assert len(trk) == 1 and trk.confirmed[0]
+    assert math.hypot(trk.vx[0] - 0.0, trk.vy[0] - v_ped) <= 0.3
+    assert trk.heading[0] == pytest.approx(math.pi / 2, abs=0.2)
+
+
+def test_one_cycle_dropout_keeps_the_track_and_a_long_one_deletes_it():
+    p = TrackerParams()
+    tr = Tracker(p)
+    for k in range(6):
+        tr.step(T, boxes(8.0, -2.0 + 1.4 * k * T), EGO)
+    tid = int(tr.tracks().ids[0])
+    coast = tr.step(T, ClusterSummaries.empty(), EGO)  # one missed cycle
+    assert list(coast.ids) == [tid] and coast.misses[0] == 1
+    assert coast.y[0] == pytest.approx(-2.0 + 1.4 * 6 * T, abs=0.1)  # coasted on
+    back = tr.step(T, boxes(8.0, -2.0 + 1.4 * 7 * T), EGO)
+    assert list(back.ids) == [tid] and back.misses[0] == 0
+    # deleted once coast_time has passed without an update (5 cycles of 73.5 ms)
+    n_alive = 0
+    for _ in range(10):
+        n_alive += len(tr.step(T, ClusterSummaries.empty(), EGO)) > 0
+    assert n_alive == int(p.coast_time / T + 1e-9)
+    assert len(tr) == 0
+
+
+def test_confirmation_m_of_n():
+    tr = Tracker(TrackerParams(confirm_m=3, confirm_n=5))
+    seen = [True, False, True, False, True]
+    confirmed = []
+    for hit in seen:
+        trk = tr.step(T, boxes(5.0, 1.0) if hit else ClusterSummaries.empty(), EGO)
+        confirmed.append(bool(trk.confirmed[0]) if len(trk) else None)
+    # a tentative track dies after tentative_misses=2 consecutive misses: one miss at a time
+    # survives, and the third hit in five cycles confirms it
+    assert confirmed == [False, False, False, False, True]
+    tentative = Tracker()
+    tentative.step(T, boxes(5.0, 1.0), EGO)
+    tentative.step(T, ClusterSummaries.empty(), EGO)
+    tentative.step(T, ClusterSummaries.empty(), EGO)
+    assert len(tentative) == 0
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(-10, 10), st.floats(-10, 10)), min_size=1, max_size=6,
+                unique=True))
+def test_identities_stay_with_separated_targets(points):
+    # targets at least 3 m apart, static: every track keeps its own target
+    pts = np.array(points)
+    d = np.hypot(*(pts[:, None] - pts[None]).transpose(2, 0, 1))
+    np.fill_diagonal(d, np.inf)
+    if (d < 3.0).any():
+        return
+    tr = Tracker()
+    first = tr.step(T, boxes(pts[:, 0], pts[:, 1]), EGO)
+    order = np.argsort(first.ids)
+    for _ in range(5):
+        perm = np.random.default_rng(len(points)).permutation(len(pts))
+        trk = tr.step(T, boxes(pts[perm, 0], pts[perm, 1]), EGO)
+        by_id = {int(i): (x, y) for i, x, y in zip(trk.ids, trk.x, trk.y, strict=True)}
+        for i in order:
+            x, y = by_id[int(first.ids[i])]
+            assert math.hypot(x - first.x[i], y - first.y[i]) < 0.2
+
+
+def test_parameters_are_validated():
+    with pytest.raises(TypeError):
+        TrackerParams(confirm_m=2.0)
+    with pytest.raises(ValueError):
+        TrackerParams(confirm_m=4, confirm_n=3)
+    with pytest.raises(ValueError):
+        TrackerParams(q=-1.0)
+    with pytest.raises(TypeError):
+        Tracker(params={"q": 1.0})
