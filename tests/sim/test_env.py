@@ -76,11 +76,16 @@ def test_observation_layout_matches_the_world():
 def test_action_mapping_and_progress_reward():
     env = ParkingVRUEnv(SMALL)
     env.reset(seed=0)
+    # the longitudinal command acts after the ego's 0.2 s actuation dead time, steering at once
     _, r, *_ = env.step(np.array([1.0, 0.0], dtype=np.float32))
-    assert env.world.ego.accel == 2.0 and env.world.ego.steer == 0.0
-    assert r == pytest.approx(2.0 * 0.1 + 0.5 * 2.0 * 0.01)  # metres gained at v0 2 m/s
+    assert env.world.ego.accel == 0.0 and env.world.ego.steer == 0.0
+    assert r == pytest.approx(2.0 * 0.1)  # metres gained at v0 2 m/s, not accelerating yet
+    env.step(np.array([1.0, 0.0], dtype=np.float32))
     env.step(np.array([-1.0, -1.0], dtype=np.float32))
-    assert env.world.ego.accel == -6.0 and env.world.ego.steer == -0.6
+    assert env.world.ego.accel == 2.0 and env.world.ego.steer == -0.6
+    env.step(np.array([0.0, 0.0], dtype=np.float32))
+    env.step(np.array([0.0, 0.0], dtype=np.float32))
+    assert env.world.ego.accel == -6.0
     env.step(np.array([0.0, 0.0], dtype=np.float32))
     assert env.world.ego.accel == 0.0
 

@@ -185,7 +185,8 @@ def test_rear_corner_radars_see_behind_while_reversing():
 
     rp = RadarParams(mountings=RADARSCENES_MOUNTINGS + REAR_MOUNTINGS, ground_rate=0.0,
                      n_range_cells=1, n_doppler_cells=1)
-    sc = Scenario(layout=LotLayout(walls=False), ego=EgoSpec(allow_reverse=True),
+    sc = Scenario(layout=LotLayout(walls=False),
+                  ego=EgoSpec(allow_reverse=True, actuation_delay=0.0),
                   ego_start=(0.0, 0.0, 0.0, 0.0), parked_spots=(), radar=rp,
                   vrus=(standing(PEDESTRIAN, -8.0, 0.0),))
     w = World(sc, seed=0)

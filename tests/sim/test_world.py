@@ -7,7 +7,7 @@ import pytest
 from sim_fixtures import bare_world, standing
 
 from saferad import Path
-from sim import CHILD, PEDESTRIAN, LotLayout, Scenario, World, lively_lot
+from sim import CHILD, PEDESTRIAN, EgoSpec, LotLayout, Scenario, World, lively_lot
 
 
 def test_straight_constant_speed():
@@ -33,7 +33,7 @@ def test_constant_steer_follows_the_circle():
 
 
 def test_braking_stops_without_reversing_and_clips_commands():
-    w = bare_world(ego=(0.0, 0.0, 0.0, 3.0))
+    w = bare_world(ego=(0.0, 0.0, 0.0, 3.0), ego_spec=EgoSpec(actuation_delay=0.0))
     for _ in range(10):
         w.step(-100.0, 5.0)  # clipped to -6 m/s^2 and max_steer
     assert w.ego.v == 0.0
@@ -225,14 +225,47 @@ def test_reversing_brakes_as_hard_as_driving_forward():
 
     from sim import EgoSpec, Scenario, World
 
-    sc = Scenario(ego=EgoSpec(allow_reverse=True), ego_start=(0.0, 0.0, 0.0, -2.0),
-                  vrus=(), occupancy=0.0)
+    sc = Scenario(ego=EgoSpec(allow_reverse=True, actuation_delay=0.0),
+                  ego_start=(0.0, 0.0, 0.0, -2.0), vrus=(), occupancy=0.0)
     w = World(sc, seed=0, dt=0.1, radar=False)
     w.step(6.0, 0.0)  # braking while reversing: +6 allowed
     assert w.ego.accel == 6.0 and w.ego.v == pytest.approx(-1.4)
     w.step(-6.0, 0.0)  # propulsion backwards is limited to 2
     assert w.ego.accel == -2.0 and w.ego.v == pytest.approx(-1.6)
-    fwd = World(Scenario(ego_start=(0.0, 0.0, 0.0, 2.0), vrus=(), occupancy=0.0), seed=0,
-                dt=0.1, radar=False)
+    fwd = World(Scenario(ego=EgoSpec(actuation_delay=0.0), ego_start=(0.0, 0.0, 0.0, 2.0),
+                         vrus=(), occupancy=0.0), seed=0, dt=0.1, radar=False)
     fwd.step(6.0, 0.0)
     assert fwd.ego.accel == 2.0 and math.isclose(fwd.ego.v, 2.2)
+
+
+def test_actuation_dead_time_delays_the_longitudinal_command():
+    # 0.2 s dead time: a -6 m/s^2 command issued at t = 0.5 acts from t = 0.7 on
+    w = bare_world(ego=(0.0, 0.0, 0.0, 3.0))
+    assert w.ego_spec.actuation_delay == 0.2
+    for _ in range(5):
+        w.step(0.0, 0.0)
+    w.step(-6.0, 0.0)  # issued at t = 0.5
+    w.step(-6.0, 0.0)  # t = 0.6 .. 0.7: still coasting
+    assert w.ego.v == pytest.approx(3.0) and w.ego.x == pytest.approx(2.1)
+    w.step(-6.0, 0.0)  # t = 0.8
+    assert w.ego.v == pytest.approx(3.0 - 6.0 * 0.1)
+    for _ in range(10):
+        w.step(-6.0, 0.0)
+    # stopping distance: 3 m/s for 0.7 s, then 9 / 12 = 0.75 m
+    assert w.ego.v == 0.0 and w.ego.x == pytest.approx(2.1 + 0.75)
+
+
+def test_a_delayed_brake_holds_a_stopped_ego_and_never_drives_it():
+    # reversing at -1 m/s, braking (+6 while reversing) for 0.3 s then releasing (0): the
+    # brake acts 0.2-0.5 s, stops the ego after 1/6 s, and the rest of it holds the ego at
+    # rest instead of driving it forwards
+    sc = Scenario(ego=EgoSpec(allow_reverse=True), ego_start=(0.0, 0.0, 0.0, -1.0), vrus=(),
+                  occupancy=0.0)
+    w = World(sc, seed=0, dt=0.1, radar=False)
+    for _ in range(3):
+        w.step(6.0, 0.0)
+    for _ in range(5):
+        w.step(0.0, 0.0)
+        assert w.ego.v <= 0.0
+    assert w.ego.v == 0.0
+    assert w.ego.x == pytest.approx(-0.2 - 1.0 / 12)
