@@ -1,0 +1,78 @@
+"""The tracking AEB in closed loop: perfect tracks avoid every listed scenario, the static
+grid stops for a standing pedestrian, benign drives brake for nothing, results repeat."""
+
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+from concurrent.futures import ProcessPoolExecutor
+
+import pytest
+
+from scenarios.episode import run_episode
+from scenarios.stacks import canonical_planner, make_planner, parse_planner
+
+ORACLE_CASES = [
+    ("cpna", {"ego_speed": 10, "overlap": 0.25}), ("cpna", {"ego_speed": 20, "overlap": 0.5}),
+    ("cpna", {"ego_speed": 30, "overlap": 0.75}), ("cpfa", {"ego_speed": 20}),
+    ("cbna", {"ego_speed": 20}), ("cpnco", {"ego_speed": 20}), ("cbnao", {"ego_speed": 20}),
+    ("cpla", {}), ("cbla", {}), ("cpra_s", {}), ("cpra_m", {}), ("stationary_ped", {}),
+    ("group_crossing", {}), ("cpta", {}),
+]
+
+
+@pytest.mark.parametrize(("name", "params"), ORACLE_CASES,
+                         ids=[f"{n}-{'-'.join(map(str, p.values()))}" for n, p in ORACLE_CASES])
+def test_perfect_tracks_avoid_contact_and_brake_only_for_vrus_in_conflict(name, params):
+    r = run_episode(name, "oracle", "track", seed=0, params=params)
+    assert not r.contact and r.min_gap_m > 0
+    assert r.brake_events >= 1 and r.false_brakes == 0  # cbla: following is not false
+    assert all(e["cause"] == "vru" for e in r.brake_log)
+
+
+@pytest.mark.parametrize("kmh", [10, 20])
+def test_conventional_stack_stops_for_a_standing_pedestrian_via_the_grid(kmh):
+    # the cascade removes every point of a standing pedestrian as static; only the grid
+    # sees it (seed 0 draws the pedestrian's RCS above the stack's -10 dBsm)
+    r = run_episode("stationary_ped", "rcs@-10", "track", seed=0, params={"ego_speed": kmh})
+    assert not r.contact and r.min_gap_m > 0.3
+    first = r.brake_log[0]
+    assert first["source"] == "grid" and first["cause"] == "vru" and not first["false"]
+    if kmh == 10:  # and without the grid the same drive ends in contact
+        off = run_episode("stationary_ped", "rcs@-10", "track[static=off]", seed=0,
+                          params={"ego_speed": kmh})
+        assert off.contact and off.brake_events == 0
+
+
+@pytest.mark.parametrize("stack", ["rcs@-10", "saferad@-10", "saferad-velocity@-10", "oracle",
+                                   "blind"])
+def test_benign_drive_has_no_false_brake(stack):
+    r = run_episode("benign", stack, "track", seed=0)
+    assert not r.contact and r.false_brakes == 0 and r.brake_events == 0
+    assert sum(r.false_brakes_by_cause.values()) == 0
+    assert r.time_to_goal_s == r.time_to_goal_s  # reached (not NaN)
+
+
+def _summary(args):
+    r = run_episode(*args[:3], seed=args[3], params=args[4])
+    d = r.summary()
+    d.pop("wall_time_s")
+    return json.dumps(d, sort_keys=True, default=str)
+
+
+def test_same_seed_same_result_across_processes():
+    args = ("cpnco", "saferad@-10", "track", 4, {"ego_speed": 20})
+    with ProcessPoolExecutor(1, mp_context=mp.get_context("spawn")) as ex:
+        other = ex.submit(_summary, args).result()
+    assert other == _summary(args)
+
+
+def test_planner_names():
+    assert parse_planner("track@3/5[static=off]") == ("track", (3, 5), False)
+    assert canonical_planner("track[static=on]") == "track"
+    assert canonical_planner("brake@2/3") == "brake@2/3"
+    for bad in ("track[static=maybe]", "brake[static=off]", "tracks", "track@2"):
+        with pytest.raises(ValueError, match="planner"):
+            parse_planner(bad)
+    assert make_planner("track@3/5", None).tracker.params.confirm_m == 3
+    assert make_planner("track[static=off]", None).params.static is False
