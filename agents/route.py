@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from typing import Any
 
 import numpy as np
@@ -18,7 +19,7 @@ class Route:
     point is always defined.
     """
 
-    __slots__ = ("points", "reverse", "cum", "length", "_d", "_seg_len")
+    __slots__ = ("points", "reverse", "cum", "length", "_d", "_seg_len", "_scalar")
 
     def __init__(self, points: Any, reverse: bool = False) -> None:
         pts = float_array("Route points", points, ndim=2)
@@ -36,6 +37,11 @@ class Route:
         self._seg_len = np.hypot(self._d[:, 0], self._d[:, 1])
         self.cum = np.concatenate(([0.0], np.cumsum(self._seg_len)))
         self.length = float(self.cum[-1])
+        # the same numbers as Python floats: a plan queries the route ~40 times a cycle on
+        # routes of a few segments, where numpy's per-call cost dominates (issue 15)
+        self._scalar = (pts[:-1, 0].tolist(), pts[:-1, 1].tolist(), self._d[:, 0].tolist(),
+                        self._d[:, 1].tolist(), self._seg_len.tolist(),
+                        (self._seg_len ** 2).tolist(), self.cum.tolist())
 
     def __repr__(self) -> str:
         return (f"Route(points={len(self.points)}, length={self.length:.1f} m, "
@@ -56,26 +62,35 @@ class Route:
 
     def project(self, x: float, y: float) -> float:
         """Arc length (m) of the route point closest to ``(x, y)``."""
-        a = self.points[:-1]
-        t = ((x - a[:, 0]) * self._d[:, 0] + (y - a[:, 1]) * self._d[:, 1]) / self._seg_len**2
-        tc = np.clip(t, 0.0, 1.0)
-        d2 = (x - a[:, 0] - tc * self._d[:, 0]) ** 2 + (y - a[:, 1] - tc * self._d[:, 1]) ** 2
-        j = int(np.argmin(d2))
+        ax, ay, dx, dy, seg, seg2, cum = self._scalar
+        best, j, tj = math.inf, 0, 0.0
+        t0 = 0.0
+        for k in range(len(ax)):
+            ex, ey = x - ax[k], y - ay[k]
+            t = (ex * dx[k] + ey * dy[k]) / seg2[k]
+            if k == 0:
+                t0 = t
+            tc = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+            qx, qy = ex - tc * dx[k], ey - tc * dy[k]
+            d2 = qx * qx + qy * qy
+            if d2 < best:  # the first minimum, as numpy's argmin
+                best, j, tj = d2, k, t
         # before the start / past the end: measure along the extended end segments
-        if j == 0 and t[0] < 0:
-            return float(t[0] * self._seg_len[0])
-        if j == len(a) - 1 and t[j] > 1:
-            return float(self.cum[j] + t[j] * self._seg_len[j])
-        return float(self.cum[j] + tc[j] * self._seg_len[j])
+        if j == 0 and t0 < 0:
+            return t0 * seg[0]
+        if j == len(ax) - 1 and tj > 1:
+            return cum[j] + tj * seg[j]
+        return cum[j] + min(max(tj, 0.0), 1.0) * seg[j]
 
     def point_at(self, s: float) -> tuple[float, float]:
         """The route point at arc length ``s`` (m), extended beyond either end."""
-        j = int(np.clip(np.searchsorted(self.cum, s, side="right") - 1, 0, len(self._d) - 1))
-        u = (s - self.cum[j]) / self._seg_len[j]
-        p = self.points[j] + u * self._d[j]
-        return float(p[0]), float(p[1])
+        ax, ay, dx, dy, seg, _, cum = self._scalar
+        j = min(max(bisect_right(cum, s) - 1, 0), len(dx) - 1)
+        u = (s - cum[j]) / seg[j]
+        return ax[j] + u * dx[j], ay[j] + u * dy[j]
 
     def heading_at(self, s: float) -> float:
         """Direction of the route (rad, world) at arc length ``s``."""
-        j = int(np.clip(np.searchsorted(self.cum, s, side="right") - 1, 0, len(self._d) - 1))
-        return math.atan2(self._d[j, 1], self._d[j, 0])
+        _, _, dx, dy, _, _, cum = self._scalar
+        j = min(max(bisect_right(cum, s) - 1, 0), len(dx) - 1)
+        return math.atan2(dy[j], dx[j])
