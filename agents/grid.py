@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from saferad._validation import positive_float
@@ -115,20 +116,10 @@ class OccupancyGrid:
         window around the ego."""
         p = self.params
         self._recentre(*ego_xy)
-        if not x.size:
-            self.cycle += 1
-            return
-        i = np.floor(x / p.cell).astype(np.int64) - self._i0
-        j = np.floor(y / p.cell).astype(np.int64) - self._j0
-        ok = (i >= 0) & (i < self.n) & (j >= 0) & (j < self.n)
-        flat = np.unique(i[ok] * self.n + j[ok])
-        l_flat, last_flat = self._l.reshape(-1), self._last.reshape(-1)
-        hits_flat = self._hits.reshape(-1)
-        now = self.eval(flat)  # after the cycles without a hit since the last one
+        if x.size:
+            _update_kernel(self._l, self._last, self._hits, x, y, p.cell, self._i0, self._j0,
+                           self.cycle, p.leak, p.hit, p.clamp)
         self.cycle += 1
-        hits_flat[flat] = np.where(last_flat[flat] > 0, hits_flat[flat] + 1, 1)
-        l_flat[flat] = np.minimum(now + p.hit, p.clamp)
-        last_flat[flat] = self.cycle
 
     def eval(self, flat: np.ndarray) -> np.ndarray:
         """Log-odds now of the window cells with flat indices ``flat``."""
@@ -152,12 +143,11 @@ class OccupancyGrid:
         if a1 < a0 or b1 < b0:
             z = np.empty(0)
             return z, z, np.empty((0, 2), np.int64)
-        win = (slice(a0, a1 + 1), slice(b0, b1 + 1))
-        sub_age = self.cycle - self._last[win]
-        occ = (self._l[win] - p.leak / self._hits[win] ** 2 * sub_age) >= p.occupied
-        ii, jj = np.nonzero(occ)
-        gi, gj = ii + a0 + self._i0, jj + b0 + self._j0
-        return (gi + 0.5) * p.cell, (gj + 0.5) * p.cell, np.stack([gi, gj], 1)
+        ij = _occupied_kernel(self._l, self._last, self._hits, a0, a1, b0, b1, self.cycle,
+                              p.leak, p.occupied)
+        ij[:, 0] += self._i0
+        ij[:, 1] += self._j0
+        return (ij[:, 0] + 0.5) * p.cell, (ij[:, 1] + 0.5) * p.cell, ij
 
     def log_odds(self, x: float, y: float) -> float:
         """Log-odds now of the cell holding world point ``(x, y)`` (0 outside the window)."""
@@ -169,3 +159,45 @@ class OccupancyGrid:
         if not (0 <= i < self.n and 0 <= j < self.n):
             return 0.0
         return float(self.eval(np.array([i * self.n + j]))[0])
+
+
+# -- kernels: the arithmetic of numpy's float32 storage / float64 evaluation, cell by cell --
+@numba.njit(cache=True, nogil=True)
+def _now(l_old, last, hits, cycle, leak):
+    """Log-odds at ``cycle`` of a cell last hit at ``last`` (float64)."""
+    lk = np.float32(leak) / (hits * hits)  # float32, as numpy's weak-scalar division
+    v = np.float64(l_old) - np.float64(lk) * np.float64(cycle - last)
+    return v if v > 0.0 else 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def _update_kernel(lo, last, hits, x, y, cell, i0, j0, cycle, leak, hit, clamp):
+    """Hit every window cell holding a point once, in place; ``cycle`` is the cycle before
+    this one (the leak runs up to it), the hit is stamped ``cycle + 1``."""
+    n = lo.shape[0]
+    for k in range(x.shape[0]):
+        i = int(np.floor(x[k] / cell)) - i0
+        j = int(np.floor(y[k] / cell)) - j0
+        if i < 0 or i >= n or j < 0 or j >= n or last[i, j] == cycle + 1:
+            continue
+        v = _now(lo[i, j], last[i, j], hits[i, j], cycle, leak) + hit
+        hits[i, j] = hits[i, j] + np.float32(1.0) if last[i, j] > 0 else np.float32(1.0)
+        lo[i, j] = np.float32(v if v < clamp else clamp)
+        last[i, j] = cycle + 1
+
+
+@numba.njit(cache=True, nogil=True)
+def _occupied_kernel(lo, last, hits, a0, a1, b0, b1, cycle, leak, occupied):
+    """Window indices (k, 2) of the occupied cells in rows a0..a1, columns b0..b1."""
+    out = np.empty(((a1 - a0 + 1) * (b1 - b0 + 1), 2), np.int64)
+    k = 0
+    for i in range(a0, a1 + 1):
+        for j in range(b0, b1 + 1):
+            if lo[i, j] <= 0.0:
+                continue
+            lk = np.float32(leak) / (hits[i, j] * hits[i, j])
+            if np.float64(lo[i, j]) - np.float64(lk) * np.float64(cycle - last[i, j]) \
+                    >= occupied:
+                out[k, 0], out[k, 1] = i, j
+                k += 1
+    return out[:k]

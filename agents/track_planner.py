@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from agents.aeb import (
@@ -126,7 +127,8 @@ class TrackPlanner:
             tracks = self.tracker.step(dt, clusters, pose)
         st.tracks = tracks
         c, s = math.cos(ego.yaw), math.sin(ego.yaw)
-        eligible = tracks.select(tracks.confirmed & (tracks.age >= a.min_age))
+        ok = tracks.confirmed & (tracks.age >= a.min_age)
+        eligible = tracks if ok.all() else tracks.select(ok)
         if p.static and static_points is not None:
             sx, sy = static_points
             wx, wy = ego.x + c * sx - s * sy, ego.y + s * sx + c * sy
@@ -184,10 +186,7 @@ class TrackPlanner:
         if not x.size or not len(tracks):
             return np.zeros(x.shape, bool)
         moving = np.hypot(tracks.vx, tracks.vy) >= a.moving_speed
-        if not moving.any():
-            return np.zeros(x.shape, bool)
-        d2 = (x[:, None] - tracks.x[moving]) ** 2 + (y[:, None] - tracks.y[moving]) ** 2
-        return (d2 <= a.track_exclusion ** 2).any(axis=1)
+        return _near_kernel(x, y, tracks.x, tracks.y, moving, a.track_exclusion ** 2)
 
     def _event(self, source: str, index: int, tracks: Tracks, cells, ttc: float
                ) -> BrakeEvent:
@@ -200,6 +199,20 @@ class TrackPlanner:
         cx, cy, ij = cells
         return BrakeEvent(cycle, "grid", -1, (int(ij[index, 0]), int(ij[index, 1])),
                           float(cx[index]), float(cy[index]), 0.0, 0.0, ttc, stage)
+
+
+@numba.njit(cache=True, nogil=True)
+def _near_kernel(x, y, tx, ty, moving, radius2):
+    """Per point, whether a ``moving`` track lies within ``sqrt(radius2)`` of it."""
+    out = np.zeros(x.shape[0], np.bool_)
+    for j in range(tx.shape[0]):
+        if not moving[j]:
+            continue
+        for i in range(x.shape[0]):
+            if not out[i]:
+                dx, dy = x[i] - tx[j], y[i] - ty[j]
+                out[i] = dx * dx + dy * dy <= radius2
+    return out
 
 
 __all__ = ["BrakeEvent", "PARTIAL", "TrackPlanner", "TrackPlannerParams", "TrackPlannerState"]

@@ -199,9 +199,29 @@ def update_kernel(x, P, rows, zx, zy, r2):
     return nis
 
 
-def _popcount(v: np.ndarray) -> np.ndarray:
-    return np.bitwise_count(v) if hasattr(np, "bitwise_count") else np.array(
-        [bin(int(b)).count("1") for b in v], dtype=np.int64)
+@numba.njit(cache=True, nogil=True)
+def _manage_kernel(hist, age, misses, since, confirmed, hit, dt, confirm_n, confirm_m,
+                   coast_time, tentative_misses):
+    """Track bookkeeping after an update, in place: hit history (bit k: updated k cycles
+    ago), age, misses, time since the last update, M-of-N confirmation. Returns which
+    tracks stay alive."""
+    n = hist.shape[0]
+    window = (1 << confirm_n) - 1
+    alive = np.empty(n, np.bool_)
+    for i in range(n):
+        hist[i] = ((hist[i] << 1) | (1 if hit[i] else 0)) & window
+        age[i] += 1
+        misses[i] = 0 if hit[i] else misses[i] + 1
+        since[i] = 0.0 if hit[i] else since[i] + dt
+        bits, h = 0, hist[i]
+        while h:
+            bits += h & 1
+            h >>= 1
+        confirmed[i] = confirmed[i] or bits >= confirm_m
+    for i in range(n):
+        alive[i] = since[i] <= coast_time + 1e-9 if confirmed[i] else \
+            misses[i] < tentative_misses
+    return alive
 
 
 class Tracker:
@@ -229,17 +249,14 @@ class Tracker:
         self._confirmed = np.empty(0, bool)
         self._ext = np.empty((0, 3))  # heading, half length, half width
         self._next_id = 0
-        self.last_assignment: dict[int, int] = {}  # track id -> cluster index, last step
 
     def __len__(self) -> int:
         return self._ids.shape[0]
 
     def tracks(self) -> Tracks:
-        x = self._x
-        return Tracks(self._ids.copy(), x[:, 0].copy(), x[:, 1].copy(), x[:, 2].copy(),
-                      x[:, 3].copy(), self._ext[:, 0].copy(), self._ext[:, 1].copy(),
-                      self._ext[:, 2].copy(), self._confirmed.copy(), self._age.copy(),
-                      self._misses.copy())
+        x, ext = self._x.T.copy(), self._ext.T.copy()
+        return Tracks(self._ids, x[0], x[1], x[2], x[3], ext[0], ext[1], ext[2],
+                      self._confirmed.copy(), self._age.copy(), self._misses.copy())
 
     def covariance(self) -> np.ndarray:
         """State covariances (N, 4, 4), order ``[x, y, vx, vy]``."""
@@ -268,17 +285,10 @@ class Tracker:
             update_kernel(self._x, self._P, rows, zx[cols], zy[cols], r2[cols])
         hit = np.zeros(n, bool)
         hit[rows] = True
-        window = (1 << p.confirm_n) - 1
-        self._hist = ((self._hist << 1) | hit) & window
-        self._age += 1
-        self._misses = np.where(hit, 0, self._misses + 1)
-        self._since = np.where(hit, 0.0, self._since + dt)
-        self._confirmed |= _popcount(self._hist) >= p.confirm_m
+        alive = _manage_kernel(self._hist, self._age, self._misses, self._since,
+                               self._confirmed, hit, dt, p.confirm_n, p.confirm_m,
+                               p.coast_time, p.tentative_misses)
         self._update_extent(rows, cols, clusters, c, s)
-        self.last_assignment = {int(self._ids[i]): int(j) for i, j in zip(rows, cols,
-                                                                           strict=True)}
-        alive = np.where(self._confirmed, self._since <= p.coast_time + 1e-9,
-                         self._misses < p.tentative_misses)
         if not alive.all():
             self._keep(alive)
         free = np.ones(m, bool)
