@@ -28,14 +28,15 @@ Not here: where tracks and cells come from (:mod:`agents.tracker`, :mod:`agents.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numba
 import numpy as np
 
 from agents.tracker import Tracks
 from saferad import Path, SaferadParams, point_criticality
-from saferad._validation import positive_float, positive_int
+from saferad.validation import positive_float, positive_int
+from saferad.vehicle import DEFAULT_VEHICLE, VehicleGeometry
 
 NONE, WARNING, PARTIAL, FULL = 0, 1, 2, 3
 STAGES = ("none", "warning", "partial", "full")
@@ -78,8 +79,8 @@ class AebParams:
         crossing pedestrian's points look static to the cascade).
     moving_speed : float, default 0.5
         A track at least this fast counts as moving, m/s.
-    geometry : SaferadParams
-        Ego dimensions (the perception's).
+    geometry : saferad.vehicle.VehicleGeometry, default RadarScenes' test vehicle
+        The ego's footprint swept along the plan.
     """
 
     a_partial: float = 3.0
@@ -100,7 +101,7 @@ class AebParams:
     stop_speed: float = 0.1
     track_exclusion: float = 1.0
     moving_speed: float = 0.5
-    geometry: SaferadParams = field(default_factory=SaferadParams)
+    geometry: VehicleGeometry = DEFAULT_VEHICLE
 
     def __post_init__(self) -> None:
         for name in ("a_partial", "a_full", "jerk", "sample_dt", "release_factor"):
@@ -113,8 +114,11 @@ class AebParams:
         positive_int("threat_cycles", self.threat_cycles)
         if self.a_partial > self.a_full:
             raise ValueError(f"a_partial ({self.a_partial}) must be <= a_full ({self.a_full})")
-        if not isinstance(self.geometry, SaferadParams):
-            raise TypeError("geometry must be SaferadParams")
+        if not isinstance(self.geometry, VehicleGeometry):
+            raise TypeError(f"geometry must be a VehicleGeometry, got "
+                            f"{type(self.geometry).__name__}")
+        # the drive-tube geometry of SPEC 3 for this footprint (grid cells in the tube)
+        object.__setattr__(self, "_tube", SaferadParams(vehicle=self.geometry))
 
 
 def stopping_distance(v: float, a: float, latency: float, jerk: float) -> float:
@@ -199,9 +203,8 @@ def track_ttc(samples: tuple[np.ndarray, ...], tracks: Tracks, p: AebParams) -> 
         return np.empty(0)
     g = p.geometry
     t, ex, ey, eyaw = samples
-    return track_ttc_kernel(t, ex, ey, eyaw, (g.d_front - g.d_rear) / 2,
-                            (g.d_front + g.d_rear) / 2 + p.track_margin,
-                            g.ego_width / 2 + p.track_margin, tracks.x, tracks.y, tracks.vx,
+    return track_ttc_kernel(t, ex, ey, eyaw, g.centre_offset, g.length / 2 + p.track_margin,
+                            g.width / 2 + p.track_margin, tracks.x, tracks.y, tracks.vx,
                             tracks.vy, tracks.heading, tracks.half_length, tracks.half_width)
 
 
@@ -214,8 +217,8 @@ def cell_ttc(plan: Path, pose: tuple[float, float, float], cx: np.ndarray, cy: n
     px, py, yaw = pose
     c, s = math.cos(yaw), math.sin(yaw)
     dx, dy = cx - px, cy - py
-    geo = point_criticality(c * dx + s * dy, -s * dx + c * dy, plan, p.geometry)
-    inside = geo.in_scope & (geo.d_tube <= p.geometry.ego_width / 2 + p.grid_margin)
+    geo = point_criticality(c * dx + s * dy, -s * dx + c * dy, plan, p._tube)
+    inside = geo.in_scope & (geo.d_tube <= p.geometry.width / 2 + p.grid_margin)
     if not inside.any():
         return np.full(cx.shape, np.inf)
     # plan time at which the travelled arc reaches d_dist (rear-axle arc = leading-edge arc

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from saferad._validation import positive_float
+from saferad.validation import positive_float
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,7 @@ from agents.follower import Command, EgoLike, PathFollower
 from agents.grid import GridParams, OccupancyGrid
 from agents.tracker import Tracker, TrackerParams, Tracks
 from saferad import ClusterSummaries, Path
-from saferad._validation import positive_float
+from saferad.validation import positive_float
 
 
 @dataclass(frozen=True)
@@ -88,11 +88,16 @@ class TrackPlanner:
         self.tracker.reset()
         self.grid.reset()
         self.state = TrackPlannerState()
-        self.events: list[BrakeEvent] = []
+        self.triggers: list[BrakeEvent] = []  # what started each brake event
 
     @property
     def braking(self) -> bool:
         return self.state.decision.braking
+
+    @property
+    def events(self) -> int:
+        """Brake events started since the last reset."""
+        return self.state.events
 
     def _target(self) -> float:
         a = self.params.aeb
@@ -153,7 +158,7 @@ class TrackPlanner:
             st.warnings += 1
         if started:
             st.events += 1
-            self.events.append(self._event(source, index, eligible, cells, best))
+            self.triggers.append(self._event(source, index, eligible, cells, best))
         st.cycle += 1
         steer = self.follower.steer(ego.x, ego.y, ego.yaw, ego.v)
         if not self.braking:
@@ -171,7 +176,7 @@ class TrackPlanner:
         a = self.params.aeb
         _, ex, ey, _ = samples
         g = a.geometry
-        reach = max(g.d_front, g.d_rear) + g.ego_width / 2 + a.grid_margin
+        reach = max(g.d_front, g.d_rear) + g.width / 2 + a.grid_margin
         cx, cy, ij = self.grid.occupied_cells(ex.min() - reach, ex.max() + reach,
                                               ey.min() - reach, ey.max() + reach)
         if cx.size:

@@ -28,7 +28,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from saferad import ClusterSummaries
-from saferad._validation import positive_float, positive_int
+from saferad.validation import positive_float, positive_int
 
 _GATED_OUT = 1e6  # finite cost of a gated-out pair: an all-inf row makes the LSA infeasible
 

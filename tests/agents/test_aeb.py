@@ -102,7 +102,7 @@ def test_track_ttc_agrees_with_the_simulators_box_overlap(x, y, vx, vy, heading)
     g = p.geometry
     off = (g.d_front - g.d_rear) / 2
     ego = (ex + off * np.cos(eyaw), ey + off * np.sin(eyaw), eyaw,
-           (g.d_front + g.d_rear) / 2 + p.track_margin, g.ego_width / 2 + p.track_margin)
+           (g.d_front + g.d_rear) / 2 + p.track_margin, g.width / 2 + p.track_margin)
     trk = (x + vx * t, y + vy * t, np.full(t.shape, heading), 0.9, 0.3)
     hit = boxes_overlap(ego, trk)
     expected = t[np.argmax(hit)] if hit.any() else math.inf
