@@ -25,7 +25,6 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from saferad import ClusterSummaries
 from saferad.validation import positive_float, positive_int
@@ -278,6 +277,9 @@ class Tracker:
             d2, de = gate_kernel(self._x, self._P, zx, zy, r2)
             ok = (d2 <= p.gate) & (de <= p.gate_distance)
             if ok.any():
+                # imported on first use: scipy.optimize costs ~1 s to import
+                from scipy.optimize import linear_sum_assignment
+
                 r, k = linear_sum_assignment(np.where(ok, d2, _GATED_OUT))
                 keep = ok[r, k]
                 rows, cols = r[keep].astype(np.int64), k[keep].astype(np.int64)
