@@ -68,10 +68,13 @@ def test_same_seed_same_result_across_processes():
 
 
 def test_planner_names():
-    assert parse_planner("track@3/5[static=off]") == ("track", (3, 5), False)
+    spec = parse_planner("track@3/5[static=off]")
+    assert (spec.kind, spec.args) == ("track", (3, 5, False))
     assert canonical_planner("track[static=on]") == "track"
+    assert canonical_planner("track@2/3") == "track"
+    assert canonical_planner("track@3/5[static=off]") == "track@3/5[static=off]"
     assert canonical_planner("brake@2/3") == "brake@2/3"
-    for bad in ("track[static=maybe]", "brake[static=off]", "tracks", "track@2"):
+    for bad in ("track[static=maybe]", "brake[static=off]", "tracks", "track@2", "track@4/3"):
         with pytest.raises(ValueError, match="planner"):
             parse_planner(bad)
     assert make_planner("track@3/5", None).tracker.params.confirm_m == 3
