@@ -172,13 +172,20 @@ class TrackPlanner:
         return Command(-math.copysign(st.decel, ego.v), steer)
 
     def _cells(self, samples: tuple[np.ndarray, ...], tracks: Tracks):
-        """Occupied cells near the swept footprint, without those next to moving tracks."""
+        """Occupied cells that can lie in the drive tube -- within the bounding box of the
+        swept footprint's corners, widened by the tube margin and two cells --, without
+        those next to moving tracks."""
         a = self.params.aeb
-        _, ex, ey, _ = samples
+        _, ex, ey, eyaw = samples
         g = a.geometry
-        reach = max(g.d_front, g.d_rear) + g.width / 2 + a.grid_margin
-        cx, cy, ij = self.grid.occupied_cells(ex.min() - reach, ex.max() + reach,
-                                              ey.min() - reach, ey.max() + reach)
+        c, s = np.cos(eyaw), np.sin(eyaw)
+        lx = np.array([g.d_front, g.d_front, -g.d_rear, -g.d_rear])
+        ly = np.array([g.width / 2, -g.width / 2, -g.width / 2, g.width / 2])
+        px = ex[:, None] + c[:, None] * lx - s[:, None] * ly
+        py = ey[:, None] + s[:, None] * lx + c[:, None] * ly
+        pad = a.grid_margin + 2 * self.params.grid.cell
+        cx, cy, ij = self.grid.occupied_cells(px.min() - pad, px.max() + pad,
+                                              py.min() - pad, py.max() + pad)
         if cx.size:
             keep = ~self._near_moving(cx, cy, tracks)
             cx, cy, ij = cx[keep], cy[keep], ij[keep]
