@@ -155,12 +155,44 @@ def footprint_samples(plan: Path, pose: tuple[float, float, float], sample_dt: f
     n, dt = len(plan), plan.dt
     tk = dt * np.arange(n + 1)
     t = np.arange(0.0, tk[-1] + 1e-9, sample_dt)
-    xv = np.interp(t, tk, np.concatenate(([0.0], plan.x)))
-    yv = np.interp(t, tk, np.concatenate(([0.0], plan.y)))
-    yaw = np.interp(t, tk, np.concatenate(([0.0], plan.yaw)))
     px, py, pyaw = pose
-    c, s = math.cos(pyaw), math.sin(pyaw)
-    return t, px + c * xv - s * yv, py + s * xv + c * yv, yaw + pyaw
+    x, y, yaw = _samples_kernel(t, tk, plan.states, px, py, pyaw, math.cos(pyaw),
+                                math.sin(pyaw))
+    return t, x, y, yaw
+
+
+@numba.njit(cache=True, nogil=True)
+def _interp(v, xp, fp0, fp, col):
+    """``np.interp(v, xp, [fp0, *fp[:, col]])`` for one ``v``, with numpy's arithmetic."""
+    n = xp.shape[0]
+    if v >= xp[n - 1]:
+        return fp[n - 2, col]
+    if v <= xp[0]:
+        return fp0
+    lo, hi = 0, n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if xp[mid] <= v:
+            lo = mid
+        else:
+            hi = mid
+    a = fp0 if lo == 0 else fp[lo - 1, col]
+    if v == xp[lo]:
+        return a
+    return (fp[lo, col] - a) / (xp[lo + 1] - xp[lo]) * (v - xp[lo]) + a
+
+
+@numba.njit(cache=True, nogil=True)
+def _samples_kernel(t, tk, states, px, py, pyaw, c, s):
+    k = t.shape[0]
+    x, y, yaw = np.empty(k), np.empty(k), np.empty(k)
+    for i in range(k):
+        xv = _interp(t[i], tk, 0.0, states, 0)
+        yv = _interp(t[i], tk, 0.0, states, 1)
+        x[i] = px + c * xv - s * yv
+        y[i] = py + s * xv + c * yv
+        yaw[i] = _interp(t[i], tk, 0.0, states, 5) + pyaw
+    return x, y, yaw
 
 
 @numba.njit(cache=True, nogil=True)

@@ -166,3 +166,24 @@ def test_parameters_are_validated():
         AebParams(min_age=2.5)
     with pytest.raises(TypeError):
         AebParams(geometry=None)
+
+
+def test_footprint_samples_equal_numpy_interpolation_of_the_plan():
+    from types import SimpleNamespace
+
+    rng = np.random.default_rng(2)
+    for k in range(40):
+        pts = np.cumsum(rng.normal(0, 5, (4, 2)), axis=0)
+        f = PathFollower(Route(pts, reverse=bool(k % 3 == 0)), rng.uniform(1, 8))
+        e = SimpleNamespace(x=float(pts[0, 0]), y=float(pts[0, 1]),
+                            yaw=float(rng.uniform(-3, 3)), v=float(rng.uniform(-3, 8)))
+        plan = f.plan(e) if k % 2 else f.plan(e, decel=3.0)
+        pose = (e.x, e.y, e.yaw)
+        t, x, y, yaw = footprint_samples(plan, pose, 0.05)
+        tk = plan.dt * np.arange(len(plan) + 1)
+        xv = np.interp(t, tk, np.concatenate(([0.0], plan.x)))
+        yv = np.interp(t, tk, np.concatenate(([0.0], plan.y)))
+        c, s = math.cos(e.yaw), math.sin(e.yaw)
+        assert np.array_equal(x, e.x + c * xv - s * yv)
+        assert np.array_equal(y, e.y + s * xv + c * yv)
+        assert np.array_equal(yaw, np.interp(t, tk, np.concatenate(([0.0], plan.yaw))) + e.yaw)
