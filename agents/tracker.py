@@ -338,11 +338,25 @@ class Tracker:
         vx, vy = self._x[rows, 2], self._x[rows, 3]
         moving = np.hypot(vx, vy) >= p.heading_speed
         heading = np.where(moving, np.arctan2(vy, vx), self._ext[rows, 0])
-        hl, hw = _box_extent(clusters, cols, heading, c, s)
-        a = p.extent_alpha
-        self._ext[rows, 0] = heading
-        self._ext[rows, 1] = np.maximum((1 - a) * self._ext[rows, 1] + a * hl, p.min_half)
-        self._ext[rows, 2] = np.maximum((1 - a) * self._ext[rows, 2] + a * hw, p.min_half)
+        _extent_kernel(self._ext, rows, cols, heading, clusters.x_min, clusters.x_max,
+                       clusters.y_min, clusters.y_max, math.atan2(s, c), p.extent_alpha,
+                       p.min_half)
+
+
+@numba.njit(cache=True, nogil=True)
+def _extent_kernel(ext, rows, cols, heading, bx0, bx1, by0, by1, ego_heading, alpha,
+                   min_half):
+    """Smooth the extents of tracks ``rows`` with their clusters' boxes ``cols``, in place:
+    the vehicle-frame box's half sizes projected along and across ``heading``."""
+    for k in range(rows.shape[0]):
+        i, j = rows[k], cols[k]
+        hx, hy = (bx1[j] - bx0[j]) / 2, (by1[j] - by0[j]) / 2
+        rel = heading[k] - ego_heading
+        cr, sr = abs(math.cos(rel)), abs(math.sin(rel))
+        hl, hw = hx * cr + hy * sr, hx * sr + hy * cr
+        ext[i, 0] = heading[k]
+        ext[i, 1] = max((1 - alpha) * ext[i, 1] + alpha * hl, min_half)
+        ext[i, 2] = max((1 - alpha) * ext[i, 2] + alpha * hw, min_half)
 
 
 def measurement_variance(clusters: ClusterSummaries, sigma: float) -> np.ndarray:
