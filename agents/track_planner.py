@@ -178,14 +178,9 @@ class TrackPlanner:
         a = self.params.aeb
         _, ex, ey, eyaw = samples
         g = a.geometry
-        c, s = np.cos(eyaw), np.sin(eyaw)
-        lx = np.array([g.d_front, g.d_front, -g.d_rear, -g.d_rear])
-        ly = np.array([g.width / 2, -g.width / 2, -g.width / 2, g.width / 2])
-        px = ex[:, None] + c[:, None] * lx - s[:, None] * ly
-        py = ey[:, None] + s[:, None] * lx + c[:, None] * ly
+        x0, x1, y0, y1 = _corner_bbox(ex, ey, eyaw, g.d_front, g.d_rear, g.width / 2)
         pad = a.grid_margin + 2 * self.params.grid.cell
-        cx, cy, ij = self.grid.occupied_cells(px.min() - pad, px.max() + pad,
-                                              py.min() - pad, py.max() + pad)
+        cx, cy, ij = self.grid.occupied_cells(x0 - pad, x1 + pad, y0 - pad, y1 + pad)
         if cx.size:
             keep = ~self._near_moving(cx, cy, tracks)
             cx, cy, ij = cx[keep], cy[keep], ij[keep]
@@ -211,6 +206,22 @@ class TrackPlanner:
         cx, cy, ij = cells
         return BrakeEvent(cycle, "grid", -1, (int(ij[index, 0]), int(ij[index, 1])),
                           float(cx[index]), float(cy[index]), 0.0, 0.0, ttc, stage)
+
+
+@numba.njit(cache=True, nogil=True)
+def _corner_bbox(ex, ey, eyaw, d_front, d_rear, half_w):
+    """Bounding box (x0, x1, y0, y1) of the footprint corners at rear-axle poses (world)."""
+    x0 = y0 = np.inf
+    x1 = y1 = -np.inf
+    for k in range(ex.shape[0]):
+        c, s = np.cos(eyaw[k]), np.sin(eyaw[k])
+        for lx, ly in ((d_front, half_w), (d_front, -half_w), (-d_rear, -half_w),
+                       (-d_rear, half_w)):
+            px = ex[k] + c * lx - s * ly
+            py = ey[k] + s * lx + c * ly
+            x0, x1 = min(x0, px), max(x1, px)
+            y0, y1 = min(y0, py), max(y1, py)
+    return x0, x1, y0, y1
 
 
 @numba.njit(cache=True, nogil=True)
