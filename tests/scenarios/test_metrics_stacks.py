@@ -119,7 +119,7 @@ def test_planner_names_have_one_canonical_spelling():
             canonical_planner(bad)
     with pytest.raises(TypeError, match="a planner is a string"):
         canonical_planner(3)
-    assert set(PLANNERS) == {"brake"}
+    assert set(PLANNERS) == {"brake", "track"}
 
 
 def test_registries_build_planners_and_stacks_that_follow_the_protocols():
@@ -129,6 +129,7 @@ def test_registries_build_planners_and_stacks_that_follow_the_protocols():
 
     f = PathFollower(Route.straight((0, 0), 0.0, 10), 3.0)
     assert isinstance(make_planner("brake", f), Planner)
+    assert isinstance(make_planner("track", f), Planner)
     assert isinstance(BlindPlanner(f), Planner)
     plan = Path.constant_motion(3.0, 0.0)
     fp = np.array([[[5.0, -0.3], [5.5, -0.3], [5.5, 0.3], [5.0, 0.3]]])
