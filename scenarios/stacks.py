@@ -9,10 +9,9 @@ in brackets, to measure the extensions of SPEC 7 and 13: ``saferad@-10[min_pts=3
 * ``rcs`` — the conventional cascade (SPEC 6) at the given RCS threshold.
 * ``saferad`` — posteriori criticality regions, drive-tube metric (the paper's method).
 * ``saferad-velocity`` — the same regions with the velocity metric (the paper's comparison).
-* ``oracle`` — a ground-truth adapter: one cluster per VRU, its true footprint. Perfect
-  perception, the upper bound of what perception can give the planner; the planner is
-  reactive (it brakes for what is in its tube), so a VRU that enters the tube too late for
-  a stop still meets the ego.
+* ``oracle`` — a ground-truth adapter: one cluster per VRU, its true footprint, and for a
+  tracking planner perfect tracks (true positions and velocities, :func:`oracle_tracks`).
+  Perfect perception, the upper bound of what perception can give the planner.
 * ``blind`` — perceives nothing, so no planner brakes (lower bound).
 
 Every stack hands the planner the same ``saferad.ClusterSummaries`` (vehicle frame).
