@@ -11,6 +11,9 @@ interleaved cycle by cycle; BLAS is pinned to one thread; times are the thread's
 (``time.thread_time``), so other processes' load does not count as ours. Target (issue 11):
 ``track`` at 20 tracks <= 150 us median.
 
+``plan`` is also timed on a route whose ``project`` / ``point_at`` are today's scalar Python
+and on the previous numpy versions (:class:`NumpyRoute`, issue 15), bit-identical plans.
+
 Run: ``.venv/bin/python benchmarks/bench_planner.py [--tracks 20] [--cycles 400]``
 """
 
@@ -31,6 +34,29 @@ from saferad import ClusterSummaries
 T = 0.0735
 #: CPU time of this thread (s): on a shared machine, preemption does not count
 CLOCK = time.thread_time
+
+
+class NumpyRoute(Route):
+    """The route with the numpy ``project`` / ``point_at`` it had before (the baseline)."""
+
+    __slots__ = ()
+
+    def project(self, x: float, y: float) -> float:
+        a, d, seg = self.points[:-1], self._d, self._seg_len
+        t = ((x - a[:, 0]) * d[:, 0] + (y - a[:, 1]) * d[:, 1]) / seg ** 2
+        tc = np.clip(t, 0.0, 1.0)
+        d2 = (x - a[:, 0] - tc * d[:, 0]) ** 2 + (y - a[:, 1] - tc * d[:, 1]) ** 2
+        j = int(np.argmin(d2))
+        if j == 0 and t[0] < 0:
+            return float(t[0] * seg[0])
+        if j == len(a) - 1 and t[j] > 1:
+            return float(self.cum[j] + t[j] * seg[j])
+        return float(self.cum[j] + tc[j] * seg[j])
+
+    def point_at(self, s: float) -> tuple[float, float]:
+        j = int(np.clip(np.searchsorted(self.cum, s, side="right") - 1, 0, len(self._d) - 1))
+        p = self.points[j] + (s - self.cum[j]) / self._seg_len[j] * self._d[j]
+        return float(p[0]), float(p[1])
 
 
 def scene(n_tracks: int, n_static: int, cycles: int, seed: int = 0):
@@ -71,7 +97,8 @@ def main() -> None:
     route = Route([[-10.0, 0.0], [500.0, 0.0]])
     track = TrackPlanner(PathFollower(route, 20 / 3.6))
     brake = ClusterBrakePlanner(PathFollower(route, 20 / 3.6))
-    times = {"track act": [], "brake act": [], "plan": []}
+    numpy_follower = PathFollower(NumpyRoute([[-10.0, 0.0], [500.0, 0.0]]), 20 / 3.6)
+    times = {"track act": [], "brake act": [], "plan": [], "plan, numpy route": []}
     n_conf = []
     with threadpool_limits(1):
         for k, (ego, clusters, static) in enumerate(cycles):
@@ -83,6 +110,10 @@ def main() -> None:
             t2 = CLOCK()
             brake.act(ego, clusters, plan, T)
             t3 = CLOCK()
+            base = numpy_follower.plan(ego)
+            t4 = CLOCK()
+            if not np.array_equal(base.states, plan.states):
+                raise AssertionError("the numpy route gives a different plan")
             # both keep driving: time the nominal (non-braking) cycle every time
             track.state.decision.braking = False
             track.state.decision.stage = 0
@@ -91,15 +122,18 @@ def main() -> None:
                 times["plan"].append(t1 - t0)
                 times["track act"].append(t2 - t1)
                 times["brake act"].append(t3 - t2)
+                times["plan, numpy route"].append(t4 - t3)
                 n_conf.append(int(track.state.tracks.confirmed.sum()))
     print(f"{args.cycles} cycles, {args.tracks} walkers ({np.median(n_conf):.0f} confirmed "
           f"tracks median), {args.static} static points per cycle")
-    print(f"{'part':<12}{'median us':>11}{'p90 us':>9}")
+    print(f"{'part':<18}{'median us':>11}{'p90 us':>9}")
     for name, ts in times.items():
         ts = np.asarray(ts) * 1e6
-        print(f"{name:<12}{np.median(ts):>11.1f}{np.percentile(ts, 90):>9.1f}")
+        print(f"{name:<18}{np.median(ts):>11.1f}{np.percentile(ts, 90):>9.1f}")
     ratio = np.median(times["track act"]) / np.median(times["brake act"])
     print(f"track / brake act(): {ratio:.2f}x  (target: track <= 150 us at 20 tracks)")
+    speedup = np.median(times["plan, numpy route"]) / np.median(times["plan"])
+    print(f"plan, numpy / scalar route: {speedup:.2f}x (identical plans)")
 
 
 if __name__ == "__main__":
