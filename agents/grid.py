@@ -6,16 +6,16 @@ points -- the in-box points the cascade removed *only* because they were static
 (``saferad.CycleResult.static_removed``) -- in the world frame, so ego motion is compensated
 by construction. Evidence per cell is in log-odds: a cycle with at least one point in the
 cell adds ``hit`` (OctoMap's hit probability 0.7 gives +0.85) and counts one more hit cycle;
-every cycle without one takes ``leak / hits`` away, never below 0 (unknown: radar free space
+every cycle without one takes ``leak / hits**2`` away, never below 0 (unknown: radar free space
 is unreliable, so no cell is ever believed free), and the value is clamped at ``clamp``
 (OctoMap +3.5). A cell is occupied at ``occupied`` log-odds (2.2: three hit cycles; two, the
 research note's 1.5, let ground patches inside SAFERad's regions brake the ego on benign
 drives).
 Forgetting slows with support: a clutter point or the trail of a walker (one to three hit
-cycles) fades within a second, an obstacle seen over many cycles stays remembered while the
-ego closes in on it -- where a small target's returns fall below the stack's RCS threshold
-and stop arriving. The leak is evaluated lazily from each cell's last hit, so a cycle costs
-O(points), not O(cells).
+cycles) fades within about a second, an obstacle seen over many cycles stays remembered for
+tens of seconds while the ego closes in on it or waits in front of it -- where a small
+target's returns fall below the stack's RCS threshold and stop arriving. The leak is
+evaluated lazily from each cell's last hit, so a cycle costs O(points), not O(cells).
 
 Storage is a dense, world-aligned window of ``size`` m square around the ego, re-centred by
 whole cells (never resampled) when the ego has moved a quarter of it away. Defaults: research
@@ -47,8 +47,8 @@ class GridParams:
     hit : float, default 0.85
         Log-odds added by a cycle with a point in the cell.
     leak : float, default 0.2
-        Log-odds removed by a cycle without one, divided by the cell's hit cycles (the
-        research note's weak miss for a cell hit once).
+        Log-odds removed by a cycle without one, divided by the square of the cell's hit
+        cycles (the research note's weak miss for a cell hit once).
     clamp : float, default 3.5
         Largest log-odds of a cell.
     occupied : float, default 2.2
