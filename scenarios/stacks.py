@@ -9,10 +9,9 @@ in brackets, to measure the extensions of SPEC 7 and 13: ``saferad@-10[min_pts=3
 * ``rcs`` — the conventional cascade (SPEC 6) at the given RCS threshold.
 * ``saferad`` — posteriori criticality regions, drive-tube metric (the paper's method).
 * ``saferad-velocity`` — the same regions with the velocity metric (the paper's comparison).
-* ``oracle`` — a ground-truth adapter: one cluster per VRU, its true footprint. Perfect
-  perception, the upper bound of what perception can give the planner; the planner is
-  reactive (it brakes for what is in its tube), so a VRU that enters the tube too late for
-  a stop still meets the ego.
+* ``oracle`` — a ground-truth adapter: one cluster per VRU, its true footprint, and for a
+  tracking planner perfect tracks (true positions and velocities, :func:`oracle_tracks`).
+  Perfect perception, the upper bound of what perception can give the planner.
 * ``blind`` — perceives nothing, so no planner brakes (lower bound).
 
 Every stack hands the planner the same ``saferad.ClusterSummaries`` (vehicle frame).
@@ -22,7 +21,10 @@ whose definition says ``needs_truth`` (the oracle) is handed the true VRU footpr
 A planner is written ``name``, ``name@args`` and/or ``name[options]`` (``track@2/3``,
 ``track[static=off]``); :data:`PLANNERS` maps each name to a :class:`PlannerDef`.
 ``brake`` is the cluster-braking planner, ``brake@k/n`` brakes only on an obstacle seen in
-k of the last n cycles (``brake@1/1`` is ``brake``).
+k of the last n cycles (``brake@1/1`` is ``brake``). ``track`` is the tracking AEB (tracker,
+static grid, TTC staging on the nominal plan: :mod:`agents.track_planner`), ``track@m/n``
+its M-of-N confirmation variant (``track@2/3`` is ``track``), ``track[static=off]`` without
+the grid. With ``oracle``, ``track`` is fed perfect tracks (:func:`oracle_tracks`).
 :func:`canonical_planner` gives the one spelling of a planner (what results are keyed by).
 """
 
@@ -38,6 +40,8 @@ from typing import Any
 import numpy as np
 
 from agents import BrakeParams, ClusterBrakePlanner, PathFollower, Planner
+from agents.track_planner import TrackPlanner, TrackPlannerParams
+from agents.tracker import Tracks
 from saferad import ClusterSummaries, CycleResult, Path, Pipeline, PointCloud, SaferadParams
 from saferad.frames import world_to_vehicle
 from saferad.vehicle import VehicleGeometry
@@ -329,12 +333,54 @@ def _brake_factory(args: tuple[int, int], follower: PathFollower,
     return ClusterBrakePlanner(follower, replace(params, **changes))
 
 
+def _track_parse(text: str, args: str | None, options: str | None) -> tuple[int, int, bool]:
+    base = TrackPlannerParams().tracker
+    m, n = base.confirm_m, base.confirm_n
+    if args is not None:
+        c = _CONFIRM_RE.match(args.strip())
+        if c is None:
+            raise ValueError(f"planner {text!r}: write 'track', 'track@m/n' (confirmation m "
+                             "of n cycles) or 'track[static=off]'")
+        m, n = int(c.group(1)), int(c.group(2))
+    static = True
+    for item in filter(None, (i.strip() for i in (options or "").split(","))):
+        key, _, value = (v.strip() for v in item.partition("="))
+        if key != "static" or value not in ("on", "off"):
+            raise ValueError(f"planner {text!r}: 'track' takes [static=on|off], got {item!r}")
+        static = value == "on"
+    try:
+        replace(base, confirm_m=m, confirm_n=n)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"planner {text!r}: {exc}") from None
+    return (m, n, static)
+
+
+def _track_canonical(a: tuple[int, int, bool]) -> str:
+    base = TrackPlannerParams().tracker
+    text = "track" if a[:2] == (base.confirm_m, base.confirm_n) else f"track@{a[0]}/{a[1]}"
+    return text if a[2] else text + "[static=off]"
+
+
+def _track_factory(args: tuple[int, int, bool], follower: PathFollower,
+                   params: TrackPlannerParams | None, geometry: VehicleGeometry | None
+                   ) -> TrackPlanner:
+    params = params or TrackPlannerParams()
+    aeb = params.aeb if geometry is None else replace(params.aeb, geometry=geometry)
+    return TrackPlanner(follower, replace(
+        params, static=args[2], aeb=aeb,
+        tracker=replace(params.tracker, confirm_m=args[0], confirm_n=args[1])))
+
+
 #: Every planner by name.
 PLANNERS: dict[str, PlannerDef] = {
     "brake": PlannerDef(
         "brakes for clusters in its drive tube; brake@k/n: on an obstacle seen in k of the "
         "last n cycles", _brake_parse,
         lambda a: "brake" if a == (1, 1) else f"brake@{a[0]}/{a[1]}", _brake_factory),
+    "track": PlannerDef(
+        "tracks clusters, keeps a static grid, brakes by TTC on the nominal plan; "
+        "track@m/n: M-of-N confirmation; track[static=off]: no grid", _track_parse,
+        _track_canonical, _track_factory),
 }
 
 
@@ -362,3 +408,17 @@ def make_planner(name: str, follower: PathFollower, params: Any = None, *,
     ``params``) is the ego's footprint its obstacle tube follows."""
     spec = parse_planner(name)
     return PLANNERS[spec.kind].factory(spec.args, follower, params, geometry)
+
+
+def oracle_tracks(truth: Any) -> Tracks:
+    """Perfect tracks from ground truth (a ``sim.GroundTruth``): every VRU with its true
+    centre, velocity, heading and size, confirmed -- what the ``oracle`` stack hands a
+    tracking planner."""
+    a = truth.x.shape[0]
+    fp = truth.footprints  # (A, 4, 2): corners rear-right, front-right, front-left, rear-left
+    half_l = np.hypot(*(fp[:, 1] - fp[:, 0]).T) / 2 if a else np.empty(0)
+    half_w = np.hypot(*(fp[:, 2] - fp[:, 1]).T) / 2 if a else np.empty(0)
+    return Tracks(np.arange(a, dtype=np.int64), np.asarray(truth.x, float),
+                  np.asarray(truth.y, float), np.asarray(truth.vx, float),
+                  np.asarray(truth.vy, float), np.asarray(truth.heading, float), half_l, half_w,
+                  np.ones(a, bool), np.full(a, 1 << 30, dtype=np.int64), np.zeros(a, np.int64))
