@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from agents.aeb import BrakeEvent
 from agents.follower import Command, EgoLike, PathFollower
 from saferad import ClusterSummaries, Path, SaferadParams, point_criticality
 from saferad.frames import vehicle_to_world
@@ -128,10 +129,11 @@ class ClusterBrakePlanner:
     def __init__(self, follower: PathFollower, params: BrakeParams | None = None) -> None:
         self.follower = follower
         self.params = params or BrakeParams()
-        self.state = BrakeState()
+        self.reset()
 
     def reset(self) -> None:
         self.state = BrakeState()
+        self.triggers: list[BrakeEvent] = []  # what started each brake event
 
     @property
     def braking(self) -> bool:
@@ -182,6 +184,9 @@ class ClusterBrakePlanner:
             if st.braking or a_req >= p.a_trigger or free <= p.hold_margin:
                 if not st.braking:
                     st.events += 1
+                    wx, wy = st.seen[-1]
+                    self.triggers.append(BrakeEvent(-1, "cluster", -1, None, wx, wy,
+                                                    0.0, 0.0, math.nan, "brake"))
                 st.braking, st.clear_for = True, 0.0
                 st.target = max(a_req, p.a_trigger) if speed > 0 else max(st.target,
                                                                            p.a_trigger)
@@ -207,10 +212,11 @@ class BlindPlanner:
 
     def __init__(self, follower: PathFollower) -> None:
         self.follower = follower
-        self.state = BrakeState()
+        self.reset()
 
     def reset(self) -> None:
         self.state = BrakeState()
+        self.triggers: list[BrakeEvent] = []  # what started each brake event
 
     @property
     def braking(self) -> bool:

@@ -74,6 +74,8 @@ def _same(a: Any, b: Any) -> bool:
     for any non-finite float (NaN, inf)."""
     if isinstance(a, dict) and isinstance(b, dict):
         return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
     if a is None or b is None:
         other = b if a is None else a
         return other is None or (isinstance(other, float) and not math.isfinite(other))

@@ -4,7 +4,7 @@ one bit for bit, and write its drill-down (animation and time-series plots).
 ::
 
     saferad episode show results.sqlite --scenario cpna --stack saferad@-10 --seed 3 \\
-        [--planner brake] [--param ego_speed=10 ...] --out DIR
+        [--planner track] [--param ego_speed=10 ...] --out DIR
 
 Parameters not given take the catalogue defaults, as in campaigns. Exit code 0 when the
 re-run equals the stored summary, 1 (after writing everything) when it does not, 2 for a
@@ -30,7 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     show.add_argument("--scenario", required=True, help="catalogue name")
     show.add_argument("--stack", required=True, help="perception stack, e.g. saferad@-10")
     show.add_argument("--seed", required=True, type=int, help="seed of the episode")
-    show.add_argument("--planner", default="brake", help="planner (default: brake)")
+    show.add_argument("--planner", default="track",
+                      help="planner (default: track, the campaigns' default)")
     show.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                       help="scenario parameter (repeatable); the others take their defaults")
     show.add_argument("--every", type=int, default=2,
