@@ -80,6 +80,8 @@ class CycleRecord:
     static_footprints: np.ndarray
     truth: np.ndarray
     vru_in_conflict: np.ndarray
+    gap_m: float = math.inf  # ego footprint to the nearest VRU footprint, m
+    ttc_s: float = math.inf  # time to collision at constant velocities, s (inf: none)
 
 
 @dataclass
@@ -221,14 +223,14 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
                                             judge.plan(e))
 
         metrics.braking(agent.events > events_before, agent.braking, justified)
-        metrics.observe(world.t, ego, truth)
+        gap, ttc = metrics.observe(world.t, ego, truth)
         if math.isnan(time_to_goal) and follower.goal_reached(ego):
             time_to_goal = world.t
         if records is not None:
             records.append(CycleRecord(world.t, ego.pose, ego.v, ego.accel, agent.braking,
                                        cloud, result, clusters, plan, truth.footprints,
                                        truth.static_footprints, b_mask,
-                                       conflicts.in_conflict))
+                                       conflicts.in_conflict, float(gap), float(ttc)))
         cycles += 1
         done = (world.contact is not None or world.t >= setup.duration - 1e-9
                 or not math.isnan(time_to_goal))
