@@ -18,22 +18,28 @@ from dataclasses import dataclass, field
 import numpy as np
 
 #: RadarScenes raw label ids (radarscenes-format notes section 6).
-LABEL_CAR, LABEL_BICYCLE, LABEL_PEDESTRIAN, LABEL_GROUP, LABEL_STATIC = 0, 5, 7, 8, 11
+LABEL_CAR, LABEL_TRUCK, LABEL_BICYCLE, LABEL_PEDESTRIAN, LABEL_GROUP, LABEL_STATIC = (
+    0, 2, 5, 7, 8, 11)
+#: Scattering models a target class may use (see ``sim.radar.scatterers``).
+SCATTER_MODELS = ("outline", "pedestrian", "cyclist", "diffuse", "group")
 
 
 @dataclass(frozen=True)
 class TargetClass:
     """Physical and radar properties of one kind of target.
 
-    Sizes in m (``length`` along the heading, ``width`` across, ``height`` for the elevation
-    beam), RCS in dBsm, speeds in m/s. Sources: radar-model notes section 1 unless noted;
-    [K] marks an engineering assumption.
+    Sizes in m (``length`` along the heading, ``width`` across, ``height`` the top, which
+    occludes rays below it and scales body segments), RCS in dBsm. Sources: radar-model and
+    radar-calibration notes; [K] marks an engineering assumption.
 
-    - ``rcs_mean, rcs_std, rcs_clip``: per-target log-normal RCS, drawn once per target.
-    - ``swerling``: per-cycle fluctuation of every scattering centre, 0, 1 or 3.
-    - ``n_points``: mean number of scattering centres per scan (at least 1 is drawn).
+    - ``rcs_mean, rcs_std, rcs_clip``: whole-target log-normal RCS, drawn once per target,
+      shared among its scatterers.
+    - ``swerling``: per-cycle fluctuation of every scatterer, 0, 1 or 3.
+    - ``model``: ``outline`` (scatterers every ``spacing`` m along the visible edges),
+      ``diffuse`` (scatterers inside the footprint, one per ``spacing``² m²),
+      ``pedestrian``, ``group`` or ``cyclist`` (body segments with gait micro-Doppler).
+    - ``z_range``: heights of outline / diffuse scatterers (m).
     - ``aspect_db``: loss when the ray grazes a face, ``aspect_db * sin^2(incidence)`` [K].
-    - ``micro_doppler``: std of extra radial velocity from limbs/pedals, m/s.
     """
 
     name: str
@@ -45,51 +51,75 @@ class TargetClass:
     rcs_std: float
     rcs_clip: tuple[float, float]
     swerling: int
-    n_points: float
+    model: str = "outline"
+    spacing: float = 0.5
+    z_range: tuple[float, float] = (0.2, 1.0)
     aspect_db: float = 0.0
-    micro_doppler: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("length", "width", "height"):
+        for name in ("length", "width", "height", "spacing"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.swerling not in (0, 1, 3):
             raise ValueError(f"swerling must be 0, 1 or 3, got {self.swerling}")
-        if not self.n_points >= 1:
-            raise ValueError(f"n_points must be >= 1, got {self.n_points}")
-        if self.rcs_std < 0 or self.micro_doppler < 0 or self.aspect_db < 0:
-            raise ValueError("rcs_std, micro_doppler and aspect_db must be >= 0")
+        if self.model not in SCATTER_MODELS:
+            raise ValueError(f"model must be one of {SCATTER_MODELS}, got {self.model!r}")
+        if self.rcs_std < 0 or self.aspect_db < 0:
+            raise ValueError("rcs_std and aspect_db must be >= 0")
         lo, hi = self.rcs_clip
         if not lo <= hi:
             raise ValueError(f"rcs_clip must be (low, high) with low <= high, got {self.rcs_clip}")
+        z0, z1 = self.z_range
+        if not 0 <= z0 <= z1:
+            raise ValueError(f"z_range must be (low, high) with 0 <= low <= high, got "
+                             f"{self.z_range}")
+        if not 0 <= self.label <= 11:
+            raise ValueError(f"label must be a RadarScenes raw id 0..11, got {self.label}")
 
 
-#: Adult pedestrian: 0.5 x 0.6 m (issue #3); RCS -8 +- 4 dBsm clipped [-17, -2], Swerling I,
-#: 2 points per scan, micro-Doppler 0.4 m/s (radar-model notes section 1, 7).
-PEDESTRIAN = TargetClass("pedestrian", LABEL_PEDESTRIAN, 0.5, 0.6, 1.75, -8.0, 4.0, (-17.0, -2.0),
-                         1, 2.0, aspect_db=1.0, micro_doppler=0.4)
-#: Child: 0.3 x 0.7 m (issue #3), 1.2 m tall [K]; RCS -11 +- 4 dBsm (notes: -3 dB offset), Sw I.
-CHILD = TargetClass("child", LABEL_PEDESTRIAN, 0.3, 0.7, 1.2, -11.0, 4.0, (-20.0, -5.0),
-                    1, 2.0, aspect_db=1.0, micro_doppler=0.4)
-#: Pedestrian group (members not separable): 1.2 x 1.6 m [K]; RCS -3 +- 4 dBsm [K, three
-#: adults]; RadarScenes shows about 2-6 points per scan (notes section 4) -> 4.
-GROUP = TargetClass("pedestrian_group", LABEL_GROUP, 1.2, 1.6, 1.75, -3.0, 4.0, (-12.0, 3.0),
-                    1, 4.0, aspect_db=1.0, micro_doppler=0.4)
-#: Cyclist: 1.9 x 0.5 m (issue #3); RCS -2 +- 5 dBsm clipped [-7, 8], Swerling III, 3 points,
-#: larger side-on (aspect 5 dB [K]), pedal/wheel micro-Doppler 0.3 m/s [K].
-CYCLIST = TargetClass("cyclist", LABEL_BICYCLE, 1.9, 0.5, 1.7, -2.0, 5.0, (-7.0, 8.0),
-                      3, 3.0, aspect_db=5.0, micro_doppler=0.3)
-#: Parked car: 4.5 x 1.8 m (issue #3); RCS +10 +- 6 dBsm, Swerling III; labelled STATIC as in
-#: RadarScenes (only moving objects are annotated). Points per scan: range-dependent, see
-#: ``RadarParams.car_points_*``; ``n_points`` is the value at 1 m.
-PARKED_CAR = TargetClass("parked_car", LABEL_STATIC, 4.5, 1.8, 1.5, 10.0, 6.0, (-5.0, 25.0),
-                         3, 12.0, aspect_db=6.0)
-#: Wall segment (10 m, 0.3 m thick) [K]: strong specular reflector, +5 +- 3 dBsm per centre.
-WALL = TargetClass("wall", LABEL_STATIC, 10.0, 0.3, 2.5, 5.0, 3.0, (-5.0, 15.0), 3, 4.0,
-                   aspect_db=10.0)
+#: Adult pedestrian: 0.5 x 0.6 m (issue #3), 1.75 m; whole-body RCS -1.4 +- 4 dBsm (3GPP TR
+#: 38.901 human model: mean -1.37, sigma 3.94), segments Swerling I (Nakagami m = 1, Lee 2016).
+PEDESTRIAN = TargetClass("pedestrian", LABEL_PEDESTRIAN, 0.5, 0.6, 1.75, -1.4, 4.0,
+                         (-12.0, 6.0), 1, model="pedestrian")
+#: Child: 0.3 x 0.7 m (issue #3), 1.2 m tall [K]; 3 dB below an adult (radar-model notes).
+CHILD = TargetClass("child", LABEL_PEDESTRIAN, 0.3, 0.7, 1.2, -4.4, 4.0, (-15.0, 3.0), 1,
+                    model="pedestrian")
+#: Pedestrian group (members not separable): 1.2 x 1.6 m, three adults [K].
+GROUP = TargetClass("pedestrian_group", LABEL_GROUP, 1.2, 1.6, 1.75, 3.4, 3.0, (-6.0, 10.0),
+                    1, model="group")
+#: Cyclist: 1.9 x 0.5 m (issue #3); RCS +2 +- 5 dBsm [K] (-7..+5 from behind, ACEA 2018,
+#: larger side-on), frame Swerling III, segments with wheel and pedal micro-Doppler.
+CYCLIST = TargetClass("cyclist", LABEL_BICYCLE, 1.9, 0.5, 1.7, 2.0, 5.0, (-7.0, 12.0), 3,
+                      model="cyclist")
+#: Passenger car (moving or parked): 4.5 x 1.8 x 1.5 m; whole-car +21 +- 5 dBsm, the sum over
+#: RadarScenes' detections of a car at 10 m (6.5 x +3.5 dBsm mean, ±7 dB spread) [K; above
+#: MathWorks' 10 dBsm point target], Swerling III scatterers every 0.3 m of visible outline
+#: at 0.2-1.0 m [K].
+CAR = TargetClass("car", LABEL_CAR, 4.5, 1.8, 1.5, 21.0, 5.0, (6.0, 34.0), 3,
+                  spacing=0.3, z_range=(0.2, 1.0), aspect_db=6.0)
+#: Parked car: a car; labelled CAR in the simulator's labels, STATIC in RadarScenes'.
+PARKED_CAR = TargetClass("parked_car", LABEL_CAR, 4.5, 1.8, 1.5, 21.0, 5.0, (6.0, 34.0), 3,
+                         spacing=0.3, z_range=(0.2, 1.0), aspect_db=6.0)
+#: Large vehicle (van / small truck): 7 x 2.4 x 3 m, +25 +- 5 dBsm, denser structure
+#: (scatterers every 0.15 m: ribs, panels, wheels) [K].
+LARGE_VEHICLE = TargetClass("large_vehicle", LABEL_TRUCK, 7.0, 2.4, 3.0, 25.0, 5.0,
+                            (15.0, 38.0), 3, spacing=0.15, z_range=(0.3, 2.5), aspect_db=6.0)
+#: Wall / facade segment (10 m, 0.3 m thick, 2.5 m): +15 +- 3 dBsm, structure (joints,
+#: windows, pipes) as scatterers every 0.25 m [K].
+WALL = TargetClass("wall", LABEL_STATIC, 10.0, 0.3, 2.5, 15.0, 3.0, (0.0, 25.0), 3,
+                   spacing=0.15, z_range=(0.1, 2.5), aspect_db=10.0)
 #: Concrete pillar 0.6 x 0.6 m [K]: +8 +- 3 dBsm.
-PILLAR = TargetClass("pillar", LABEL_STATIC, 0.6, 0.6, 2.5, 8.0, 3.0, (0.0, 15.0), 3, 2.0,
-                     aspect_db=3.0)
+PILLAR = TargetClass("pillar", LABEL_STATIC, 0.6, 0.6, 2.5, 8.0, 3.0, (0.0, 15.0), 3,
+                     spacing=0.3, z_range=(0.1, 2.5), aspect_db=3.0)
+#: Kerb segment 5 m x 0.15 m x 0.15 m [K]: -2 +- 3 dBsm per segment, low scatterers.
+KERB = TargetClass("kerb", LABEL_STATIC, 5.0, 0.15, 0.15, -2.0, 3.0, (-10.0, 6.0), 3,
+                   spacing=0.5, z_range=(0.02, 0.15), aspect_db=6.0)
+#: Lamp / sign pole 0.12 m, 3 m tall [K]: +3 +- 3 dBsm.
+POLE = TargetClass("pole", LABEL_STATIC, 0.12, 0.12, 3.0, 3.0, 3.0, (-5.0, 10.0), 3,
+                   spacing=0.1, z_range=(0.1, 2.0))
+#: Hedge / planted strip [K]: diffuse scatterers, -4 +- 3 dBsm per 5 m x 1 m, Swerling I.
+VEGETATION = TargetClass("vegetation", LABEL_STATIC, 5.0, 1.0, 1.2, -4.0, 3.0, (-12.0, 4.0),
+                         1, model="diffuse", spacing=0.3, z_range=(0.1, 1.2))
 
 VRU_CLASSES: dict[str, TargetClass] = {c.name: c for c in (PEDESTRIAN, CHILD, GROUP, CYCLIST)}
 

@@ -1,95 +1,224 @@
-"""Radar calibration figures (issue #3's closing note): ``python -m sim.calibration``.
+"""Radar calibration against RadarScenes: ``python -m sim.calibration [--reduced]``.
 
-Prints, from the simulator itself: Monte Carlo vs closed-form Pd over an SNR grid, adult
-pedestrian detections per scan and detected RCS at 5-20 m, the occluded child, the
-noise false-alarm rate against Pfa x cells, and the detections per scan of the default
-lot. The pass/fail checks live in ``tests/sim/test_radar.py``; this module only reports the
-numbers.
+Prints every row of the target table of ``research/radar-calibration.md`` (detections per
+object per scan and RCS per detection by class and radial distance; whole-scene detections
+per scan with the ego standing and moving; the noise false-alarm share; pedestrian Doppler
+spread) with the simulated figure, the target and PASS/FAIL against the band: ±25 % for
+counts, ±2.5 dB for RCS means, the stated range otherwise.
+
+Protocol (RadarScenes' definition): one object alone in an empty lot (no walls, kerbs or
+parked cars), the ego standing; the object moves at its class's speed (pedestrians and
+groups walk 1.0-1.6 m/s, cyclists ride 3-5 m/s, cars drive 3-8 m/s, large vehicles 3-6 m/s)
+with a random heading, its centre at a random azimuth in ±45 deg of a front sensor's
+boresight. Per scan of any sensor in which the object has at least one detection: the
+number of its detections, the mean range of them (the radial distance that bins the scan:
+within ±10 % of 1, 3, 5, 10, 20, 40 m, at least ±0.5 m) and the RCS of each. Whole scene:
+the default lively lot (:func:`sim.lively_lot`, 20 parked cars), ego standing or driving the
+aisle at about 2 m/s. False-alarm share: the Poisson mean ``n_cells * pfa`` of noise
+detections per scan over the measured detections per scan (moving ego).
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
+import math
+import sys
+from dataclasses import dataclass
 
 import numpy as np
 
-from sim.actors import CHILD, PARKED_CAR, PEDESTRIAN, VRU, SpeedProfile
-from sim.radar import RadarParams, detection_probability, monte_carlo_pd
-from sim.scenario import LotLayout, Scenario, StaticObject, lively_lot
+from sim.actors import CAR, CYCLIST, GROUP, LARGE_VEHICLE, PEDESTRIAN, VRU, SpeedProfile
+from sim.radar import RadarParams
+from sim.scenario import LotLayout, Scenario, lively_lot
 from sim.world import World
 
-_STAND = SpeedProfile((1e6,), (0.0,))
+BINS = (1.0, 3.0, 5.0, 10.0, 20.0, 40.0)
+#: Detections per object per scan, RadarScenes (radar-calibration notes section 1).
+COUNT_TARGET = {
+    "pedestrian": (2.2, 2.7, 2.6, 2.2, 1.9, 1.6),
+    "pedestrian group": (5.4, 6.3, 6.3, 5.0, 4.2, 3.0),
+    "two-wheeler": (7.0, 4.8, 4.0, 3.3, 2.7, 2.0),
+    "car": (12.7, 10.5, 9.7, 6.5, 4.3, 2.8),
+    "large vehicle": (16.0, 17.0, 18.0, 15.5, 12.0, 7.9),
+}
+#: RCS per detection, mean dBsm (section 2).
+RCS_TARGET = {
+    "pedestrian": (-16.0, -12.0, -10.0, -4.5, -3.5, -1.5),
+    "car": (-7.5, -1.0, -0.5, 3.5, 7.0, 12.0),
+}
+CLASSES = {"pedestrian": (PEDESTRIAN, 1.0, 1.6), "pedestrian group": (GROUP, 1.0, 1.4),
+           "two-wheeler": (CYCLIST, 3.0, 5.0), "car": (CAR, 3.0, 8.0),
+           "large vehicle": (LARGE_VEHICLE, 3.0, 6.0)}
+SCENE_TARGET = {"standing": 95.0, "moving": 205.0}
+FA_BAND = (0.015, 0.035)
+#: Pedestrian limb Doppler half-spread about the torso (m/s), section 4: crossing in front
+#: of the sensor ±0.25-0.7; walking radially ±1-3 (the legs' and feet's full swing).
+SPREAD_TARGET = {"crossing": (0.25, 0.7), "radial": (1.0, 3.0)}
+_SENSOR = (3.86, 0.70, 0.436185662)  # front-left mounting (car frame)
 
 
-def _world(vrus, radar, statics=(), seed=0) -> World:
-    sc = Scenario(layout=LotLayout(walls=False), ego_start=(0.0, 0.0, 0.0, 0.0),
-                  vrus=tuple(vrus), parked_spots=(), statics=tuple(statics), radar=radar)
+@dataclass(frozen=True)
+class Row:
+    """One calibration row: ``kind`` count / rcs / range; ``lo, hi`` the band."""
+
+    name: str
+    simulated: float
+    target: float | tuple[float, float]
+    lo: float
+    hi: float
+    n: int
+
+    @property
+    def passed(self) -> bool:
+        return bool(self.lo <= self.simulated <= self.hi)
+
+
+def _placed(kind, speed, dist, rng) -> VRU:
+    az = _SENSOR[2] + math.radians(rng.uniform(-45.0, 45.0))
+    x = _SENSOR[0] + dist * math.cos(az)
+    y = _SENSOR[1] + dist * math.sin(az)
+    h = rng.uniform(-math.pi, math.pi)
+    run = speed * 5.0
+    wp = ((x - 0.5 * run * math.cos(h), y - 0.5 * run * math.sin(h)),
+          (x + 0.5 * run * math.cos(h), y + 0.5 * run * math.sin(h)))
+    return VRU(kind, wp, SpeedProfile((0.0,), (speed,)))
+
+
+def _bare(vrus, seed, radar=None) -> World:
+    sc = Scenario(layout=LotLayout(walls=False, furniture=False), ego_start=(0.0, 0.0, 0.0, 0.0),
+                  vrus=tuple(vrus), parked_spots=(), radar=radar)
     return World(sc, seed=seed)
 
 
-def _scans(world: World, steps: int, sensors=(1, 2, 3, 4)):
+def object_samples(name: str, worlds: int, steps: int, seed: int = 0, radar=None):
+    """(mean range, detections, rcs list) per scan with >= 1 detection of the object."""
+    kind, v0, v1 = CLASSES[name]
+    rng = np.random.default_rng(seed)
     out = []
-    for _ in range(steps):
-        out += [s for s in world.step(0.0, 0.0).scans if s.sensor in sensors]
+    for k in range(worlds):
+        b = BINS[k % len(BINS)]
+        dist = b * rng.uniform(0.9, 1.1) + (0.9 * kind.width if b < 4 else 0.5 * kind.width)
+        vru = _placed(kind, rng.uniform(v0, v1), dist, rng)
+        w = _bare([vru], seed=int(rng.integers(1 << 31)), radar=radar)
+        for _ in range(steps):
+            w.step(0.0, 0.0)
+            for s in w.step(0.0, 0.0).scans:
+                m = s.actor == 0
+                if m.any():
+                    out.append((float(s.range_sc[m].mean()), int(m.sum()), s.rcs[m]))
     return out
 
 
-def main() -> None:
-    rng = np.random.default_rng(0)
-    print("Pd, Monte Carlo receiver (20,000 cycles) vs closed form, Pfa 1e-4, SNR 0..27 dB:")
-    for sw in (0, 1, 3):
-        err = [abs(monte_carlo_pd(float(s), 1e-4, sw, 20000, rng)
-                   - float(detection_probability(s, 1e-4, sw))) for s in range(0, 28, 3)]
-        print(f"  Swerling {sw}: max |MC - closed form| = {max(err):.4f}")
-    quiet = RadarParams(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1)
-    print("Adult pedestrian ahead, front radars, 8 worlds x 20 steps:")
-    for d in (5.0, 10.0, 15.0, 20.0):
-        counts, rcs = [], []
-        for seed in range(8):
-            ped = VRU(PEDESTRIAN, ((3.8 + d, 0.0), (3.8 + d, 1.0)), _STAND)
-            for s in _scans(_world([ped], quiet, seed=seed), 20, (2, 3)):
-                m = s.actor == 0
-                counts.append(int(m.sum()))
-                rcs += s.rcs[m].tolist()
-        p10, p50, p90 = np.percentile(rcs, [10, 50, 90])
-        print(f"  {d:4.0f} m: median {np.median(counts):.0f} detections/scan (mean "
-              f"{np.mean(counts):.2f}); RCS p10/p50/p90 {p10:.1f} / {p50:.1f} / {p90:.1f} dBsm")
-    print("Parked car broadside ahead (RadarScenes per detection: -7 at 1 m, +5 at 10 m, "
-          "+10 at 20-30 m; 12 / 5 / 2 points at 1 / 15 / 40 m):")
-    for d in (1.0, 10.0, 25.0, 40.0):
-        counts, rcs = [], []
-        for seed in range(8):
-            car = StaticObject(PARKED_CAR, 3.8 + d + 0.9, 0.0, 1.5707963)
-            for s in _scans(_world([], quiet, (car,), seed), 20, (2, 3)):
-                m = s.label_id == 11
-                counts.append(int(m.sum()))
-                rcs += s.rcs[m].tolist()
-        print(f"  {d:4.0f} m: mean {np.mean(counts):.1f} detections/scan; RCS median "
-              f"{np.median(rcs):.1f} dBsm")
-    car = StaticObject(PARKED_CAR, 10.0, -3.5, 0.0)
-    for y, label in ((-5.0, "behind the car"), (-1.6, "emerged")):
-        kid = VRU(CHILD, ((10.0, y), (10.0, y + 1.0)), _STAND)
-        n = [int((s.actor == 0).sum()) for seed in range(4)
-             for s in _scans(_world([kid], quiet, (car,), seed), 20)]
-        print(f"  child {label}: detections in {np.mean(np.array(n) > 0):.0%} of scans "
-              f"({sum(n)} in {len(n)} scans)")
-    rp = RadarParams(ground_rate=0.0)
-    n = [len(s) for s in _scans(_world([], rp, seed=1), 200)]
-    print(f"Noise false alarms in an empty lot: {np.mean(n):.3f} per scan over {len(n)} scans; "
-          f"Pfa x cells = {rp.pfa * rp.n_cells:.4f}")
-    print("Detections per scan in the default lively lot (20 parked cars, ego driving the "
-          "aisle; RadarScenes: ~95 standing, ~205 moving in city streets):")
-    for k in (1, 3):
+def _in_bin(r: float, b: float) -> bool:
+    return abs(r - b) <= max(0.1 * b, 0.5)
+
+
+def object_rows(worlds: int, steps: int, radar=None) -> list[Row]:
+    rows = []
+    for ci, name in enumerate(COUNT_TARGET):
+        samples = object_samples(name, worlds, steps, seed=ci, radar=radar)
+        for b, target in zip(BINS, COUNT_TARGET[name], strict=True):
+            sel = [s for s in samples if _in_bin(s[0], b)]
+            n = float(np.mean([s[1] for s in sel])) if sel else float("nan")
+            rows.append(Row(f"{name} detections/scan at {b:g} m", n, target, 0.75 * target,
+                            1.25 * target, len(sel)))
+            if name in RCS_TARGET:
+                t = RCS_TARGET[name][BINS.index(b)]
+                vals = np.concatenate([s[2] for s in sel]) if sel else np.empty(0)
+                m = float(vals.mean()) if vals.size else float("nan")
+                rows.append(Row(f"{name} RCS mean at {b:g} m (dBsm)", m, t, t - 2.5, t + 2.5,
+                                int(vals.size)))
+    return rows
+
+
+def scene_rows(seeds: int, steps: int, radar=None) -> list[Row]:
+    rows, per_scan = [], {}
+    for mode in ("standing", "moving"):
         counts = []
-        for seed in range(3):
-            lot = replace(lively_lot(np.random.default_rng(seed), n_parked=20),
-                          radar=RadarParams(visibility_oversample=k))
-            w = World(lot, seed=seed)
-            for _ in range(60):
-                counts += [len(s) for s in w.step(0.5, 0.0).scans]
-        print(f"  visibility_oversample {k}: mean {np.mean(counts):.1f}, median "
-              f"{np.median(counts):.0f} over {len(counts)} scans")
+        for seed in range(seeds):
+            sc = lively_lot(np.random.default_rng(seed), n_parked=20)
+            if radar is not None:
+                from dataclasses import replace
+                sc = replace(sc, radar=radar)
+            if mode == "standing":
+                x, y, yaw, _ = sc.ego_start
+                from dataclasses import replace
+                sc = replace(sc, ego_start=(x + 15.0, y, yaw, 0.0))
+            w = World(sc, seed=seed)
+            for _ in range(steps):
+                counts += [len(s) for s in w.step(0.0, 0.0).scans]
+        per_scan[mode] = float(np.mean(counts))
+        t = SCENE_TARGET[mode]
+        rows.append(Row(f"scene detections/scan, ego {mode}", per_scan[mode], t, 0.75 * t,
+                        1.25 * t, len(counts)))
+    rp = radar or RadarParams()
+    share = rp.n_cells * rp.pfa / per_scan["moving"]
+    rows.append(Row("noise false-alarm share of a scan", share, FA_BAND, *FA_BAND, 1))
+    return rows
+
+
+def doppler_rows(worlds: int, radar=None) -> list[Row]:
+    """Half-spread (m/s) of a walking pedestrian's detections' radial velocity about the
+    torso's, crossing in front of the sensor at 8 m and walking radially at 8 m."""
+    rows = []
+    rng = np.random.default_rng(7)
+    for mode, (lo, hi) in SPREAD_TARGET.items():
+        spreads = []
+        for _ in range(worlds):
+            az = _SENSOR[2] + math.radians(rng.uniform(-20, 20))
+            x, y = _SENSOR[0] + 8.0 * math.cos(az), _SENSOR[1] + 8.0 * math.sin(az)
+            h = az + (math.pi / 2 if mode == "crossing" else math.pi)
+            v = 1.4
+            vru = VRU(PEDESTRIAN, ((x - 3 * math.cos(h), y - 3 * math.sin(h)),
+                                   (x + 3 * math.cos(h), y + 3 * math.sin(h))),
+                      SpeedProfile((0.0,), (v,)))
+            w = _bare([vru], int(rng.integers(1 << 31)), radar)
+            dev = []
+            for _ in range(20):
+                for s in w.step(0.0, 0.0).scans:
+                    m = s.actor == 0
+                    if not m.any():
+                        continue
+                    st = w.vru_states(s.time_s)
+                    ex, ey = s.x_seq[m] - st.x[0], s.y_seq[m] - st.y[0]
+                    ux, uy = s.x_seq[m] - (s.ego_pose[0]), s.y_seq[m] - s.ego_pose[1]
+                    nrm = np.hypot(ux, uy)
+                    torso = (st.vx[0] * ux + st.vy[0] * uy) / nrm
+                    dev += (s.vr_compensated[m] - torso).tolist()
+                    del ex, ey
+            if dev:
+                spreads.append(0.5 * (np.percentile(dev, 95) - np.percentile(dev, 5)))
+        val = float(np.median(spreads)) if spreads else float("nan")
+        rows.append(Row(f"pedestrian Doppler half-spread, {mode} (m/s)", val, (lo, hi), lo, hi,
+                        len(spreads)))
+    return rows
+
+
+def calibration_rows(reduced: bool = False, radar: RadarParams | None = None) -> list[Row]:
+    """Every calibration row; ``reduced`` runs fewer worlds (for the test)."""
+    w, st = (24, 4) if reduced else (120, 6)
+    return (object_rows(w, st, radar) + scene_rows(1 if reduced else 3, 15 if reduced else 40,
+                                                    radar)
+            + doppler_rows(3 if reduced else 8, radar))
+
+
+def _fmt(v) -> str:
+    if isinstance(v, tuple):
+        return f"{v[0]:g}-{v[1]:g}"
+    return f"{v:.3g}" if abs(v) < 1 else f"{v:.1f}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    rows = calibration_rows(reduced="--reduced" in argv)
+    print(f"{'row':52s} {'simulated':>10s} {'target':>10s} {'band':>14s} {'n':>6s}  result")
+    for r in rows:
+        band = f"[{_fmt(r.lo)}, {_fmt(r.hi)}]"
+        print(f"{r.name:52s} {_fmt(r.simulated):>10s} {_fmt(r.target):>10s} {band:>14s} "
+              f"{r.n:6d}  {'PASS' if r.passed else 'FAIL'}")
+    n_pass = sum(r.passed for r in rows)
+    print(f"{n_pass} of {len(rows)} rows PASS")
+    return 0 if n_pass == len(rows) else 1
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

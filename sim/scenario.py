@@ -24,8 +24,9 @@ class LotLayout:
     ``aisle_length`` 40 m and ``aisle_width`` 7 m (two-way aisle with 90-degree bays: EU
     guidance 6-7.5 m [S]); bays ``spot_width`` 2.5 x ``spot_depth`` 5.0 m (common EU bay
     [S]); ``rows_per_side`` 2 (a second, back-to-back row behind each first row);
-    ``walls``: a wall 1 m outside the lot on all four sides; ``pillars``: a pillar on the
-    back-to-back line every ``pillar_every`` bays [K].
+    ``walls``: a wall 1 m outside the lot on all four sides; ``furniture``: kerbs, planted
+    strips and lamp poles (``sim.lot``); ``pillars``: a pillar on the back-to-back line every
+    ``pillar_every`` bays [K].
     """
 
     aisle_length: float = 40.0
@@ -34,6 +35,7 @@ class LotLayout:
     spot_depth: float = 5.0
     rows_per_side: int = 2
     walls: bool = True
+    furniture: bool = True
     pillars: bool = False
     pillar_every: int = 4
 

@@ -22,14 +22,16 @@ from __future__ import annotations
 
 import math
 import uuid as uuidlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from saferad.kinematics import advance
-from sim.actors import PARKED_CAR, PILLAR, WALL, ActorSet, ActorStates, TargetClass
+from sim.actors import WALL, ActorSet, ActorStates
 from sim.geometry import box_corners, box_distance, boxes_overlap
+from sim.lot import build_statics
 from sim.radar import RadarParams, ScanRequests, Targets, simulate_scans
+from sim.radar.scatterers import MODELS
 from sim.scan import RadarScan
 from sim.scenario import Scenario
 from sim.truth import Conflicts, GroundTruth, conflicts_for_path
@@ -79,12 +81,6 @@ class StepResult:
     obstacle_contact: bool = False
 
 
-@dataclass
-class _Statics:
-    box: tuple[np.ndarray, ...]  # cx, cy, h, a, b of shape (M,)
-    kinds: list[TargetClass] = field(default_factory=list)
-
-
 class World:
     """A running parking lot built from a :class:`~sim.scenario.Scenario`.
 
@@ -119,13 +115,16 @@ class World:
         self.track_ids = tuple(
             vru.track_id or str(uuidlib.UUID(bytes=self.rng.bytes(16), version=4))
             for vru in scenario.vrus)
+        # the radar's own stream (RCS draws, timing, noise): spawned, so the world's stream
+        # is the same whether the radar runs or not
+        self.radar_rng = self.rng.spawn(1)[0]
         self._build_statics()
         self._build_targets()
         # free-running radars: own period and phase each
         n_s = len(rp.mountings)
-        self._period = rp.cycle_time * (1 + self.rng.uniform(-rp.cycle_spread, rp.cycle_spread,
-                                                             n_s))
-        self._next_scan = self.rng.uniform(0.0, 1.0, n_s) * self._period
+        self._period = rp.cycle_time * (1 + self.radar_rng.uniform(
+            -rp.cycle_spread, rp.cycle_spread, n_s))
+        self._next_scan = self.radar_rng.uniform(0.0, 1.0, n_s) * self._period
         self._last_us = -1
         self._uuid = 0
         self.latest_scans: dict[int, RadarScan] = {}
@@ -135,99 +134,47 @@ class World:
 
     # -- construction ----------------------------------------------------------------------
     def _build_statics(self) -> None:
-        sc, lay = self.scenario, self.scenario.layout
-        spots = lay.spot_centres()
-        n_spots = spots.shape[0]
-        if sc.parked_spots is not None:
-            chosen = np.array(sorted(set(sc.parked_spots)), dtype=int)
-        else:
-            pool = np.setdiff1d(np.arange(n_spots), np.array(sc.free_spots, dtype=int))
-            n = sc.n_parked if sc.n_parked is not None else int(round(sc.occupancy * n_spots))
-            n = min(n, pool.size)
-            chosen = np.sort(self.rng.choice(pool, size=n, replace=False)) if n else \
-                np.empty(0, dtype=int)
-        self.parked_spots = chosen
-        jl, jh = sc.parked_jitter
-        m = chosen.size
-        flip = self.rng.random(m) < 0.5  # nose in or out
-        h = spots[chosen, 2] + np.where(flip, math.pi, 0.0) + self.rng.uniform(-jh, jh, m)
-        # lateral jitter within the bay (along x), small depth jitter
-        cx = spots[chosen, 0] + self.rng.uniform(-jl, jl, m)
-        cy = spots[chosen, 1] + self.rng.uniform(-jl, jl, m)
-        boxes = [(cx, cy, h, np.full(m, PARKED_CAR.length / 2), np.full(m, PARKED_CAR.width / 2))]
-        kinds = [PARKED_CAR] * m
-        if lay.walls:
-            hl = lay.spots_per_row * lay.spot_width / 2 + 1.0
-            hd = lay.half_depth + 1.0
-            seg = WALL.length
-            wx, wy, wh, wa = [], [], [], []
-            for y in (-hd, hd):  # long walls, in segments
-                n = int(math.ceil(2 * hl / seg))
-                ln = 2 * hl / n
-                wx += list(-hl + ln * (np.arange(n) + 0.5))
-                wy += [y] * n
-                wh += [0.0] * n
-                wa += [ln / 2] * n
-            for x in (-hl, hl):
-                n = int(math.ceil(2 * hd / seg))
-                ln = 2 * hd / n
-                wy += list(-hd + ln * (np.arange(n) + 0.5))
-                wx += [x] * n
-                wh += [math.pi / 2] * n
-                wa += [ln / 2] * n
-            k = len(wx)
-            boxes.append((np.array(wx), np.array(wy), np.array(wh), np.array(wa),
-                          np.full(k, WALL.width / 2)))
-            kinds += [WALL] * k
-        if lay.pillars and lay.rows_per_side >= 2:
-            n = lay.spots_per_row
-            xs = -n * lay.spot_width / 2 + lay.spot_width * np.arange(0, n + 1, lay.pillar_every)
-            ys = lay.aisle_width / 2 + lay.spot_depth
-            px = np.concatenate([xs, xs])
-            py = np.concatenate([np.full(xs.size, -ys), np.full(xs.size, ys)])
-            k = px.size
-            boxes.append((px, py, np.zeros(k), np.full(k, PILLAR.length / 2),
-                          np.full(k, PILLAR.width / 2)))
-            kinds += [PILLAR] * k
-        if sc.statics:
-            objs = sc.statics
-            boxes.append(tuple(np.array(v, dtype=float) for v in (
-                [o.x for o in objs], [o.y for o in objs], [o.heading for o in objs],
-                [(o.length or o.kind.length) / 2 for o in objs],
-                [(o.width or o.kind.width) / 2 for o in objs])))
-            kinds += [o.kind for o in objs]
-        box = tuple(np.concatenate([b[i] for b in boxes]) for i in range(5))
-        self.statics = _Statics(box, kinds)
-        self.n_parked = m
-        self._static_corners = box_corners(*box)
+        self.statics, self.parked_spots = build_statics(self.scenario, self.rng)
+        self.n_parked = int(self.parked_spots.size)
+        self._static_corners = box_corners(*self.statics.box)
 
     def _build_targets(self) -> None:
+        """Radar targets (VRUs, then statics); their RCS and gait phases come from the radar
+        stream, so the world's own stream does not depend on the radar."""
         kinds = [v.kind for v in self.scenario.vrus] + self.statics.kinds
-        rng = self.rng
+        rng = self.radar_rng
+        a = len(self.scenario.vrus)
         if kinds:
             mean = np.array([k.rcs_mean for k in kinds])
             std = np.array([k.rcs_std for k in kinds])
             lo = np.array([k.rcs_clip[0] for k in kinds])
             hi = np.array([k.rcs_clip[1] for k in kinds])
             rcs = np.clip(rng.normal(mean, std), lo, hi)
+            phase = rng.random(len(kinds))
         else:
-            rcs = np.empty(0)
-        a = len(self.scenario.vrus)
-        ids = np.array([t.encode() for t in self.track_ids] + [b""] * (len(kinds) - a),
-                       dtype="S36")
+            rcs = phase = np.empty(0)
+        # every vehicle has its own track id; walls, kerbs, poles and plants none
+        n_veh = sum(k.label != 11 for k in self.statics.kinds)
+        veh_ids = [str(uuidlib.UUID(bytes=rng.bytes(16), version=4)) for _ in range(n_veh)]
+        ids = [t.encode() for t in self.track_ids]
+        for k in self.statics.kinds:
+            ids.append(veh_ids.pop(0).encode() if k.label != 11 else b"")
         self.targets = Targets(
             rcs_db=rcs,
             swerling=np.array([k.swerling for k in kinds], dtype=int),
-            n_points=np.array([k.n_points for k in kinds], dtype=float),
-            range_points=np.array([k is PARKED_CAR for k in kinds], dtype=bool),
+            model=np.array([MODELS[k.model] for k in kinds], dtype=int),
+            spacing=np.array([k.spacing for k in kinds], dtype=float),
+            z_lo=np.array([k.z_range[0] for k in kinds], dtype=float),
+            z_hi=np.array([min(k.z_range[1], k.height) for k in kinds], dtype=float),
             aspect_db=np.array([k.aspect_db for k in kinds], dtype=float),
-            micro_doppler=np.array([k.micro_doppler for k in kinds], dtype=float),
             height=np.array([k.height for k in kinds], dtype=float),
+            phase=phase,
             label=np.array([k.label for k in kinds], dtype=int),
             actor=np.concatenate([np.arange(a), np.full(len(kinds) - a, -1)]).astype(int),
-            track_id=ids,
+            track_id=np.array(ids, dtype="S36"),
             mirror=np.array([k is WALL for k in kinds], dtype=bool),
         )
+        self._target_constants = self.targets.constants()
 
     # -- state queries ---------------------------------------------------------------------
     @property
@@ -312,7 +259,7 @@ class World:
                 while self._next_scan[m] <= t1 + 1e-12:
                     scan_t.append(self._next_scan[m])
                     scan_m.append(m)
-                    jitter = self.rng.normal(0.0, rp.cycle_jitter) if rp.cycle_jitter else 0.0
+                    jitter = self.radar_rng.normal(0.0, rp.cycle_jitter) if rp.cycle_jitter else 0.0
                     self._next_scan[m] += self._period[m] + jitter
         scan_t = np.asarray(scan_t, dtype=float)
         scan_m = np.asarray(scan_m, dtype=int)
@@ -379,17 +326,21 @@ class World:
             wa = np.broadcast_to(self.actors.width / 2, (n, a))
             dyn = (st.x, st.y, st.heading, la, wa)
             vel = (st.vx, st.vy)
+            arc = st.s
         else:
             dyn = tuple(np.zeros((n, 0)) for _ in range(5))
             vel = (np.zeros((n, 0)), np.zeros((n, 0)))
+            arc = np.zeros((n, 0))
         m = sb[0].size
         box = tuple(np.concatenate([d, np.broadcast_to(s, (n, m))], axis=1)
                     for d, s in zip(dyn, sb, strict=True))
         zeros = np.zeros((n, m))
         vel = (np.concatenate([vel[0], zeros], axis=1), np.concatenate([vel[1], zeros], axis=1))
         req = ScanRequests(mount=scan_m, t=scan_t, timestamp=us, ex=ego[:, 0], ey=ego[:, 1],
-                           eyaw=ego[:, 2], ev=ego[:, 3], ew=ego[:, 4], box=box, vel=vel)
-        det, counts = simulate_scans(self.radar_params, self.targets, req, self.rng, self._uuid)
+                           eyaw=ego[:, 2], ev=ego[:, 3], ew=ego[:, 4], box=box, vel=vel,
+                           arc=np.concatenate([arc, zeros], axis=1))
+        det, counts = simulate_scans(self.radar_params, self.targets, req, self.radar_rng,
+                                     self._uuid, self._target_constants)
         self._uuid += len(det)
         bounds = np.concatenate(([0], np.cumsum(counts)))
         out = []

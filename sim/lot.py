@@ -1,0 +1,146 @@
+"""Lot construction: parked cars (varied size and aspect) and the static structure of a
+parking lot — walls/façades, pillars, kerbs, lamp poles and planted strips.
+
+Everything is a box ``(cx, cy, heading, half length, half width)`` in the world frame (m,
+rad) with its :class:`~sim.actors.TargetClass`; the world tests ego contact against the
+boxes and the radar scatters from them. Positions of the structure follow the layout
+(no randomness); parked cars are drawn from the world's generator.
+
+Parked cars [K]: length U(3.9, 5.0) m and width U(1.70, 1.95) m (small to large saloons);
+one in ten is a van (:data:`~sim.actors.LARGE_VEHICLE` class, 5.3 x 2.05 m); nose in or out
+at random, lateral and heading jitter ``Scenario.parked_jitter``.
+Structure (``LotLayout.walls``): a wall 1 m outside the lot on all four sides (façade
+segments of 10 m or less); ``LotLayout.furniture``: a kerb 0.15 m inside the long walls with
+a 0.6 m planted strip behind it, a kerb line on the back-to-back line between the rows with
+a lamp pole every 10 m, and poles at the aisle ends [K]; ``LotLayout.pillars``: pillars on
+the back-to-back line every ``pillar_every`` bays.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sim.actors import (
+    KERB,
+    LARGE_VEHICLE,
+    PARKED_CAR,
+    PILLAR,
+    POLE,
+    VEGETATION,
+    WALL,
+    TargetClass,
+)
+from sim.scenario import Scenario
+
+VAN_SHARE = 0.1  # share of parked vehicles that are vans [K]
+VAN_SIZE = (5.3, 2.05)  # m [K]
+
+
+@dataclass
+class Statics:
+    """Static boxes ``(cx, cy, h, a, b)`` of shape (M,) and their classes."""
+
+    box: tuple[np.ndarray, ...]
+    kinds: list[TargetClass] = field(default_factory=list)
+
+
+def _segments(x0: float, x1: float, y: float, seg: float, along_x: bool):
+    n = max(1, int(math.ceil(abs(x1 - x0) / seg)))
+    ln = (x1 - x0) / n
+    c = x0 + ln * (np.arange(n) + 0.5)
+    half = np.full(n, abs(ln) / 2)
+    if along_x:
+        return c, np.full(n, y), np.zeros(n), half
+    return np.full(n, y), c, np.full(n, math.pi / 2), half
+
+
+def parked_cars(sc: Scenario, rng: np.random.Generator):
+    """Chosen spot indices and the boxes and kinds of the parked vehicles."""
+    lay = sc.layout
+    spots = lay.spot_centres()
+    n_spots = spots.shape[0]
+    if sc.parked_spots is not None:
+        chosen = np.array(sorted(set(sc.parked_spots)), dtype=int)
+    else:
+        pool = np.setdiff1d(np.arange(n_spots), np.array(sc.free_spots, dtype=int))
+        n = sc.n_parked if sc.n_parked is not None else int(round(sc.occupancy * n_spots))
+        n = min(n, pool.size)
+        chosen = (np.sort(rng.choice(pool, size=n, replace=False)) if n
+                  else np.empty(0, dtype=int))
+    jl, jh = sc.parked_jitter
+    m = chosen.size
+    flip = rng.random(m) < 0.5  # nose in or out
+    h = spots[chosen, 2] + np.where(flip, math.pi, 0.0) + rng.uniform(-jh, jh, m)
+    cx = spots[chosen, 0] + rng.uniform(-jl, jl, m)
+    cy = spots[chosen, 1] + rng.uniform(-jl, jl, m)
+    van = rng.random(m) < VAN_SHARE
+    length = np.where(van, VAN_SIZE[0], rng.uniform(3.9, 5.0, m))
+    width = np.where(van, VAN_SIZE[1], rng.uniform(1.70, 1.95, m))
+    kinds = [LARGE_VEHICLE if v else PARKED_CAR for v in van]
+    return chosen, (cx, cy, h, length / 2, width / 2), kinds
+
+
+def structure(sc: Scenario):
+    """Boxes and kinds of walls, kerbs, planted strips, poles and pillars."""
+    lay = sc.layout
+    hl = lay.spots_per_row * lay.spot_width / 2 + 1.0
+    hd = lay.half_depth + 1.0
+    parts: list[tuple] = []
+    if lay.walls:
+        for y in (-hd, hd):
+            parts.append((*_segments(-hl, hl, y, WALL.length, True), WALL.width / 2, WALL))
+        for x in (-hl, hl):
+            parts.append((*_segments(-hd, hd, x, WALL.length, False), WALL.width / 2, WALL))
+    if lay.furniture:
+        edge = lay.half_depth
+        for side in (-1.0, 1.0):
+            parts.append((*_segments(-hl + 0.5, hl - 0.5, side * (edge + 0.15), KERB.length,
+                                     True), KERB.width / 2, KERB))
+            parts.append((*_segments(-hl + 0.5, hl - 0.5, side * (edge + 0.5),
+                                     VEGETATION.length, True), 0.3, VEGETATION))
+            if lay.rows_per_side >= 2:
+                y = side * (lay.aisle_width / 2 + lay.spot_depth)
+                parts.append((*_segments(-hl + 1.0, hl - 1.0, y, KERB.length, True),
+                              KERB.width / 2, KERB))
+                xs = np.arange(-hl + 5.0, hl - 4.0, 10.0)
+                parts.append((xs, np.full(xs.size, y), np.zeros(xs.size),
+                              np.full(xs.size, POLE.length / 2), POLE.width / 2, POLE))
+        ends = np.array([-hl + 0.6, hl - 0.6])
+        for y in (-lay.aisle_width / 2 + 0.3, lay.aisle_width / 2 - 0.3):
+            parts.append((ends, np.full(2, y), np.zeros(2), np.full(2, POLE.length / 2),
+                          POLE.width / 2, POLE))
+    if lay.pillars and lay.rows_per_side >= 2:
+        n = lay.spots_per_row
+        xs = -n * lay.spot_width / 2 + lay.spot_width * np.arange(0, n + 1, lay.pillar_every)
+        ys = lay.aisle_width / 2 + lay.spot_depth
+        for y in (-ys, ys):
+            parts.append((xs, np.full(xs.size, y), np.zeros(xs.size),
+                          np.full(xs.size, PILLAR.length / 2), PILLAR.width / 2, PILLAR))
+    boxes, kinds = [], []
+    for cx, cy, h, a, b, kind in parts:
+        boxes.append((cx, cy, h, a, np.full(cx.size, b)))
+        kinds += [kind] * cx.size
+    return boxes, kinds
+
+
+def build_statics(sc: Scenario, rng: np.random.Generator) -> tuple[Statics, np.ndarray]:
+    """The lot's static boxes (parked cars first, then structure, then ``sc.statics``) and
+    the parked spot indices."""
+    chosen, car_box, kinds = parked_cars(sc, rng)
+    boxes = [car_box]
+    more, more_kinds = structure(sc)
+    boxes += more
+    kinds += more_kinds
+    if sc.statics:
+        objs = sc.statics
+        boxes.append(tuple(np.array(v, dtype=float) for v in (
+            [o.x for o in objs], [o.y for o in objs], [o.heading for o in objs],
+            [(o.length or o.kind.length) / 2 for o in objs],
+            [(o.width or o.kind.width) / 2 for o in objs])))
+        kinds += [o.kind for o in objs]
+    box = tuple(np.concatenate([np.asarray(b[i], dtype=float) for b in boxes])
+                for i in range(5))
+    return Statics(box, kinds), chosen

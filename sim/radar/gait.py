@@ -1,0 +1,104 @@
+"""Segment models of walking pedestrians, groups and cyclists (compiled).
+
+Each function returns the segments of one body, shape (K, 5): position along the heading
+and to its left relative to the body centre (m), height (m), share of the body's RCS and
+velocity along the heading (m/s). Only the along-heading velocity varies, so the Doppler
+spread of the limbs scales with the cosine between walking direction and line of sight,
+as in radar-calibration notes section 4.
+
+Pedestrian (after Boulic 1990 and MathWorks ``backscatterPedestrian``, reduced to 8
+segments [K]): gait cycle of stride ``1.4 m`` (period ≈ 1 s at 5 km/h, from the arc length
+walked so the phase follows speed changes); torso and head at body speed; arms swing
+±0.6 v about it in anti-phase with the legs; each foot stands still for 60 % of the cycle
+and swings at up to 2.5 v (half-sine) for 40 %; shins move at the mean of body and foot.
+RCS shares: torso 0.60, head 0.10, arms 0.03 each, shins 0.07 each, feet 0.05 each [K].
+Heights scale with the body height (1.75 m adult).
+
+Cyclist (after MathWorks ``backscatterBicyclist`` [K]): frame 0.45 and rider 0.30 at the
+body speed; wheel tops at 2 v and hubs at v (0.03 / 0.04 each); feet on 0.17 m cranks at a
+cadence of one turn per 2.2 m ridden, ±(crank speed) along the heading (0.055 each).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+STRIDE = 1.4  # m per gait cycle at 5 km/h (radar-calibration notes section 4)
+_STANDING = 0.2  # m/s: slower than this, no limb motion [K]
+
+
+@nb.njit(cache=True)
+def _foot_speed(v, phi):
+    """Speed of a foot at gait phase ``phi`` in [0, 1): swing in [0, 0.4), else planted."""
+    if phi < 0.4:
+        return 2.5 * v * math.sin(math.pi * phi / 0.4)
+    return 0.0
+
+
+@nb.njit(cache=True)
+def pedestrian_segments(speed, s_arc, phase, height):
+    seg = np.empty((8, 5))
+    k = height / 1.75
+    walk = speed > _STANDING
+    phi = (s_arc / STRIDE + phase) % 1.0 if walk else 0.5
+    v = speed
+    # torso, head
+    seg[0, 0], seg[0, 1], seg[0, 2], seg[0, 3], seg[0, 4] = 0.0, 0.0, 1.15 * k, 0.60, v
+    seg[1, 0], seg[1, 1], seg[1, 2], seg[1, 3], seg[1, 4] = 0.0, 0.0, 1.62 * k, 0.10, v
+    for side in range(2):
+        ph = (phi + 0.5 * side) % 1.0  # this leg's phase; the arm on this side is opposite
+        sgn = 1.0 if side == 0 else -1.0
+        vf = _foot_speed(v, ph) if walk else 0.0
+        swing = math.cos(2.0 * math.pi * ph)
+        arm = v + (0.6 * v * math.sin(2.0 * math.pi * ph + math.pi) if walk else 0.0)
+        r = 2 + 3 * side
+        seg[r, 0], seg[r, 1], seg[r, 2], seg[r, 3], seg[r, 4] = (
+            -0.25 * swing * k if walk else 0.0, 0.22 * sgn * k, 1.05 * k, 0.03, arm)
+        seg[r + 1, 0], seg[r + 1, 1], seg[r + 1, 2], seg[r + 1, 3], seg[r + 1, 4] = (
+            0.15 * swing * k if walk else 0.0, 0.1 * sgn * k, 0.45 * k, 0.07,
+            0.5 * (v + vf) if walk else v)
+        seg[r + 2, 0], seg[r + 2, 1], seg[r + 2, 2], seg[r + 2, 3], seg[r + 2, 4] = (
+            0.3 * swing * k if walk else 0.0, 0.1 * sgn * k, 0.08 * k, 0.05,
+            vf if walk else v)
+    return seg
+
+
+@nb.njit(cache=True)
+def group_segments(speed, s_arc, phase, height, a, b):
+    """Three pedestrians spread over the group's box (half sizes ``a, b``), own phases."""
+    out = np.empty((24, 5))
+    offs = ((0.3 * a, -0.6 * b), (-0.3 * a, 0.0), (0.2 * a, 0.6 * b))
+    for m in range(3):
+        seg = pedestrian_segments(speed, s_arc, (phase + 0.37 * m) % 1.0, height)
+        for i in range(8):
+            out[8 * m + i, :] = seg[i, :]
+            out[8 * m + i, 0] += offs[m][0]
+            out[8 * m + i, 1] += offs[m][1]
+            out[8 * m + i, 3] /= 3.0
+    return out
+
+
+@nb.njit(cache=True)
+def cyclist_segments(speed, s_arc, phase, height):
+    seg = np.empty((8, 5))
+    k = height / 1.7
+    v = speed
+    crank = 2.0 * math.pi * (s_arc / 2.2 + phase)
+    pedal = 2.0 * math.pi * 0.17 * v / 2.2  # crank tip speed, m/s
+    rows = ((0.0, 0.0, 0.6 * k, 0.45, v), (-0.1, 0.0, 1.3 * k, 0.30, v),
+            (0.6, 0.0, 0.66 * k, 0.03, 2.0 * v), (-0.5, 0.0, 0.66 * k, 0.03, 2.0 * v),
+            (0.6, 0.0, 0.33 * k, 0.04, v), (-0.5, 0.0, 0.33 * k, 0.04, v))
+    for i in range(6):
+        for j in range(5):
+            seg[i, j] = rows[i][j]
+    for side in range(2):
+        ang = crank + math.pi * side
+        seg[6 + side, 0] = 0.17 * math.cos(ang)
+        seg[6 + side, 1] = 0.12 if side == 0 else -0.12
+        seg[6 + side, 2] = (0.3 + 0.17 * math.sin(ang)) * k
+        seg[6 + side, 3] = 0.055
+        seg[6 + side, 4] = v - pedal * math.sin(ang)
+    return seg

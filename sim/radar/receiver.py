@@ -1,0 +1,238 @@
+"""Resolution cells, receiver and detection (compiled).
+
+Scatterers of one scan are binned into (range, azimuth, Doppler) resolution cells: range
+bins of ``range_res``, azimuth bins uniform in sin(azimuth) (so 0.5 deg / cos(az)), Doppler
+bins of ``vr_res``. Scatterers sharing a cell merge into one return: powers add, position
+and velocity are power-weighted, the label is the strongest contributor's, and a merged
+return fluctuates as Swerling I (a sum of comparable phasors). Each return's per-cycle power
+is drawn by the square-law receiver of :func:`sim.detection.draw_received_power` and
+detected above ``-ln Pfa``. Only local maxima of the range-Doppler map are reported (peak
+grouping over ``peak_cells`` cells, a smeared limb's Doppler extent included), and the
+angle estimator keeps, per range-Doppler cell, the ``max_peaks_per_cell`` strongest
+detections within ``doa_dynamic_range_db`` of the strongest; the rest are not resolved (this is what makes a standing ego see far fewer
+static detections than a moving one, whose static world spreads over Doppler).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from sim.radar.params import (
+    I_DOA_DR,
+    I_DU,
+    I_EL_BEAM,
+    I_EL_FLOOR,
+    I_FOV,
+    I_INTERF,
+    I_MAX_RANGE,
+    I_MIN_RANGE,
+    I_PEAK_CELLS,
+    I_PEAKS,
+    I_RANGE_REF,
+    I_RANGE_RES,
+    I_RCS_REF,
+    I_SENSOR_H,
+    I_SNR_REF,
+    I_THRESH,
+    I_VR_MAX,
+    I_VR_RES,
+)
+from sim.radar.scatterers import C_DVX, C_DVY, C_SIG, C_SW, C_TGT, C_VX, C_VY, C_X, C_Y, C_Z
+
+#: Columns of a detection row: range (m), azimuth (rad, sensor frame), true radial velocity
+#: (m/s), received power (noise units), target (-1 none), world position and velocity of
+#: the return, scan index, ghost flag.
+D_R, D_AZ, D_VR, D_POW, D_TGT, D_X, D_Y, D_VX, D_VY, D_SCAN, D_GHOST = range(11)
+D_COLS = 11
+
+
+@nb.njit(cache=True)
+def elevation_gain_db(z, r, P):
+    """Two-way Gaussian elevation gain (dB, <= 0) of a scatterer at height ``z`` and
+    ground range ``r`` seen from the sensor height, floored at the side-lobe level."""
+    phi = math.atan2(z - P[I_SENSOR_H], max(r, 1e-6))
+    return max(-24.0 * (phi / P[I_EL_BEAM]) ** 2, -P[I_EL_FLOOR])
+
+
+@nb.njit(cache=True)
+def draw_power(snr, sw, rng):
+    """One cycle of the square-law receiver (Swerling 0, I or III fluctuation)."""
+    if sw == 1:
+        f = rng.exponential(1.0)
+    elif sw == 3:
+        f = 0.5 * (rng.exponential(1.0) + rng.exponential(1.0))
+    else:
+        f = 1.0
+    amp = math.sqrt(snr * f)
+    g0 = rng.standard_normal() * math.sqrt(0.5)
+    g1 = rng.standard_normal() * math.sqrt(0.5)
+    return (amp + g0) ** 2 + g1 * g1
+
+
+@nb.njit(cache=True)
+def cell_returns(B, n, sx, sy, syaw, svx, svy, P, W):
+    """Merge the scatterers ``B[:n]`` of one scan per resolution cell into ``W`` (rows:
+    r, az, vr, mean SNR, target, x, y, vx, vy, swerling, Doppler smear in m/s); returns the
+    number of cells. Scatterers outside range or field of view are skipped. A scatterer
+    whose radial velocity changes by ``dv`` within the CPI spreads over ``|dv| / vr_res``
+    Doppler bins and its peak SNR drops by that factor."""
+    key = np.empty(n, dtype=np.int64)
+    snr = np.empty(n)
+    smear = np.empty(n)
+    rr, aa, vv = np.empty(n), np.empty(n), np.empty(n)
+    nu = int(1.0 / P[I_DU]) + 2
+    nvr = int(P[I_VR_MAX] / P[I_VR_RES]) + 2
+    base = 10.0 ** ((P[I_SNR_REF] - P[I_RCS_REF] - P[I_INTERF]) / 10.0)
+    m = 0
+    idx = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        dx, dy = B[i, C_X] - sx, B[i, C_Y] - sy
+        r = math.hypot(dx, dy)
+        az = math.atan2(dy, dx) - syaw
+        az = (az + math.pi) % (2.0 * math.pi) - math.pi
+        if r < P[I_MIN_RANGE] or r > P[I_MAX_RANGE] or abs(az) > P[I_FOV] or B[i, C_SIG] <= 0:
+            continue
+        vr = ((B[i, C_VX] - svx) * dx + (B[i, C_VY] - svy) * dy) / r
+        vr = min(max(vr, -P[I_VR_MAX]), P[I_VR_MAX])
+        g = elevation_gain_db(B[i, C_Z], r, P)
+        sm = abs(B[i, C_DVX] * dx + B[i, C_DVY] * dy) / r
+        smear[m] = sm
+        snr[m] = (base * B[i, C_SIG] * 10.0 ** (g / 10.0) * (P[I_RANGE_REF] / r) ** 4
+                  / max(1.0, sm / P[I_VR_RES]))
+        ir = int(r / P[I_RANGE_RES])
+        iu = int(math.floor(math.sin(az) / P[I_DU])) + nu
+        iv = int(math.floor(vr / P[I_VR_RES])) + nvr
+        key[m] = (ir * (2 * nvr + 1) + iv) * (2 * nu + 1) + iu
+        rr[m], aa[m], vv[m], idx[m] = r, az, vr, i
+        m += 1
+    order = np.argsort(key[:m], kind="mergesort")
+    c = -1
+    last = -1
+    best = 0.0
+    for j in range(m):
+        o = order[j]
+        i = idx[o]
+        s = snr[o]
+        if key[o] != last:
+            c += 1
+            last = key[o]
+            W[c, :] = 0.0
+            W[c, 9] = B[i, C_SW]
+            best = 0.0
+            W[c, 4] = B[i, C_TGT]
+            W[c, 10] = smear[o]
+        else:
+            W[c, 9] = 1.0  # merged: a sum of phasors fluctuates as Swerling I
+        W[c, 0] += s * rr[o]
+        W[c, 1] += s * aa[o]
+        W[c, 2] += s * vv[o]
+        W[c, 3] += s
+        W[c, 5] += s * B[i, C_X]
+        W[c, 6] += s * B[i, C_Y]
+        W[c, 7] += s * B[i, C_VX]
+        W[c, 8] += s * B[i, C_VY]
+        if s > best:
+            best = s
+            W[c, 4] = B[i, C_TGT]
+            W[c, 10] = smear[o]
+    for k in range(c + 1):
+        for col in (0, 1, 2, 5, 6, 7, 8):
+            W[k, col] /= W[k, 3]
+    return c + 1
+
+
+@nb.njit(cache=True)
+def _cell_index(W, k, P, nu, nvr):
+    ir = int(W[k, 0] / P[I_RANGE_RES])
+    iu = int(math.floor(math.sin(W[k, 1]) / P[I_DU])) + nu
+    iv = int(math.floor(W[k, 2] / P[I_VR_RES])) + nvr
+    return ir, iu, iv
+
+
+@nb.njit(cache=True)
+def local_peaks(cell, level, ok, w):
+    """Clear ``ok`` of every return whose range-Doppler cell is not a local maximum of the
+    range-Doppler map: a cell with a stronger ``level`` (summed power) lies within ``w``
+    range cells and ``w`` Doppler cells (Doppler extents ``cell[:, 2:4]`` include the
+    smear). The angle is estimated afterwards, per peak. ``cell`` (n, 4) integer range,
+    RD-cell id, Doppler low and high bin."""
+    n = cell.shape[0]
+    order = np.argsort(cell[:, 0], kind="mergesort")
+    peak = ok.copy()
+    for a in range(n):
+        i = order[a]
+        if not ok[i]:
+            continue
+        b = a + 1
+        while b < n and cell[order[b], 0] <= cell[i, 0] + w:
+            j = order[b]
+            b += 1
+            if not ok[j] or cell[j, 1] == cell[i, 1]:
+                continue
+            gap = max(cell[j, 2] - cell[i, 3], cell[i, 2] - cell[j, 3])
+            if gap <= w:
+                if level[j] > level[i]:
+                    peak[i] = False
+                elif level[i] > level[j]:
+                    peak[j] = False
+    return peak
+
+
+@nb.njit(cache=True)
+def detect(W, nc, scan, P, D, nd, rng):
+    """Receiver draw and threshold for the ``nc`` cell returns of ``W``, local maxima, then
+    the angle estimator's limit per range-Doppler cell; appends detections to ``D``."""
+    thr = P[I_THRESH]
+    peaks = int(P[I_PEAKS])
+    floor = 10.0 ** (-P[I_DOA_DR] / 10.0)
+    nu = int(1.0 / P[I_DU]) + 2
+    nvr = int(P[I_VR_MAX] / P[I_VR_RES]) + 2
+    power = np.empty(nc)
+    rd = np.empty(nc, dtype=np.int64)
+    cell = np.empty((nc, 4), dtype=np.int64)
+    for k in range(nc):
+        power[k] = draw_power(W[k, 3], int(W[k, 9]), rng)
+        ir, iu, iv = _cell_index(W, k, P, nu, nvr)
+        half = 0.5 * W[k, 10] / P[I_VR_RES]
+        rd[k] = ir * (2 * nvr + 1) + iv
+        cell[k, 0], cell[k, 1] = ir, rd[k]
+        cell[k, 2], cell[k, 3] = iv - int(half), iv + int(half)
+    # strongest first within each range-Doppler cell; the cell's level is its summed power
+    by_power = np.argsort(-power, kind="mergesort")
+    order = by_power[np.argsort(rd[by_power], kind="mergesort")]
+    level = np.empty(nc)
+    j = 0
+    while j < nc:
+        e = j
+        tot = 0.0
+        while e < nc and rd[order[e]] == rd[order[j]]:
+            tot += power[order[e]]
+            e += 1
+        for q in range(j, e):
+            level[order[q]] = tot
+        j = e
+    ok = local_peaks(cell, level, power > thr, int(P[I_PEAK_CELLS]))
+    j = 0
+    while j < nc:
+        e = j
+        while e < nc and rd[order[e]] == rd[order[j]]:
+            e += 1
+        top = power[order[j]]
+        kept = 0
+        for q in range(j, e):
+            k = order[q]
+            if not ok[k] or kept >= peaks or power[k] < floor * top:
+                continue
+            if nd < D.shape[0]:
+                D[nd, D_R], D[nd, D_AZ], D[nd, D_VR] = W[k, 0], W[k, 1], W[k, 2]
+                D[nd, D_POW], D[nd, D_TGT] = power[k], W[k, 4]
+                D[nd, D_X], D[nd, D_Y], D[nd, D_VX], D[nd, D_VY] = (W[k, 5], W[k, 6],
+                                                                    W[k, 7], W[k, 8])
+                D[nd, D_SCAN], D[nd, D_GHOST] = scan, 0.0
+                nd += 1
+            kept += 1
+        j = e
+    return nd
