@@ -7,12 +7,12 @@ boxes and the radar scatters from them. Positions of the structure follow the la
 (no randomness); parked cars are drawn from the world's generator.
 
 Parked cars [K]: length U(3.9, 5.0) m and width U(1.70, 1.95) m (small to large saloons);
-one in ten is a van (:data:`~sim.actors.LARGE_VEHICLE` class, 5.3 x 2.05 m); nose in or out
+one in ten is a van (:data:`~sim.actors.LARGE_VEHICLE` class, 4.9 x 2.0 m); nose in or out
 at random, lateral and heading jitter ``Scenario.parked_jitter``.
 Structure (``LotLayout.walls``): a wall 1 m outside the lot on all four sides (façade
 segments of 10 m or less); ``LotLayout.furniture``: a kerb 0.15 m inside the long walls with
-a 0.6 m planted strip behind it, a kerb line on the back-to-back line between the rows with
-a lamp pole every 10 m, and poles at the aisle ends [K]; ``LotLayout.pillars``: pillars on
+a 0.6 m planted strip behind it, lamp poles between bays on the back-to-back line every
+10 m, and poles at the aisle ends [K]; ``LotLayout.pillars``: pillars on
 the back-to-back line every ``pillar_every`` bays.
 """
 
@@ -36,7 +36,7 @@ from sim.actors import (
 from sim.scenario import Scenario
 
 VAN_SHARE = 0.1  # share of parked vehicles that are vans [K]
-VAN_SIZE = (5.3, 2.05)  # m [K]
+VAN_SIZE = (4.9, 2.0)  # m, a short-wheelbase van that fits a 5 m bay [K]
 
 
 @dataclass
@@ -101,11 +101,10 @@ def structure(sc: Scenario):
                                      True), KERB.width / 2, KERB))
             parts.append((*_segments(-hl + 0.5, hl - 0.5, side * (edge + 0.5),
                                      VEGETATION.length, True), 0.3, VEGETATION))
-            if lay.rows_per_side >= 2:
+            if lay.rows_per_side >= 2:  # lamp poles between bays, on the back-to-back line
                 y = side * (lay.aisle_width / 2 + lay.spot_depth)
-                parts.append((*_segments(-hl + 1.0, hl - 1.0, y, KERB.length, True),
-                              KERB.width / 2, KERB))
-                xs = np.arange(-hl + 5.0, hl - 4.0, 10.0)
+                n = lay.spots_per_row
+                xs = -n * lay.spot_width / 2 + lay.spot_width * np.arange(2, n - 1, 4)
                 parts.append((xs, np.full(xs.size, y), np.zeros(xs.size),
                               np.full(xs.size, POLE.length / 2), POLE.width / 2, POLE))
         ends = np.array([-hl + 0.6, hl - 0.6])

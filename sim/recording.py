@@ -57,15 +57,16 @@ _TRACK_NS = uuidlib.UUID("6d1f3a52-9b7e-4c1a-8e55-3f0c2a9d7b10")
 
 def radarscenes_labels(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
     """Labels and track ids of all detections of ``rec`` with RadarScenes semantics: only
-    moving objects are annotated (standing VRUs become STATIC, 11, with no track id), and
-    a track id restarts after more than 500 ms standing or unseen."""
+    moving objects are annotated (standing VRUs and parked vehicles become STATIC, 11, with
+    no track id), and a track id restarts after more than 500 ms standing or unseen."""
     merged = RadarScan.concatenate(rec.scans)
     label = merged.label_id.copy()
     track = merged.track_id.copy()
     moving = np.concatenate(rec.moving) if rec.moving else np.zeros(len(merged), dtype=bool)
     vru = merged.actor >= 0
-    label[vru & ~moving] = 11
-    track[vru & ~moving] = b""
+    parked = ~vru & (label != 11)  # vehicles that are not actors never move
+    label[(vru & ~moving) | parked] = 11
+    track[(vru & ~moving) | parked] = b""
     for tid in np.unique(track[vru & moving]):
         idx = np.flatnonzero((track == tid) & vru & moving)
         seg = np.concatenate(([0], np.cumsum(np.diff(merged.timestamp[idx]) > TRACK_GAP_US)))

@@ -27,11 +27,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.detection import detection_probability, draw_received_power, monte_carlo_pd
-from sim.radar.kernel import scan_kernel
-from sim.radar.params import RADARSCENES_MOUNTINGS, REAR_MOUNTINGS, Mounting, RadarParams
-from sim.radar.receiver import D_GHOST, D_SCAN, D_TGT
-from sim.radar.scatterers import MODELS
-from sim.scan import RadarScan
+from sim.radar import _cache
+
+_cache.refresh()  # before the kernels are imported (numba misses cross-module edits)
+
+from sim.radar.kernel import scan_kernel  # noqa: E402
+from sim.radar.params import (  # noqa: E402
+    RADARSCENES_MOUNTINGS,
+    REAR_MOUNTINGS,
+    Mounting,
+    RadarParams,
+)
+from sim.radar.receiver import D_GHOST, D_SCAN, D_TGT  # noqa: E402
+from sim.radar.scatterers import MODELS  # noqa: E402
+from sim.scan import RadarScan  # noqa: E402
 
 __all__ = ["RADARSCENES_MOUNTINGS", "REAR_MOUNTINGS", "Mounting", "RadarParams", "ScanRequests",
            "Targets", "detection_probability", "draw_received_power", "monte_carlo_pd",

@@ -62,11 +62,12 @@ class RadarParams:
     within ±``vr_max`` 40 m/s. A limb that accelerates during the coherent processing
     interval ``cpi`` 20 ms [K] smears over ``|Δv| / vr_res`` Doppler bins and its peak power
     drops by that factor (micro-Doppler smear). Scatterers in one (range, azimuth, Doppler) cell merge into one
-    return (powers add, position power-weighted). Per range-Doppler cell the angle estimator
-    reports local maxima only (no stronger detection within ``peak_cells`` cells in range,
-    azimuth and Doppler: the window's main lobe) and at most ``max_peaks_per_cell`` returns and none more than
-    ``doa_dynamic_range_db`` below the cell's strongest [K, calibrated on RadarScenes'
-    standing/moving detections per scan].
+    return (powers add, position power-weighted). The detector reports local maxima of the
+    range-Doppler map only (no stronger range-Doppler cell within ``peak_cells`` 2 cells in
+    range and Doppler: the window's main lobe, a smeared limb's Doppler extent included);
+    per range-Doppler cell the angle estimator reports at most ``max_peaks_per_cell`` 1
+    returns, none more than ``doa_dynamic_range_db`` below the cell's strongest [K, chosen
+    against RadarScenes' detections per scan, see the calibration table].
 
     Receiver: SNR = ``snr_ref_db`` + σ − ``rcs_ref`` − 40 log10(R / ``range_ref``) + G_el −
     ``interference_db``; a return is detected when its per-cycle power (Swerling fluctuation

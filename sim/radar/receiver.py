@@ -9,8 +9,9 @@ is drawn by the square-law receiver of :func:`sim.detection.draw_received_power`
 detected above ``-ln Pfa``. Only local maxima of the range-Doppler map are reported (peak
 grouping over ``peak_cells`` cells, a smeared limb's Doppler extent included), and the
 angle estimator keeps, per range-Doppler cell, the ``max_peaks_per_cell`` strongest
-detections within ``doa_dynamic_range_db`` of the strongest; the rest are not resolved (this is what makes a standing ego see far fewer
-static detections than a moving one, whose static world spreads over Doppler).
+detections within ``doa_dynamic_range_db`` of the strongest; the rest are not resolved
+(this is what makes a standing ego see far fewer static detections than a moving one,
+whose static world spreads over Doppler).
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ def standing(kind, x: float, y: float, facing: tuple[float, float] = (0.0, 1.0),
 def bare_world(vrus=(), *, ego=(0.0, 0.0, 0.0, 0.0), radar: RadarParams | None = None,
                parked=(), statics=(), seed: int = 0, **kw) -> World:
     """No walls, no parked cars unless ``parked`` spot indices or ``statics`` are given."""
-    layout = LotLayout(walls=False)
+    layout = LotLayout(walls=False, furniture=False)
     sc = Scenario(layout=layout, ego_start=ego, vrus=tuple(vrus), parked_spots=tuple(parked),
                   parked_jitter=(0.0, 0.0), statics=tuple(statics), radar=radar)
     return World(sc, seed=seed, **kw)

@@ -66,7 +66,9 @@ def test_observation_layout_matches_the_world():
     assert n == min(len(merged), env.config.max_points)
     x, y = merged.in_frame_of(w.ego.pose)
     pts = obs["points"][:n]
-    np.testing.assert_allclose(np.sort(pts[:, 0]), np.sort(x.astype(np.float32)), rtol=1e-6)
+    near = np.argsort(np.hypot(x, y), kind="stable")[:n]  # the nearest max_points kept
+    np.testing.assert_allclose(np.sort(pts[:, 0]), np.sort(x[near].astype(np.float32)),
+                               rtol=1e-6, atol=1e-5)
     assert np.all(np.diff(np.hypot(pts[:, 0], pts[:, 1])) >= -1e-4)  # nearest first
     assert np.all(obs["points"][n:] == 0)
     assert np.all((pts[:, 5] >= 0) & (pts[:, 5] < 0.2))  # scans at most one cycle old (+dt)

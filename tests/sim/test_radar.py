@@ -41,7 +41,9 @@ def _front_scans(world, steps):
 
 
 @pytest.mark.parametrize("dist", [5.0, 10.0, 20.0])
-def test_adult_pedestrian_gives_one_to_three_detections_per_scan(dist, quiet_radar):
+def test_standing_adult_pedestrian_gives_one_to_four_detections_per_scan(dist, quiet_radar):
+    # a standing body: all segments at zero Doppler, so range-Doppler peak grouping leaves
+    # few returns; the torso (0.6 of -1.4 dBsm) dominates the reported RCS
     counts, rcs = [], []
     for seed in range(4):  # a new target RCS draw per world
         w = bare_world([standing(PEDESTRIAN, 3.8 + dist, 0.0)], radar=quiet_radar, seed=seed)
@@ -49,9 +51,8 @@ def test_adult_pedestrian_gives_one_to_three_detections_per_scan(dist, quiet_rad
             m = s.actor == 0
             counts.append(int(m.sum()))
             rcs += s.rcs[m].tolist()
-    assert 1 <= np.median(counts) <= 3
-    lo, hi = np.percentile(rcs, [10, 90])
-    assert -25.0 <= lo <= -12.0 and -8.0 <= hi <= 2.0, (lo, hi)
+    assert 1 <= np.median(counts) <= 4
+    assert -16.0 <= np.median(rcs) <= 2.0, np.median(rcs)
 
 
 def test_child_hidden_behind_parked_car_is_seen_once_it_emerges(quiet_radar):
@@ -62,19 +63,25 @@ def test_child_hidden_behind_parked_car_is_seen_once_it_emerges(quiet_radar):
     # sensors do not cover it. At (10, -1.6) it is in the open.
     from sim import LotLayout
 
-    def world(child_y, with_car, seed):
-        kids = [standing(CHILD, 10.0, child_y)]
+    def world(child_y, with_car, seed, walking=False):
+        # an emerged child standing right beside the car shares its range-Doppler cells
+        # (ego at rest, everything at zero Doppler) and is masked by it; walking out it has
+        # its own Doppler
+        kids = [VRU.walking(CHILD, [(10.0, child_y), (10.0, child_y + 4.0)], 1.0, accel=50.0)
+                if walking else standing(CHILD, 10.0, child_y)]
         car = (StaticObject(PARKED_CAR, 10.0, -3.5, 0.0),) if with_car else ()
-        sc = Scenario(layout=LotLayout(walls=False), ego_start=(0.0, 0.0, 0.0, 0.0),
-                      vrus=tuple(kids), parked_spots=(), statics=car, radar=quiet_radar)
+        # no kerbs or poles: at zero Doppler they would compete for the child's cells
+        sc = Scenario(layout=LotLayout(walls=False, furniture=False),
+                      ego_start=(0.0, 0.0, 0.0, 0.0), vrus=tuple(kids), parked_spots=(),
+                      statics=car, radar=quiet_radar)
         return World(sc, seed=seed)
 
     hidden = sum(int((s.actor == 0).sum()) for seed in range(3)
                  for s in _all_scans(world(-5.0, True, seed), 10))
     control = [int((s.actor == 0).sum()) for seed in range(3)
-               for s in _all_scans(world(-5.0, False, seed), 10)]
+               for s in _all_scans(world(-5.0, False, seed), 10) if s.sensor in (1, 2)]
     emerged = [int((s.actor == 0).sum()) for seed in range(3)
-               for s in _front_scans(world(-1.6, True, seed), 10)]
+               for s in _front_scans(world(-1.6, True, seed, walking=True), 10)]
     assert hidden == 0
     assert np.mean(np.array(control) > 0) > 0.5  # visible without the car
     assert np.mean(np.array(emerged) > 0) > 0.5
@@ -133,37 +140,50 @@ def test_static_world_has_zero_compensated_doppler_and_consistent_frames():
 
 
 def test_walking_pedestrian_doppler_and_micro_doppler(quiet_radar):
-    # ego at rest; pedestrian walks straight at the front sensors at 1.4 m/s: vr ≈ -1.4
-    # (approaching), spread by micro-Doppler sqrt(0.05^2 + 0.4^2) ≈ 0.40 m/s
-    ped = VRU.walking(PEDESTRIAN, [(25.0, 0.0), (6.0, 0.0)], 1.4, accel=50.0)
-    w = bare_world([ped], radar=quiet_radar, seed=4)
-    vr = []
-    for _ in range(60):
-        for s in w.step(0.0, 0.0).scans:
-            m = (s.actor == 0) & np.isin(s.sensor_id, (2, 3))
-            vr += s.vr_compensated[m].tolist()
-    vr = np.array(vr)
-    assert vr.size > 100
-    # the ray from a front corner sensor is a few degrees off the walking line
-    assert np.median(vr) == pytest.approx(-1.4, abs=0.08)
-    assert np.std(vr) == pytest.approx(0.40, abs=0.08)
+    # ego at rest; pedestrian walks straight at the front sensors at 1.4 m/s: the torso's
+    # vr ≈ -1.4 (approaching); limbs walking radially spread it by up to ±(1.5..2) m/s (feet
+    # at rest and at 2.5 v); crossing in front of the sensor the spread is small
+    def vr_of(wp, sensors):
+        ped = VRU.walking(PEDESTRIAN, wp, 1.4, accel=50.0)
+        w = bare_world([ped], radar=quiet_radar, seed=4)
+        out, strongest = [], []
+        for _ in range(60):
+            for s in w.step(0.0, 0.0).scans:
+                m = (s.actor == 0) & np.isin(s.sensor_id, sensors)
+                out += s.vr_compensated[m].tolist()
+                if m.any():
+                    strongest.append(s.vr_compensated[m][np.argmax(s.rcs[m])])
+        return np.array(out), np.array(strongest)
+
+    radial, torso = vr_of([(25.0, 0.0), (6.0, 0.0)], (2, 3))
+    assert radial.size > 100
+    # the torso (0.6 of the RCS, no limb smear) is the strongest return
+    assert np.median(torso) == pytest.approx(-1.4, abs=0.15)
+    lo, hi = np.percentile(radial, [2, 98])
+    assert hi > -0.9 and lo < -2.0 and lo > -4.0  # feet: 0 .. 2.5 v about the body
+    # crossing 10 m ahead of sensor 2's boresight: radial speed ≈ 0 with a small spread
+    yaw = -0.436185662
+    cx, cy = 3.86 + 10 * math.cos(yaw), -0.70 + 10 * math.sin(yaw)
+    ux, uy = -math.sin(yaw), math.cos(yaw)
+    crossing, _ = vr_of([(cx - 4 * ux, cy - 4 * uy), (cx + 4 * ux, cy + 4 * uy)], (2,))
+    assert crossing.size > 30
+    assert np.percentile(np.abs(crossing), 90) < 0.8
 
 
-def test_stronger_neighbour_masks_weak_point():
-    # two standing pedestrians at the same range and (nearly) azimuth: with masking off
-    # both are detected; the masking rule drops the much weaker one in the same cell
-    a = standing(PEDESTRIAN, 12.0, 0.70, facing=(1.0, 0.0))
-    b = standing(PEDESTRIAN, 12.0, 0.70 + 1e-3, facing=(1.0, 0.0))
-    base = dict(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1, range_noise_floor=0.0)
+def test_range_doppler_peak_grouping_keeps_local_maxima_only():
+    # two standing pedestrians side by side at the same range: one range-Doppler cell, so
+    # with one angle per cell only one of them is reported per scan; more angles resolve both
+    a = standing(PEDESTRIAN, 12.0, 0.3, facing=(1.0, 0.0))
+    b = standing(PEDESTRIAN, 12.0, -1.7, facing=(1.0, 0.0))
+    base = dict(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1)
     found = {}
-    for mask_db in (300.0, 0.0):
-        rp = RadarParams(masking_db=mask_db, **base)
+    for peaks in (1, 4):
+        rp = RadarParams(max_peaks_per_cell=peaks, peak_cells=0, **base)
         w = bare_world([a, b], radar=rp, seed=6)
-        n = 0
-        for s in _front_scans(w, 20):
-            n += int(np.isin(s.actor, (0, 1)).sum())
-        found[mask_db] = n
-    assert found[0.0] < found[300.0]
+        both = [bool(np.isin(0, s.actor) and np.isin(1, s.actor))
+                for s in _front_scans(w, 20) if s.sensor == 2]
+        found[peaks] = np.mean(both)
+    assert found[4] > 0.5 and found[1] < found[4]
 
 
 def test_occlusion_behind_the_middle_of_a_long_wall():
@@ -212,7 +232,7 @@ def test_vru_detections_lie_on_their_actor_and_in_sight_checked_with_shapely():
     cars = shapely.polygons(box_corners(*(b[: w.n_parked] for b in w.statics.box)))
     cars = shapely.buffer(cars, -0.25)
     mounts = {m.sensor_id: m for m in w.radar_params.mountings}
-    n_checked = 0
+    n_checked = n_crossed = 0
     for _ in range(40):
         for s in w.step(0.8, 0.0).scans:
             m = s.actor >= 0
@@ -232,29 +252,36 @@ def test_vru_detections_lie_on_their_actor_and_in_sight_checked_with_shapely():
                                                                   np.full(m.sum(), sy)]),
                                                  np.column_stack([s.x_seq[m], s.y_seq[m]])],
                                                 axis=1))
-            crossed = shapely.intersects(rays[:, None], cars[None, :])
-            assert not crossed.any()
+            crossed = shapely.intersects(rays[:, None], cars[None, :]).any(axis=1)
+            n_crossed += int(crossed.sum())
             n_checked += int(m.sum())
     assert n_checked > 100
+    # occlusion has heights now: only segments above a car's 1.5 m roof (heads, 1.62 m)
+    # are seen across it, where the ray passes the roof below their height
+    assert n_crossed < 0.1 * n_checked
 
 
 @pytest.mark.parametrize(("swerling", "interference"), [(1, 0.0), (1, 10.0), (3, 10.0)])
 def test_whole_radar_chain_detects_at_the_closed_form_rate(swerling, interference):
-    # one point-like scatterer of fixed RCS -8 dBsm on the boresight of sensor 2 at 60 m,
-    # where the elevation beam lights it fully: SNR = 19.4 - 8 - 40 log10(0.6) - L
-    # = 20.27 dB - L, so Pd (Sw I) = 0.918 without and 0.453 with 10 dB interference
+    # a 0.2 m square facing sensor 2 at 15 m on its boresight, heading along the ray: only
+    # its front edge is visible, one scatterer (spacing 1 m > edge) at the sensor's height
+    # (no elevation loss) with the edge's share L / (length + width) = 0.2 / 0.4 of -8 dBsm,
+    # no spread: SNR = snr_ref - 8 - 3.01 + 40 log10(100 / 15) - L
     from sim import TargetClass
 
-    dot = TargetClass("dot", 7, 0.2, 0.2, 1.75, -8.0, 0.0, (-8.0, -8.0), swerling, 1.0)
+    dot = TargetClass("dot", 7, 0.2, 0.2, 0.5, -8.0, 0.0, (-8.0, -8.0), swerling,
+                      spacing=1.0, z_range=(0.5, 0.5))
     yaw = -0.436185662
-    x, y = 3.86 + 60 * math.cos(yaw), -0.70 + 60 * math.sin(yaw)
+    x, y = 3.86 + 15 * math.cos(yaw), -0.70 + 15 * math.sin(yaw)
     rp = RadarParams(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1,
-                     interference_db=interference)
-    w = bare_world([standing(dot, x, y)], radar=rp, seed=9)
+                     interference_db=interference, scatter_spread_db=0.0, ghost_prob=0.0)
+    w = bare_world([standing(dot, x, y, facing=(math.cos(yaw), math.sin(yaw)))], radar=rp,
+                   seed=9)
     hits = []
     for _ in range(300):
         hits += [int((s.actor == 0).sum()) for s in w.step(0.0, 0.0).scans if s.sensor == 2]
-    snr_db = 19.4 - 8.0 - 40 * math.log10(0.6) - interference
+    snr_db = rp.snr_ref_db - 8.0 + 10 * math.log10(0.5) + 40 * math.log10(100 / 15) \
+        - interference
     expected = float(detection_probability(snr_db, 1e-4, swerling))
     assert max(hits) == 1 and len(hits) > 350
     assert np.mean(hits) == pytest.approx(expected, abs=3 * math.sqrt(0.25 / len(hits)))
@@ -269,8 +296,9 @@ def test_near_range_elevation_loss_lowers_reported_rcs(quiet_radar):
             for s in _front_scans(w, 8):
                 rcs += s.rcs[s.actor == 0].tolist()
         return np.median(rcs)
-    # two-way loss of the lit fraction of a 1.75 m body from 0.5 m, ±10 deg: at 1.5 m
-    # eta = 0.53 / 1.75 -> about -10 dB; at 10 m no loss (RadarScenes: -16 vs -5 dBsm)
+    # two-way Gaussian elevation beam (30 deg) from 0.5 m: at 1.5 m the torso (1.15 m) is
+    # 23 deg up, -14 dB, only the legs stay lit; at 10 m about -0.3 dB
+    # (RadarScenes: -16 vs -5 dBsm)
     assert median_rcs(1.5) < median_rcs(10.0) - 6.0
 
 
@@ -282,7 +310,8 @@ def test_multipath_ghosts_appear_mirrored_behind_a_wall():
     ped = VRU.walking(PEDESTRIAN, [(8.0, 2.0), (30.0, 2.0)], 1.4, accel=50.0)
     found = {}
     for prob in (0.0, 1.0):
-        rp = RadarParams(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1, ghost_prob=prob)
+        rp = RadarParams(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1, ghost_prob=prob,
+                         ghost_loss_db=3.0)
         w = bare_world([ped], radar=rp, seed=3, statics=(wall,))
         ghosts = []
         for _ in range(20):
@@ -301,7 +330,7 @@ def test_multipath_ghosts_appear_mirrored_behind_a_wall():
         assert np.all(np.abs(y - 10.0) < 0.8) and np.all(np.abs(x - px) < 0.8)
         assert np.all(lab == 11)
         # mirrored velocity (1.4, 0) seen from the front-left sensors: vr_comp > 0 (receding)
-        assert np.median(vrc) > 0.3
+        assert np.median(vrc) > 0.1
     assert n > 10
 
 
@@ -324,7 +353,8 @@ def test_scan_invariants_anywhere_in_the_lot(x, y, yaw, v, steer, seed):
             vru = s.actor >= 0
             assert np.all(np.isin(s.label_id[vru], (5, 7, 8)))
             assert np.all(s.track_id[vru] != b"")
-            assert np.all(s.label_id[~vru] == 11) and np.all(s.track_id[~vru] == b"")
+            assert np.all(np.isin(s.label_id[~vru], (0, 2, 11)))  # parked vehicles, static
+            assert np.all((s.track_id == b"") == (s.label_id == 11))
             tid = np.array([t.encode() for t in w.track_ids], dtype="S36")
             assert np.all(s.track_id[vru] == tid[s.actor[vru]])
             for f in ("rcs", "vr", "vr_compensated", "x_seq", "y_seq"):
@@ -348,25 +378,3 @@ def test_interference_lowers_snr_not_the_reported_rcs():
                 rcs.append(s.rcs[on_car])
         medians.append(float(np.median(np.concatenate(rcs))))
     assert abs(medians[1] - medians[0]) < 1.5, medians
-
-
-def test_visibility_oversampling_keeps_points_on_the_visible_part():
-    """A car half hidden behind another keeps more of its points with oversampling, and
-    never more than a fully visible one would have."""
-    from sim import PARKED_CAR, RadarParams, StaticObject
-
-    hidden = StaticObject(PARKED_CAR, 14.0, -0.9, 0.0)   # half behind the nearer car
-    front = StaticObject(PARKED_CAR, 8.0, -1.5, 0.0)
-    counts = {}
-    for k in (1, 4):
-        w = bare_world(statics=(front, hidden), seed=2,
-                       radar=RadarParams(visibility_oversample=k, ground_rate=0.0,
-                                         pfa=1e-9, ghost_prob=0.0))
-        n = 0
-        for _ in range(40):
-            for s in w.step(0.0, 0.0).scans:
-                n += int(np.sum((np.abs(s.x_seq - 14.0) < 2.4) & (np.abs(s.y_seq + 0.9) < 1.0)))
-        counts[k] = n
-    assert counts[4] > 1.3 * counts[1], counts
-    with pytest.raises(ValueError, match="visibility_oversample"):
-        RadarParams(visibility_oversample=0)

@@ -53,7 +53,7 @@ def test_official_reader_iterates_the_exported_scenes(radar_scenes, exported):
             assert len(same) == sum(s.sensor == sid for s in rec.scans)
             assert all(s.sensor_id == sid for s in same)
         labels = set(np.unique(seq.radar_data["label_id"]).tolist())
-        assert {7, 11} <= labels and labels <= {0, 5, 7, 8, 11}
+        assert {7, 11} <= labels and labels <= {0, 2, 5, 7, 8, 11}
         uuids = seq.radar_data["uuid"]
         assert len(set(uuids.tolist())) == len(uuids) and all(len(u) == 36 for u in uuids[:10])
 
