@@ -11,8 +11,8 @@ one in ten is a van (:data:`~sim.actors.LARGE_VEHICLE` class, 4.9 x 2.0 m); nose
 at random, lateral and heading jitter ``Scenario.parked_jitter``.
 Structure (``LotLayout.walls``): a wall 1 m outside the lot on all four sides (façade
 segments of 10 m or less); ``LotLayout.furniture``: a kerb 0.15 m inside the long walls with
-a 0.6 m planted strip behind it, lamp poles between bays on the back-to-back line every
-10 m, and poles at the aisle ends [K]; ``LotLayout.pillars``: pillars on
+a 0.6 m planted strip behind it (walled lots only), lamp poles between bays on the
+back-to-back line every 10 m, and poles at the aisle ends [K]; ``LotLayout.pillars``: pillars on
 the back-to-back line every ``pillar_every`` bays.
 """
 
@@ -97,10 +97,11 @@ def structure(sc: Scenario):
     if lay.furniture:
         edge = lay.half_depth
         for side in (-1.0, 1.0):
-            parts.append((*_segments(-hl + 0.5, hl - 0.5, side * (edge + 0.15), KERB.length,
-                                     True), KERB.width / 2, KERB))
-            parts.append((*_segments(-hl + 0.5, hl - 0.5, side * (edge + 0.5),
-                                     VEGETATION.length, True), 0.3, VEGETATION))
+            if lay.walls:  # a walled lot's edge: kerb and planted strip before the wall
+                parts.append((*_segments(-hl + 0.5, hl - 0.5, side * (edge + 0.15),
+                                         KERB.length, True), KERB.width / 2, KERB))
+                parts.append((*_segments(-hl + 0.5, hl - 0.5, side * (edge + 0.5),
+                                         VEGETATION.length, True), 0.3, VEGETATION))
             if lay.rows_per_side >= 2:  # lamp poles between bays, on the back-to-back line
                 y = side * (lay.aisle_width / 2 + lay.spot_depth)
                 n = lay.spots_per_row

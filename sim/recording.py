@@ -11,10 +11,11 @@ sections 1-4 and 7's exporter rules)::
 
 Beyond RadarScenes, ``radar_data.h5`` also holds ``sim_actors`` (the VRUs' true states per
 step: timestamp, track_id, label_id, x_seq, y_seq, yaw_seq, vx, vy, length, width), which
-the official reader ignores. Departures from the real data, on purpose: by default VRUs
-keep their label and one track id for the whole episode even while standing (RadarScenes
-marks standing people STATIC and restarts ids after 500 ms; ``labels="radarscenes"``
-applies those rules), and the camera images are the simulator's own bird's-eye frames,
+the official reader ignores. Departures from the real data, on purpose: by default every
+object keeps its true class and one track id for the whole episode — parked cars CAR,
+vans TRUCK, VRUs even while standing (RadarScenes marks parked cars and standing people
+STATIC and restarts ids after 500 ms; ``labels="radarscenes"`` applies those rules), and
+the camera images are the simulator's own bird's-eye frames,
 written only when recorded with ``camera=True`` (otherwise ``image_name`` names a missing
 file; only the viewer opens it).
 """
@@ -202,8 +203,8 @@ def write_sequence(rec: Recording, folder: str | os.PathLike, number: int,
                    labels: str = "sim") -> dict:
     """Write one recording as ``folder/sequence_<number>``; returns its sequences.json entry.
 
-    ``labels``: ``"sim"`` (every VRU detection labelled, one track id per VRU) or
-    ``"radarscenes"`` (:func:`radarscenes_labels`)."""
+    ``labels``: ``"sim"`` (every object its true class and own track id, parked vehicles
+    too) or ``"radarscenes"`` (:func:`radarscenes_labels`)."""
     if labels not in ("sim", "radarscenes"):
         raise ValueError(f"labels must be 'sim' or 'radarscenes', got {labels!r}")
     folder = FsPath(folder) / f"sequence_{number}"

@@ -14,9 +14,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="simulated seconds per sequence (20)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (0)")
     parser.add_argument("--labels", choices=("sim", "radarscenes"), default="sim",
-                        help="sim: every VRU detection labelled, one track id per VRU "
-                             "(default); radarscenes: standing VRUs STATIC, ids restart "
-                             "after 500 ms")
+                        help="sim: every object with its true class and its own track id "
+                             "(parked cars CAR, vans TRUCK, VRUs; walls, kerbs, poles, "
+                             "plants, ground, ghosts and noise STATIC; default); "
+                             "radarscenes: RadarScenes' semantics (parked vehicles and "
+                             "standing VRUs STATIC, ids restart after 500 ms)")
     parser.add_argument("--camera", action="store_true",
                         help="also write bird's-eye JPEG frames to camera/ (10 Hz)")
 

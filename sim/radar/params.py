@@ -60,19 +60,21 @@ class RadarParams:
     uniform in sin(azimuth) of width sin(``az_res_deg`` 0.5 deg), i.e. 0.5 deg / cos(az)
     capped at ``az_res_max_deg`` 2 deg; radial velocity ``vr_res`` 0.028 m/s, unambiguous
     within ±``vr_max`` 40 m/s. A limb that accelerates during the coherent processing
-    interval ``cpi`` 20 ms [K] smears over ``|Δv| / vr_res`` Doppler bins and its peak power
-    drops by that factor (micro-Doppler smear). Scatterers in one (range, azimuth, Doppler) cell merge into one
-    return (powers add, position power-weighted). The detector reports local maxima of the
-    range-Doppler map only (no stronger range-Doppler cell within ``peak_cells`` 2 cells in
-    range and Doppler: the window's main lobe, a smeared limb's Doppler extent included);
-    per range-Doppler cell the angle estimator reports at most ``max_peaks_per_cell`` 1
-    returns, none more than ``doa_dynamic_range_db`` below the cell's strongest [K, chosen
-    against RadarScenes' detections per scan, see the calibration table].
+    interval ``cpi`` 70 ms (λ / (2 vr_res), the CPI that resolution implies) smears over
+    ``|Δv| / vr_res`` Doppler bins and its peak power drops by that factor. Scatterers in
+    one (range, azimuth, Doppler) cell merge into one return (powers add, position
+    power-weighted). The detector reports local maxima of the range-Doppler map only (no
+    stronger range-Doppler cell within ``peak_cells`` 2 cells in range and Doppler: the
+    window's main lobe, a smeared limb's Doppler extent included); per range-Doppler cell
+    the angle estimator reports at most ``max_peaks_per_cell`` 1 return, none more than
+    ``doa_dynamic_range_db`` below the cell's strongest [K, chosen against RadarScenes'
+    detections per scan, see the calibration table].
 
     Receiver: SNR = ``snr_ref_db`` + σ − ``rcs_ref`` − 40 log10(R / ``range_ref``) + G_el −
     ``interference_db``; a return is detected when its per-cycle power (Swerling fluctuation
     plus complex noise) exceeds −ln ``pfa``. ``snr_ref_db`` is the SNR of ``rcs_ref`` 0 dBsm
-    at 100 m, fitted so that RadarScenes' per-detection RCS rises with range by threshold
+    at 100 m: 0 dB (was 19.4, Pd 0.9 at 100 m), chosen so that an adult's torso is at the
+    threshold near 40 m and RadarScenes' per-detection RCS rises with range by threshold
     survivorship (calibration table in the README). Elevation: a Gaussian two-way beam of
     full 3-dB width ``elevation_beam_deg`` from ``sensor_height`` 0.5 m, G_el = −24 (φ /
     width)² dB, floored at −``elevation_floor_db`` (side lobes) [K]; φ is the scatterer's

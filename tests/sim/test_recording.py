@@ -169,3 +169,27 @@ def test_camera_frames_are_written_and_named(tmp_path, radar_scenes):
         assert img.size == (640, 360)
         cam_t = int(scene.camera_image_name.rsplit("/", 1)[1][:-4])
         assert 0 <= scene.timestamp - cam_t <= 100_000  # the latest frame, within one step
+
+
+def test_parked_vehicles_labelled_by_class_or_static(tmp_path, quiet_radar):
+    # sim labels: each parked car CAR (0) with its own track id; radarscenes: STATIC, no id
+    from sim import PARKED_CAR, StaticObject
+
+    cars = (StaticObject(PARKED_CAR, 9.0, -2.5, 0.0), StaticObject(PARKED_CAR, 9.0, 2.5, 0.0))
+    w = bare_world(statics=cars, radar=quiet_radar, seed=3)
+    rec = Recorder(w)
+    for _ in range(10):
+        rec.add(w.step(0.0, 0.0))
+    merged = np.concatenate([s.label_id for s in rec.recording.scans])
+    tracks = np.concatenate([s.track_id for s in rec.recording.scans])
+    on_car = merged == 0
+    assert on_car.sum() > 20
+    assert len(set(tracks[on_car].tolist())) == 2 and b"" not in set(tracks[on_car].tolist())
+    data = export_radarscenes([rec.recording], tmp_path, labels="radarscenes")
+    with h5py.File(data / "sequence_1" / "radar_data.h5") as f:
+        rd = f["radar_data"][:]
+    assert np.all(rd["label_id"] == 11) and np.all(rd["track_id"] == b"")
+    data = export_radarscenes([rec.recording], tmp_path / "sim", labels="sim")
+    with h5py.File(data / "sequence_1" / "radar_data.h5") as f:
+        rd = f["radar_data"][:]
+    np.testing.assert_array_equal(rd["label_id"], merged)

@@ -240,3 +240,46 @@ def test_reversing_brakes_as_hard_as_driving_forward():
                 dt=0.1, radar=False)
     fwd.step(6.0, 0.0)
     assert fwd.ego.accel == 2.0 and math.isclose(fwd.ego.v, 2.2)
+
+
+def test_radar_off_leaves_the_world_unchanged():
+    # the radar draws from its own spawned stream: a world without it steps bit for bit
+    # like one with it (ego, VRUs, contacts, parked cars)
+    def run(radar):
+        w = World(lively_lot(np.random.default_rng(11), n_parked=20), seed=11, radar=radar)
+        out = []
+        for k in range(40):
+            r = w.step(0.8 if k < 20 else -2.0, 0.05)
+            out.append((r.odometry["x"].copy(), r.odometry["v"].copy(), r.contact,
+                        len(r.scans) > 0))
+        return w, out
+
+    w1, a = run(True)
+    w0, b = run(False)
+    assert any(x[3] for x in a) and not any(x[3] for x in b)
+    for (x1, v1, c1, _), (x0, v0, c0, _) in zip(a, b, strict=True):
+        assert np.array_equal(x1, x0) and np.array_equal(v1, v0) and c1 == c0
+    assert np.array_equal(w1.parked_spots, w0.parked_spots)
+    for f1, f0 in zip(w1.statics.box, w0.statics.box, strict=True):
+        assert np.array_equal(f1, f0)
+    assert w1.track_ids == w0.track_ids
+    g1, g0 = w1.ground_truth(), w0.ground_truth()
+    assert np.array_equal(g1.x, g0.x) and np.array_equal(g1.distance, g0.distance)
+
+
+def test_same_seed_gives_bit_identical_scans():
+    def scans(seed):
+        w = World(lively_lot(np.random.default_rng(seed), n_parked=20), seed=seed)
+        out = []
+        for _ in range(15):
+            out += w.step(0.5, 0.0).scans
+        return out
+
+    a, b = scans(4), scans(4)
+    assert len(a) == len(b) and sum(len(s) for s in a) > 500
+    for s, t in zip(a, b, strict=True):
+        for f, arr in s.fields().items():
+            assert np.array_equal(arr, getattr(t, f)), f
+    c = scans(5)
+    assert sum(len(s) for s in c) != sum(len(s) for s in a) or not np.array_equal(
+        a[0].rcs, c[0].rcs)

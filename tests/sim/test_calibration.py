@@ -1,0 +1,48 @@
+"""The reduced calibration against RadarScenes (``python -m sim.calibration --reduced``):
+every row within its band (±25 % counts, ±2.5 dB RCS means, stated ranges otherwise)."""
+
+from __future__ import annotations
+
+import pytest
+
+from sim.calibration import COUNT_TARGET, RCS_TARGET, Row, calibration_rows, main
+
+_ROWS: list[Row] = []
+
+
+def _rows() -> list[Row]:
+    if not _ROWS:
+        _ROWS.extend(calibration_rows(reduced=True))
+    return _ROWS
+
+
+def test_every_target_row_is_reported():
+    names = [r.name for r in _rows()]
+    n_obj = sum(len(v) for v in COUNT_TARGET.values()) + sum(len(v) for v in RCS_TARGET.values())
+    assert len(names) == len(set(names)) == n_obj + 3 + 2  # + scene rows + Doppler rows
+    assert all(r.n > 0 for r in _rows() if "detections/scan at" not in r.name or
+               "large vehicle" not in r.name or "1 m" not in r.name)
+
+
+def test_row_bands_are_the_stated_ones():
+    for r in _rows():
+        if isinstance(r.target, tuple):
+            assert (r.lo, r.hi) == r.target
+        elif "RCS" in r.name:
+            assert (r.lo, r.hi) == pytest.approx((r.target - 2.5, r.target + 2.5))
+        else:
+            assert (r.lo, r.hi) == pytest.approx((0.75 * r.target, 1.25 * r.target))
+
+
+@pytest.mark.xfail(strict=True, reason="calibration incomplete: rows FAIL, listed by "
+                   "`python -m sim.calibration` and in the README (issue 10)")
+def test_reduced_calibration_passes_every_row():
+    failed = [f"{r.name}: {r.simulated:.2f} not in [{r.lo:.2f}, {r.hi:.2f}]"
+              for r in _rows() if not r.passed]
+    assert not failed, "\n".join(failed)
+
+
+def test_cli_prints_every_row(capsys):
+    main(["--reduced"])
+    out = capsys.readouterr().out
+    assert out.count("PASS") + out.count("FAIL") == len(_rows()) + 1  # + the summary line

@@ -1,0 +1,117 @@
+"""The compiled radar stages against plain numpy / shapely references."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sim.radar import RadarParams
+from sim.radar.gait import STRIDE, pedestrian_segments
+from sim.radar.receiver import cell_returns, local_peaks
+from sim.radar.scatterers import N_COLS, ray_blocked
+
+
+def test_cell_merge_matches_a_numpy_groupby():
+    # scatterers of one scan, sensor at the origin looking along +x, ego at rest: merged
+    # returns are the per-cell sums of the scatterers' SNR (numpy reference: np.unique on
+    # the cell keys), their ranges the SNR-weighted means
+    p = RadarParams()
+    rng = np.random.default_rng(1)
+    n = 400
+    B = np.zeros((n, N_COLS))
+    r = rng.uniform(2.0, 6.0, n).round(1) + 0.01  # many share a range bin
+    az = rng.choice(np.radians([-20.0, 0.1, 15.0]), n) + rng.uniform(0, 1e-4, n)
+    B[:, 0], B[:, 1] = r * np.cos(az), r * np.sin(az)
+    B[:, 2] = p.sensor_height
+    B[:, 3] = 10 ** rng.uniform(-2, 0, n)
+    B[:, 4] = rng.choice([0.0, 1.0], n)  # two velocities along x
+    B[:, 6] = np.arange(n)
+    B[:, 7] = 1.0
+    W = np.zeros((n, 11))
+    nc = cell_returns(B, n, 0.0, 0.0, 0.0, 0.0, 0.0, p._packed, W)
+    rr = np.hypot(B[:, 0], B[:, 1])
+    vr = B[:, 4] * B[:, 0] / rr
+    du = math.sin(math.radians(p.az_res_deg))
+    key = np.stack([np.floor(rr / p.range_res), np.floor(vr / p.vr_res),
+                    np.floor(np.sin(np.arctan2(B[:, 1], B[:, 0])) / du)], axis=1)
+    snr = B[:, 3] * 10 ** (p.snr_ref_db / 10) * (100.0 / rr) ** 4
+    uniq, inv = np.unique(key, axis=0, return_inverse=True)
+    inv = inv.ravel()
+    ref_snr = np.bincount(inv, weights=snr)
+    ref_r = np.bincount(inv, weights=snr * rr) / ref_snr
+    assert nc == uniq.shape[0]
+    got = np.sort(W[:nc, 3])
+    np.testing.assert_allclose(got, np.sort(ref_snr), rtol=1e-9)
+    np.testing.assert_allclose(np.sort(W[:nc, 0]), np.sort(ref_r), rtol=1e-9)
+
+
+def _peaks_reference(cell, level, ok, w):
+    keep = ok.copy()
+    for i in range(len(cell)):
+        for j in range(len(cell)):
+            if i == j or not (ok[i] and ok[j]) or cell[i, 1] == cell[j, 1]:
+                continue
+            gap = max(cell[j, 2] - cell[i, 3], cell[i, 2] - cell[j, 3])
+            if abs(cell[i, 0] - cell[j, 0]) <= w and gap <= w and level[j] > level[i]:
+                keep[i] = False
+    return keep
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(0, 3))
+def test_local_peaks_match_a_brute_force_reference(seed, w):
+    rng = np.random.default_rng(seed)
+    n = 40
+    ir = rng.integers(0, 12, n)
+    iv = rng.integers(0, 12, n)
+    half = rng.integers(0, 3, n)
+    cell = np.stack([ir, ir * 100 + iv, iv - half, iv + half], axis=1).astype(np.int64)
+    level = rng.random(n)
+    # returns sharing a range-Doppler cell share its level
+    _, first = np.unique(cell[:, 1], return_index=True)
+    lv = dict(zip(cell[first, 1].tolist(), level[first].tolist(), strict=True))
+    level = np.array([lv[c] for c in cell[:, 1]])
+    ok = rng.random(n) < 0.8
+    np.testing.assert_array_equal(local_peaks(cell, level, ok, w),
+                                  _peaks_reference(cell, level, ok, w))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-5, 5), st.floats(-5, 5), st.floats(-math.pi, math.pi), st.floats(0.1, 2),
+       st.floats(0.1, 2), st.floats(-8, 8), st.floats(-8, 8))
+def test_ray_blocked_matches_shapely_for_a_tall_box(cx, cy, h, a, b, qx, qy):
+    from sim.geometry import box_corners
+
+    poly = shapely.Polygon(box_corners(cx, cy, h, a, b))
+    line = shapely.LineString([(0.0, 0.0), (qx, qy)])
+    if shapely.contains(poly, shapely.Point(qx, qy)) or poly.exterior.distance(
+            shapely.Point(qx, qy)) < 1e-6 or poly.exterior.distance(shapely.Point(0, 0)) < 1e-6:
+        return  # the scatterer on or in the box, the sensor on its edge: not an occlusion
+    expected = line.intersects(poly)
+    assert ray_blocked(0.0, 0.0, 0.5, qx, qy, 0.5, (cx, cy, h, a, b), 10.0) == expected
+    # a box lower than the ray never blocks it
+    assert not ray_blocked(0.0, 0.0, 0.5, qx, qy, 0.5, (cx, cy, h, a, b), 0.4)
+
+
+def test_pedestrian_gait_by_hand():
+    v = 1.4
+    # body: torso and head at v; one stride per 1.4 m
+    seg = pedestrian_segments(v, 0.0, 0.0, 1.75)
+    assert seg.shape == (8, 5) and abs(seg[:, 3].sum() - 1.0) < 1e-12
+    np.testing.assert_allclose(seg[:2, 4], v)
+    # foot 1 at phase 0.2: mid-swing, 2.5 v; the other foot (phase 0.7) planted
+    seg = pedestrian_segments(v, 0.2 * STRIDE, 0.0, 1.75)
+    assert seg[4, 4] == np.float64(2.5 * v) or abs(seg[4, 4] - 2.5 * v) < 1e-12
+    assert seg[7, 4] == 0.0
+    # shins at the mean of body and foot; arms swing ±0.6 v in anti-phase
+    assert abs(seg[3, 4] - 0.5 * (v + 2.5 * v)) < 1e-12
+    phis = np.linspace(0, 1, 101)[:-1]
+    arm = np.array([pedestrian_segments(v, p * STRIDE, 0.0, 1.75)[2, 4] for p in phis])
+    assert abs(arm.max() - 1.6 * v) < 0.01 and abs(arm.min() - 0.4 * v) < 0.01
+    # a standing body has no limb motion
+    seg = pedestrian_segments(0.0, 3.0, 0.3, 1.75)
+    np.testing.assert_allclose(seg[:, 4], 0.0)
