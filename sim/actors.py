@@ -17,9 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-#: RadarScenes raw label ids (radarscenes-format notes section 6).
-LABEL_CAR, LABEL_TRUCK, LABEL_BICYCLE, LABEL_PEDESTRIAN, LABEL_GROUP, LABEL_STATIC = (
-    0, 2, 5, 7, 8, 11)
+from saferad.radarscenes import Label  # RadarScenes raw label ids
+
 #: Scattering models a target class may use (see ``sim.radar.scatterers``).
 SCATTER_MODELS = ("outline", "pedestrian", "cyclist", "diffuse", "group")
 
@@ -73,52 +72,52 @@ class TargetClass:
         if not 0 <= z0 <= z1:
             raise ValueError(f"z_range must be (low, high) with 0 <= low <= high, got "
                              f"{self.z_range}")
-        if not 0 <= self.label <= 11:
+        if self.label not in set(Label):
             raise ValueError(f"label must be a RadarScenes raw id 0..11, got {self.label}")
 
 
 #: Adult pedestrian: 0.5 x 0.6 m (issue #3), 1.75 m; whole-body RCS -1.4 +- 4 dBsm (3GPP TR
 #: 38.901 human model: mean -1.37, sigma 3.94), segments Swerling I (Nakagami m = 1, Lee 2016).
-PEDESTRIAN = TargetClass("pedestrian", LABEL_PEDESTRIAN, 0.5, 0.6, 1.75, -1.4, 4.0,
+PEDESTRIAN = TargetClass("pedestrian", Label.PEDESTRIAN, 0.5, 0.6, 1.75, -1.4, 4.0,
                          (-12.0, 6.0), 1, model="pedestrian")
 #: Child: 0.3 x 0.7 m (issue #3), 1.2 m tall [K]; 3 dB below an adult (radar-model notes).
-CHILD = TargetClass("child", LABEL_PEDESTRIAN, 0.3, 0.7, 1.2, -4.4, 4.0, (-15.0, 3.0), 1,
+CHILD = TargetClass("child", Label.PEDESTRIAN, 0.3, 0.7, 1.2, -4.4, 4.0, (-15.0, 3.0), 1,
                     model="pedestrian")
 #: Pedestrian group (members not separable): 1.2 x 1.6 m, three adults [K].
-GROUP = TargetClass("pedestrian_group", LABEL_GROUP, 1.2, 1.6, 1.75, 3.4, 3.0, (-6.0, 10.0),
+GROUP = TargetClass("pedestrian_group", Label.PEDESTRIAN_GROUP, 1.2, 1.6, 1.75, 3.4, 3.0, (-6.0, 10.0),
                     1, model="group")
 #: Cyclist: 1.9 x 0.5 m (issue #3); RCS +2 +- 5 dBsm [K] (-7..+5 from behind, ACEA 2018,
 #: larger side-on), frame Swerling III, segments with wheel and pedal micro-Doppler.
-CYCLIST = TargetClass("cyclist", LABEL_BICYCLE, 1.9, 0.5, 1.7, 2.0, 5.0, (-7.0, 12.0), 3,
+CYCLIST = TargetClass("cyclist", Label.BICYCLE, 1.9, 0.5, 1.7, 2.0, 5.0, (-7.0, 12.0), 3,
                       model="cyclist")
 #: Passenger car (moving or parked): 4.5 x 1.8 x 1.5 m; whole-car +21 +- 5 dBsm, the sum over
 #: RadarScenes' detections of a car at 10 m (6.5 x +3.5 dBsm mean, ±7 dB spread) [K; above
 #: MathWorks' 10 dBsm point target], Swerling III scatterers every 0.3 m of visible outline
 #: at 0.2-1.0 m [K].
-CAR = TargetClass("car", LABEL_CAR, 4.5, 1.8, 1.5, 21.0, 5.0, (6.0, 34.0), 3,
+CAR = TargetClass("car", Label.CAR, 4.5, 1.8, 1.5, 21.0, 5.0, (6.0, 34.0), 3,
                   spacing=0.3, z_range=(0.2, 1.0), aspect_db=6.0)
 #: Parked car: a car; labelled CAR in the simulator's labels, STATIC in RadarScenes'.
-PARKED_CAR = TargetClass("parked_car", LABEL_CAR, 4.5, 1.8, 1.5, 21.0, 5.0, (6.0, 34.0), 3,
+PARKED_CAR = TargetClass("parked_car", Label.CAR, 4.5, 1.8, 1.5, 21.0, 5.0, (6.0, 34.0), 3,
                          spacing=0.3, z_range=(0.2, 1.0), aspect_db=6.0)
 #: Large vehicle (van / small truck): 7 x 2.4 x 3 m, +25 +- 5 dBsm, denser structure
 #: (scatterers every 0.15 m: ribs, panels, wheels) [K].
-LARGE_VEHICLE = TargetClass("large_vehicle", LABEL_TRUCK, 7.0, 2.4, 3.0, 25.0, 5.0,
+LARGE_VEHICLE = TargetClass("large_vehicle", Label.TRUCK, 7.0, 2.4, 3.0, 25.0, 5.0,
                             (15.0, 38.0), 3, spacing=0.15, z_range=(0.3, 2.5), aspect_db=6.0)
 #: Wall / facade segment (10 m, 0.3 m thick, 2.5 m): +15 +- 3 dBsm, structure (joints,
 #: windows, pipes) as scatterers every 0.25 m [K].
-WALL = TargetClass("wall", LABEL_STATIC, 10.0, 0.3, 2.5, 15.0, 3.0, (0.0, 25.0), 3,
+WALL = TargetClass("wall", Label.STATIC, 10.0, 0.3, 2.5, 15.0, 3.0, (0.0, 25.0), 3,
                    spacing=0.15, z_range=(0.1, 2.5), aspect_db=10.0)
 #: Concrete pillar 0.6 x 0.6 m [K]: +8 +- 3 dBsm.
-PILLAR = TargetClass("pillar", LABEL_STATIC, 0.6, 0.6, 2.5, 8.0, 3.0, (0.0, 15.0), 3,
+PILLAR = TargetClass("pillar", Label.STATIC, 0.6, 0.6, 2.5, 8.0, 3.0, (0.0, 15.0), 3,
                      spacing=0.3, z_range=(0.1, 2.5), aspect_db=3.0)
 #: Kerb segment 5 m x 0.15 m x 0.15 m [K]: -2 +- 3 dBsm per segment, low scatterers.
-KERB = TargetClass("kerb", LABEL_STATIC, 5.0, 0.15, 0.15, -2.0, 3.0, (-10.0, 6.0), 3,
+KERB = TargetClass("kerb", Label.STATIC, 5.0, 0.15, 0.15, -2.0, 3.0, (-10.0, 6.0), 3,
                    spacing=0.5, z_range=(0.02, 0.15), aspect_db=6.0)
 #: Lamp / sign pole 0.12 m, 3 m tall [K]: +3 +- 3 dBsm.
-POLE = TargetClass("pole", LABEL_STATIC, 0.12, 0.12, 3.0, 3.0, 3.0, (-5.0, 10.0), 3,
+POLE = TargetClass("pole", Label.STATIC, 0.12, 0.12, 3.0, 3.0, 3.0, (-5.0, 10.0), 3,
                    spacing=0.1, z_range=(0.1, 2.0))
 #: Hedge / planted strip [K]: diffuse scatterers, -4 +- 3 dBsm per 5 m x 1 m, Swerling I.
-VEGETATION = TargetClass("vegetation", LABEL_STATIC, 5.0, 1.0, 1.2, -4.0, 3.0, (-12.0, 4.0),
+VEGETATION = TargetClass("vegetation", Label.STATIC, 5.0, 1.0, 1.2, -4.0, 3.0, (-12.0, 4.0),
                          1, model="diffuse", spacing=0.3, z_range=(0.1, 1.2))
 
 VRU_CLASSES: dict[str, TargetClass] = {c.name: c for c in (PEDESTRIAN, CHILD, GROUP, CYCLIST)}

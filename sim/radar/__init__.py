@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from saferad.radarscenes import Label
 from sim.detection import detection_probability, draw_received_power, monte_carlo_pd
 from sim.radar import _cache
 
@@ -46,7 +47,7 @@ __all__ = ["RADARSCENES_MOUNTINGS", "REAR_MOUNTINGS", "Mounting", "RadarParams",
            "Targets", "detection_probability", "draw_received_power", "monte_carlo_pd",
            "simulate_scans"]
 
-LABEL_STATIC = 11  # RadarScenes' STATIC raw id (ghosts, ground, noise)
+LABEL_STATIC = int(Label.STATIC)  # ghosts, ground, noise
 
 
 @dataclass
