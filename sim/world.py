@@ -252,32 +252,34 @@ class World:
         scan_m = np.asarray(scan_m, dtype=int)
         order = np.argsort(scan_t, kind="stable")
         scan_t, scan_m = scan_t[order], scan_m[order]
-        # one time grid: sub-steps and scan times, integrated in order
-        grid = np.concatenate([sub, scan_t])
-        kind = np.concatenate([np.zeros(sub.size, dtype=bool), np.ones(scan_t.size, dtype=bool)])
-        go = np.argsort(grid, kind="stable")
-        grid, kind = grid[go], kind[go]
-        states = np.empty((grid.size, 5))  # x, y, yaw, v, yaw_rate
+        # the ego integrates over the physics sub-steps only; a scan's pose branches off the
+        # sub-step before it, so the radar never changes the ego's own trajectory
+        states = np.empty((sub.size, 5))  # x, y, yaw, v, yaw_rate
+        scan_states = np.empty((scan_t.size, 5))
         e = self.ego
         x, y, yaw, v = e.x, e.y, e.yaw, e.v
         kappa = math.tan(steer) / spec.wheelbase
         v_lo = -spec.max_speed if spec.allow_reverse else 0.0
-        tp = t0
-        for i, tg in enumerate(grid):
-            h = tg - tp
-            if h > 0:
-                x, y, yaw, v = advance(x, y, yaw, v, accel, kappa, h, v_lo, spec.max_speed)
+        tp, j = t0, 0
+        for i, tg in enumerate(sub):
+            while j < scan_t.size and scan_t[j] <= tg + 1e-12:
+                h = scan_t[j] - tp
+                bx = (advance(x, y, yaw, v, accel, kappa, h, v_lo, spec.max_speed) if h > 0
+                      else (x, y, yaw, v))
+                scan_states[j] = (*bx, bx[3] * kappa)
+                j += 1
+            x, y, yaw, v = advance(x, y, yaw, v, accel, kappa, tg - tp, v_lo, spec.max_speed)
             states[i] = (x, y, yaw, v, v * kappa)
             tp = tg
         self.ego = EgoState(float(x), float(y), float(yaw), float(v), float(v * kappa), accel,
                             steer)
         self.t = t1
-        result = StepResult([], {"t": grid[~kind], "x": states[~kind, 0], "y": states[~kind, 1],
-                                 "yaw": states[~kind, 2], "v": states[~kind, 3],
-                                 "yaw_rate": states[~kind, 4]})
-        self._check_contacts(grid, states, result)
+        result = StepResult([], {"t": sub, "x": states[:, 0], "y": states[:, 1],
+                                 "yaw": states[:, 2], "v": states[:, 3],
+                                 "yaw_rate": states[:, 4]})
+        self._check_contacts(sub, states, result)
         if scan_t.size:
-            result.scans = self._scan(scan_t, scan_m, states[kind])
+            result.scans = self._scan(scan_t, scan_m, scan_states)
         self.last_scans = result.scans
         return result
 

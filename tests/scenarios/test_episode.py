@@ -115,7 +115,7 @@ def test_stacks_without_a_pipeline_give_identical_results_with_and_without_the_r
     import scenarios.episode as ep
     from sim import World
 
-    skipped = run_episode("cpna", {}, stack, seed=3)
+    skipped = run_episode("cpna", stack, seed=3)
 
     class RadarOn(World):
         def __init__(self, *a, **k):
@@ -123,7 +123,7 @@ def test_stacks_without_a_pipeline_give_identical_results_with_and_without_the_r
             super().__init__(*a, **k)
 
     monkeypatch.setattr(ep, "World", RadarOn)
-    forced = run_episode("cpna", {}, stack, seed=3)
+    forced = run_episode("cpna", stack, seed=3)
     a = {k: v for k, v in dataclasses.asdict(skipped).items() if k != "wall_time_s"}
     b = {k: v for k, v in dataclasses.asdict(forced).items() if k != "wall_time_s"}
     assert a.keys() == b.keys()
