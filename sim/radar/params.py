@@ -66,7 +66,7 @@ class RadarParams:
     power-weighted). The detector reports local maxima of the range-Doppler map only (no
     stronger range-Doppler cell within ``peak_cells`` 2 cells in range and Doppler: the
     window's main lobe, a smeared limb's Doppler extent included); per range-Doppler cell
-    the angle estimator reports at most ``max_peaks_per_cell`` 1 return, none more than
+    the angle estimator reports at most ``max_peaks_per_cell`` 3 returns, none more than
     ``doa_dynamic_range_db`` below the cell's strongest [K, chosen against RadarScenes'
     detections per scan, see the calibration table].
 
@@ -84,8 +84,9 @@ class RadarParams:
     Noise: range ``max(range_noise_floor 0.05, range_res/sqrt(2 SNR))``, azimuth likewise with
     floor 0.25 deg (Skolnik; floors [K]); ``vr_noise`` 0.05 m/s; ``rcs_noise_db`` 1 dB [K].
     False alarms: Poisson ``n_range_cells * n_doppler_cells * pfa`` per scan, uniform in
-    range, azimuth and ±``clutter_vr_max`` m/s. Ground: Poisson ``ground_rate`` diffuse
-    patches per scan between ``ground_min_range`` and ``ground_max_range`` m, RCS
+    range, azimuth and ±``clutter_vr_max`` m/s. Ground: Poisson ``ground_rate`` 200 diffuse
+    patches (markings, drains, asphalt) per scan between ``ground_min_range`` 2.8 and
+    ``ground_max_range`` 30 m, RCS
     ``ground_rcs_mean`` ± ``ground_rcs_std`` dBsm, Swerling I, occluded like any scatterer
     (Kurz 2021). Multipath: every detection, mirrored in a wall the sensor sees on the same
     side, appears behind it with probability ``ghost_prob`` per cycle, ``ghost_loss_db``
@@ -105,7 +106,7 @@ class RadarParams:
     vr_res: float = 0.028
     vr_max: float = 40.0
     cpi: float = 0.07
-    max_peaks_per_cell: int = 1
+    max_peaks_per_cell: int = 3
     peak_cells: int = 2
     doa_dynamic_range_db: float = 20.0
     range_noise_floor: float = 0.05
@@ -123,7 +124,7 @@ class RadarParams:
     elevation_beam_deg: float = 30.0
     elevation_floor_db: float = 30.0
     scatter_spread_db: float = 5.0
-    ground_rate: float = 80.0
+    ground_rate: float = 200.0
     ground_min_range: float = 2.8
     ground_max_range: float = 30.0
     ground_rcs_mean: float = -20.0
