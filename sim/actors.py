@@ -84,8 +84,8 @@ PEDESTRIAN = TargetClass("pedestrian", Label.PEDESTRIAN, 0.5, 0.6, 1.75, -1.4, 4
 CHILD = TargetClass("child", Label.PEDESTRIAN, 0.3, 0.7, 1.2, -4.4, 4.0, (-15.0, 3.0), 1,
                     model="pedestrian")
 #: Pedestrian group (members not separable): 1.2 x 1.6 m, three adults [K].
-GROUP = TargetClass("pedestrian_group", Label.PEDESTRIAN_GROUP, 1.2, 1.6, 1.75, 3.4, 3.0, (-6.0, 10.0),
-                    1, model="group")
+GROUP = TargetClass("pedestrian_group", Label.PEDESTRIAN_GROUP, 1.2, 1.6, 1.75, 3.4, 3.0,
+                    (-6.0, 10.0), 1, model="group")
 #: Cyclist: 1.9 x 0.5 m (issue #3); RCS +2 +- 5 dBsm [K] (-7..+5 from behind, ACEA 2018,
 #: larger side-on), frame Swerling III, segments with wheel and pedal micro-Doppler.
 CYCLIST = TargetClass("cyclist", Label.BICYCLE, 1.9, 0.5, 1.7, 2.0, 5.0, (-7.0, 12.0), 3,

@@ -29,6 +29,21 @@ def test_radar_params_validation():
         RadarParams(fov_deg=120.0)
     with pytest.raises(ValueError, match="cycle_time must be > 0"):
         RadarParams(cycle_time=0.0)
+    for cell in ("range_res", "az_res_deg", "vr_res"):
+        with pytest.raises(ValueError, match=f"^{cell} must be > 0, got -0.1$"):
+            RadarParams(**{cell: -0.1})
+    with pytest.raises(ValueError, match="peak_cells must be >= 0"):
+        RadarParams(peak_cells=-1)
+    with pytest.raises(TypeError, match="max_peaks_per_cell must be int, got float"):
+        RadarParams(max_peaks_per_cell=2.5)
+    from sim import TargetClass
+
+    with pytest.raises(ValueError, match="model must be one of"):
+        TargetClass("blob", 7, 1, 1, 1, 0, 1, (-1, 1), 1, model="blob")
+    with pytest.raises(ValueError, match="label must be a RadarScenes raw id"):
+        TargetClass("x", 12, 1, 1, 1, 0, 1, (-1, 1), 1)
+    with pytest.raises(ValueError, match="spacing must be > 0"):
+        TargetClass("x", 7, 1, 1, 1, 0, 1, (-1, 1), 1, spacing=-0.2)
 
 
 # -- calibration on whole scans -----------------------------------------------------------
