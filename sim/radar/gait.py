@@ -6,12 +6,12 @@ velocity along the heading (m/s). Only the along-heading velocity varies, so the
 spread of the limbs scales with the cosine between walking direction and line of sight,
 as in radar-calibration notes section 4.
 
-Pedestrian (after Boulic 1990 and MathWorks ``backscatterPedestrian``, reduced to 8
+Pedestrian (after Boulic 1990 and MathWorks ``backscatterPedestrian``, reduced to 6
 segments [K]): gait cycle of stride ``1.4 m`` (period ≈ 1 s at 5 km/h, from the arc length
 walked so the phase follows speed changes); torso and head at body speed; arms swing
-±0.6 v about it in anti-phase with the legs; each foot stands still for 60 % of the cycle
-and swings at up to 2.5 v (half-sine) for 40 %; shins move at the mean of body and foot.
-RCS shares: torso 0.60, head 0.10, arms 0.03 each, shins 0.07 each, feet 0.05 each [K].
+±0.6 v about it in anti-phase with the legs; each lower leg (shin and foot, one return at
+0.3 m) stands still for 60 % of the cycle and swings at up to 2.5 v (half-sine) for 40 %.
+RCS shares: torso 0.60, head 0.10, arms 0.04 each, lower legs 0.11 each [K].
 Heights scale with the body height (1.75 m adult).
 
 Cyclist (after MathWorks ``backscatterBicyclist`` [K]): frame 0.45 and rider 0.30 at the
@@ -38,9 +38,13 @@ def _foot_speed(v, phi):
     return 0.0
 
 
+#: Segments per pedestrian (torso, head, arm and lower leg per side).
+N_PED = 6
+
+
 @nb.njit(cache=True)
 def pedestrian_segments(speed, s_arc, phase, height):
-    seg = np.empty((8, 5))
+    seg = np.empty((N_PED, 5))
     k = height / 1.75
     walk = speed > _STANDING
     phi = (s_arc / STRIDE + phase) % 1.0 if walk else 0.5
@@ -51,33 +55,29 @@ def pedestrian_segments(speed, s_arc, phase, height):
     for side in range(2):
         ph = (phi + 0.5 * side) % 1.0  # this leg's phase; the arm on this side is opposite
         sgn = 1.0 if side == 0 else -1.0
-        vf = _foot_speed(v, ph) if walk else 0.0
-        swing = math.cos(2.0 * math.pi * ph)
+        vf = _foot_speed(v, ph) if walk else v
+        swing = math.cos(2.0 * math.pi * ph) if walk else 0.0
         arm = v + (0.6 * v * math.sin(2.0 * math.pi * ph + math.pi) if walk else 0.0)
-        r = 2 + 3 * side
+        r = 2 + 2 * side
         seg[r, 0], seg[r, 1], seg[r, 2], seg[r, 3], seg[r, 4] = (
-            -0.25 * swing * k if walk else 0.0, 0.22 * sgn * k, 1.05 * k, 0.03, arm)
+            -0.25 * swing * k, 0.22 * sgn * k, 1.05 * k, 0.04, arm)
         seg[r + 1, 0], seg[r + 1, 1], seg[r + 1, 2], seg[r + 1, 3], seg[r + 1, 4] = (
-            0.15 * swing * k if walk else 0.0, 0.1 * sgn * k, 0.45 * k, 0.07,
-            0.5 * (v + vf) if walk else v)
-        seg[r + 2, 0], seg[r + 2, 1], seg[r + 2, 2], seg[r + 2, 3], seg[r + 2, 4] = (
-            0.3 * swing * k if walk else 0.0, 0.1 * sgn * k, 0.08 * k, 0.05,
-            vf if walk else v)
+            0.3 * swing * k, 0.1 * sgn * k, 0.3 * k, 0.11, vf)
     return seg
 
 
 @nb.njit(cache=True)
 def group_segments(speed, s_arc, phase, height, a, b):
     """Three pedestrians spread over the group's box (half sizes ``a, b``), own phases."""
-    out = np.empty((24, 5))
+    out = np.empty((3 * N_PED, 5))
     offs = ((0.3 * a, -0.6 * b), (-0.3 * a, 0.0), (0.2 * a, 0.6 * b))
     for m in range(3):
         seg = pedestrian_segments(speed, s_arc, (phase + 0.37 * m) % 1.0, height)
-        for i in range(8):
-            out[8 * m + i, :] = seg[i, :]
-            out[8 * m + i, 0] += offs[m][0]
-            out[8 * m + i, 1] += offs[m][1]
-            out[8 * m + i, 3] /= 3.0
+        for i in range(N_PED):
+            out[N_PED * m + i, :] = seg[i, :]
+            out[N_PED * m + i, 0] += offs[m][0]
+            out[N_PED * m + i, 1] += offs[m][1]
+            out[N_PED * m + i, 3] /= 3.0
     return out
 
 

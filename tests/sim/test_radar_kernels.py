@@ -101,15 +101,16 @@ def test_pedestrian_gait_by_hand():
     v = 1.4
     # body: torso and head at v; one stride per 1.4 m
     seg = pedestrian_segments(v, 0.0, 0.0, 1.75)
-    assert seg.shape == (8, 5) and abs(seg[:, 3].sum() - 1.0) < 1e-12
+    assert seg.shape == (6, 5) and abs(seg[:, 3].sum() - 1.0) < 1e-12
     np.testing.assert_allclose(seg[:2, 4], v)
-    # foot 1 at phase 0.2: mid-swing, 2.5 v; the other foot (phase 0.7) planted
+    # lower leg 1 at phase 0.2: mid-swing, 2.5 v; the other (phase 0.7) planted
     seg = pedestrian_segments(v, 0.2 * STRIDE, 0.0, 1.75)
-    assert seg[4, 4] == np.float64(2.5 * v) or abs(seg[4, 4] - 2.5 * v) < 1e-12
-    assert seg[7, 4] == 0.0
-    # shins at the mean of body and foot; arms swing ±0.6 v in anti-phase
-    assert abs(seg[3, 4] - 0.5 * (v + 2.5 * v)) < 1e-12
-    phis = np.linspace(0, 1, 101)[:-1]
+    assert abs(seg[3, 4] - 2.5 * v) < 1e-12
+    assert seg[5, 4] == 0.0
+    # over a cycle a leg's mean speed is 2.5 v * 0.4 * 2 / pi; arms swing ±0.6 v
+    phis = np.linspace(0, 1, 1001)[:-1]
+    legs = np.array([pedestrian_segments(v, p * STRIDE, 0.0, 1.75)[3, 4] for p in phis])
+    assert abs(legs.mean() - 2.5 * v * 0.4 * 2 / math.pi) < 0.01
     arm = np.array([pedestrian_segments(v, p * STRIDE, 0.0, 1.75)[2, 4] for p in phis])
     assert abs(arm.max() - 1.6 * v) < 0.01 and abs(arm.min() - 0.4 * v) < 0.01
     # a standing body has no limb motion
