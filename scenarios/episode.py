@@ -36,11 +36,24 @@ from typing import Any
 import numpy as np
 
 from agents import FollowerParams, PathFollower
+from agents.track_planner import TrackPlanner
 from saferad import SaferadParams, SetCounts
+from scenarios.attribution import (
+    AttributedEvent,
+    attribute,
+    false_brakes_by_cause,
+    vru_justified,
+)
 from scenarios.catalogue import EpisodeSetup, build_scenario
 from scenarios.metrics import EpisodeMetrics
 from scenarios.seeds import WORLD_STREAM
-from scenarios.stacks import Perception, canonical_planner, make_planner, parse_stack
+from scenarios.stacks import (
+    Perception,
+    canonical_planner,
+    make_planner,
+    oracle_tracks,
+    parse_stack,
+)
 from sim import RadarParams, RadarScan, World, merge_cycle
 
 #: s, the radar cycle of the simulator's sensors (one perception cycle per world step).
@@ -74,9 +87,12 @@ class EpisodeResult:
     """The outcome of one episode; speeds m/s, times s, distances m, decelerations m/s^2.
 
     ``pet_s`` is the smallest post-encroachment time over the VRUs (NaN if none crossed the
-    ego's path); ``false_brakes`` counts brake events during which no VRU ever conflicted
-    with the plan the ego would have driven without braking (the follower's nominal plan,
-    over 8 s); ``distance_m`` is the length of the path driven;
+    ego's path); ``false_brakes`` counts brake events not triggered by a VRU in conflict with
+    the plan the ego would have driven without braking (the follower's nominal plan over its
+    3 s, or over 8 s for a VRU followed in the lane; :mod:`scenarios.attribution`), by cause
+    in ``false_brakes_by_cause``; ``brake_log`` holds every event's trigger and ground
+    truth; ``warnings`` counts the planner's collision warnings (0 if it has none);
+    ``distance_m`` is the length of the path driven;
     ``set_counts`` holds SPEC 10's counts over all cycles (None for
     ground-truth stacks).
     """
@@ -100,6 +116,9 @@ class EpisodeResult:
     duration_s: float
     cycles: int
     set_counts: dict[str, float] | None
+    false_brakes_by_cause: dict[str, int] = field(default_factory=dict)
+    brake_log: list[dict] = field(default_factory=list)
+    warnings: int = 0
     wall_time_s: float = 0.0
     trace: list[CycleRecord] | None = field(default=None, repr=False)
 
@@ -107,6 +126,8 @@ class EpisodeResult:
         """The result without the trace, JSON-ready."""
         d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "trace"}
         d["params"] = dict(self.params)
+        d["false_brakes_by_cause"] = dict(self.false_brakes_by_cause)
+        d["brake_log"] = [dict(e) for e in self.brake_log]
         if self.set_counts is not None:
             d["set_counts"] = dict(self.set_counts)
         return d
@@ -125,8 +146,8 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
     stack : str
         Perception stack, e.g. ``"saferad@-10"`` (see :mod:`scenarios.stacks`).
     planner : str
-        ``"brake"`` or ``"brake@k/n"`` (see :data:`scenarios.stacks.PLANNERS`); the result
-        records its canonical name.
+        ``"brake"``, ``"brake@k/n"``, ``"track"``, ``"track@m/n"``, ``"track[static=off]"``
+        (see :data:`scenarios.stacks.PLANNERS`); the result records its canonical name.
     seed : int
         Draws parked cars, radar phases, noise and RCS fluctuation.
     saferad_params : SaferadParams, optional
@@ -163,6 +184,7 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
     metrics = EpisodeMetrics(geometry)
 
     time_to_goal = math.nan
+    attributed: list[AttributedEvent] = []  # per brake event: its trigger and ground truth
     records: list[CycleRecord] | None = [] if trace else None
     scans: list[RadarScan] = []
     cycles = 0
@@ -173,6 +195,7 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
         merged = merge_cycle(scans)
         cloud = merged.to_pointcloud(pose=ego.pose)
         # 2.-4. plan, perceive, ground truth
+        plan_braking = agent.braking
         plan = agent.plan(ego)
         result, clusters = perception.step(
             cloud, ego.pose, plan, truth.footprints if perception.needs_truth else None)
@@ -182,9 +205,25 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
             counts.update(result, b_mask)
         # 5. act
         events_before = agent.events
-        cmd = agent.act(ego, clusters, plan, cycle_time)
-        metrics.braking(agent.events > events_before, agent.braking,
-                        lambda e=ego: world.conflicts(judge.plan(e)).in_conflict.any())
+        if isinstance(agent, TrackPlanner):  # the static points and, for the oracle, tracks
+            static = None
+            if result is not None:
+                m = result.static_removed
+                static = (cloud.x[m], cloud.y[m])
+            cmd = agent.act(ego, clusters, plan, cycle_time, static_points=static,
+                            tracks=oracle_tracks(truth) if perception.needs_truth else None)
+        else:
+            cmd = agent.act(ego, clusters, plan, cycle_time)
+        for trigger in agent.triggers[len(attributed):]:
+            attributed.append(attribute(world, trigger))
+
+        def justified(e=ego, p=plan, braked=plan_braking) -> bool:
+            # the triggering VRU conflicts with the plan the ego would drive unbraked
+            a = attributed[-1].actor
+            return a >= 0 and vru_justified(world, a, follower.plan(e) if braked else p,
+                                            judge.plan(e))
+
+        metrics.braking(agent.events > events_before, agent.braking, justified)
         metrics.observe(world.t, ego, truth)
         if math.isnan(time_to_goal) and follower.goal_reached(ego):
             time_to_goal = world.t
@@ -203,6 +242,8 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
         metrics.moved((ego.x, ego.y), step.odometry, ego.v, world.ego.accel)
 
     contact = world.contact
+    for ev, ok in zip(attributed, metrics.justified, strict=True):
+        ev.justified = ok
     return EpisodeResult(
         scenario=setup.name, params=dict(setup.params), stack=spec.name, planner=planner_name,
         seed=seed, contact=contact is not None,
@@ -210,4 +251,7 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
         contact_time_s=contact.time if contact else math.nan,
         brake_events=agent.events, time_to_goal_s=time_to_goal, duration_s=world.t,
         cycles=cycles, set_counts=counts.as_dict() if counts is not None else None,
+        false_brakes_by_cause=false_brakes_by_cause(attributed),
+        brake_log=[e.summary() for e in attributed],
+        warnings=int(getattr(agent.state, "warnings", 0)),
         wall_time_s=time.perf_counter() - wall0, trace=records, **metrics.finish(contact))

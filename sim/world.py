@@ -28,14 +28,22 @@ import numpy as np
 
 from saferad.kinematics import advance
 from saferad.radarscenes import Label
+from sim import boxkernels
 from sim.actors import WALL, ActorSet, ActorStates
-from sim.geometry import box_corners, box_distance, boxes_overlap
+from sim.actuation import DelayedActuator
+from sim.geometry import box_corners, box_distance
 from sim.lot import build_statics
 from sim.radar import RadarParams, ScanRequests, Targets, simulate_scans
 from sim.radar.scatterers import MODELS
 from sim.scan import RadarScan, merge_cycle
 from sim.scenario import Scenario
-from sim.truth import Conflicts, GroundTruth, conflicts_for_path, ground_truth
+from sim.truth import (
+    ActorStatesCache,
+    Conflicts,
+    GroundTruth,
+    conflicts_for_path,
+    ground_truth,
+)
 
 #: Origin of the microsecond clock of timestamps (arbitrary, as in RadarScenes).
 TIME_ORIGIN_US = 1_000_000_000
@@ -111,8 +119,10 @@ class World:
         self.ego_spec = spec
         x, y, yaw, v = scenario.ego_start
         self.ego = EgoState(float(x), float(y), float(yaw), float(v))
+        self.actuator = DelayedActuator(spec.actuation_delay)
         self.t = 0.0
         self.actors = ActorSet(scenario.vrus)
+        self._vru_states = ActorStatesCache(self.actors)  # one evaluation per time
         self.track_ids = tuple(
             vru.track_id or str(uuidlib.UUID(bytes=self.rng.bytes(16), version=4))
             for vru in scenario.vrus)
@@ -203,7 +213,7 @@ class World:
         """Poses, velocities and footprints of every actor now, and the ego's distances."""
         return ground_truth(self.t, self.ego, self.ego_spec.geometry, self.actors,
                             self.track_ids, self.targets.label[: len(self.actors)],
-                            self._static_corners)
+                            self._static_corners, self._vru_states.at(self.t))
 
     def conflicts(self, path, *, t: float | None = None,
                   pose: tuple[float, float, float] | None = None,
@@ -217,7 +227,7 @@ class World:
         t = self.t if t is None else float(t)
         pose = self.ego.pose if pose is None else pose
         return conflicts_for_path(self.actors, self.track_ids, self.ego_spec.geometry, path, t,
-                                  pose, margin)
+                                  pose, margin, self._vru_states)
 
     # -- stepping --------------------------------------------------------------------------
     def step(self, accel: float, steer: float) -> StepResult:
@@ -252,51 +262,67 @@ class World:
         scan_m = np.asarray(scan_m, dtype=int)
         order = np.argsort(scan_t, kind="stable")
         scan_t, scan_m = scan_t[order], scan_m[order]
-        # the ego integrates over the physics sub-steps only; a scan's pose branches off the
-        # sub-step before it, so the radar never changes the ego's own trajectory
-        states = np.empty((sub.size, 5))  # x, y, yaw, v, yaw_rate
+        # the ego integrates over the physics sub-steps and actuator switches only; a scan's
+        # pose branches off the grid point before it, so the radar never changes the ego's
+        # own trajectory (a world without the radar runs bit for bit the same)
+        act = self.actuator
+        act.push(t0, accel, math.copysign(1.0, v) if v != 0.0 else 0.0)
+        switch = np.asarray(act.switch_times(t0, t1), dtype=float)
+        grid = np.concatenate([sub, switch])
+        odo = np.concatenate([np.ones(sub.size, bool), np.zeros(switch.size, bool)])
+        go = np.argsort(grid, kind="stable")
+        grid, odo = grid[go], odo[go]
+        states = np.empty((grid.size, 5))  # x, y, yaw, v, yaw_rate
         scan_states = np.empty((scan_t.size, 5))
         e = self.ego
         x, y, yaw, v = e.x, e.y, e.yaw, e.v
         kappa = math.tan(steer) / spec.wheelbase
         v_lo = -spec.max_speed if spec.allow_reverse else 0.0
         tp, j = t0, 0
-        for i, tg in enumerate(sub):
+        applied = act.effective(*act.at(t0), v)
+        for i, tg in enumerate(grid):
             while j < scan_t.size and scan_t[j] <= tg + 1e-12:
                 h = scan_t[j] - tp
-                bx = (advance(x, y, yaw, v, accel, kappa, h, v_lo, spec.max_speed) if h > 0
+                a_s = act.effective(*act.at(tp), v)
+                bx = (advance(x, y, yaw, v, a_s, kappa, h, v_lo, spec.max_speed) if h > 0
                       else (x, y, yaw, v))
                 scan_states[j] = (*bx, bx[3] * kappa)
                 j += 1
-            x, y, yaw, v = advance(x, y, yaw, v, accel, kappa, tg - tp, v_lo, spec.max_speed)
+            h = tg - tp
+            if h > 0:
+                applied = act.effective(*act.at(tp), v)
+                x, y, yaw, v = advance(x, y, yaw, v, applied, kappa, h, v_lo, spec.max_speed)
             states[i] = (x, y, yaw, v, v * kappa)
             tp = tg
-        self.ego = EgoState(float(x), float(y), float(yaw), float(v), float(v * kappa), accel,
-                            steer)
+        self.ego = EgoState(float(x), float(y), float(yaw), float(v), float(v * kappa),
+                            float(applied), steer)
         self.t = t1
-        result = StepResult([], {"t": sub, "x": states[:, 0], "y": states[:, 1],
-                                 "yaw": states[:, 2], "v": states[:, 3],
-                                 "yaw_rate": states[:, 4]})
-        self._check_contacts(sub, states, result)
+        result = StepResult([], {"t": grid[odo], "x": states[odo, 0], "y": states[odo, 1],
+                                 "yaw": states[odo, 2], "v": states[odo, 3],
+                                 "yaw_rate": states[odo, 4]})
+        self._check_contacts(grid[odo], states[odo], result)
         if scan_t.size:
             result.scans = self._scan(scan_t, scan_m, scan_states)
         self.last_scans = result.scans
         return result
 
     def _check_contacts(self, grid: np.ndarray, states: np.ndarray, result: StepResult) -> None:
-        ebox = self.ego_spec.geometry.box(states[:, 0, None], states[:, 1, None],
-                                          states[:, 2, None])
+        ex, ey, eh, ea, eb = self.ego_spec.geometry.box(states[:, 0], states[:, 1], states[:, 2])
+        if len(self.actors):
+            # the VRUs at the step's times, with the next cycle's plan times (one evaluation;
+            # the scans of the step take their rows)
+            vru = self._vru_states.with_next(grid, self.t)
         if self.contact is None and len(self.actors):
-            st = self.actors.states(grid)
-            hit = boxes_overlap(ebox, (st.x, st.y, st.heading, self.actors.length / 2,
-                                       self.actors.width / 2))
-            if hit.any():
-                k, a = np.argwhere(hit)[0]
+            k, a = boxkernels.first_overlap(ex, ey, eh, ea, eb, vru.x, vru.y, vru.heading,
+                                            self.actors.length / 2, self.actors.width / 2)
+            if k >= 0:
                 self.contact = Contact(float(grid[k]), float(abs(states[k, 3])), int(a),
                                        self.track_ids[a])
                 result.contact = self.contact
-        if not self.obstacle_contact and self.statics.box[0].size:
-            if boxes_overlap(ebox, self.statics.box).any():
+        sb = self.statics.box
+        if not self.obstacle_contact and sb[0].size:
+            if boxkernels.any_overlap_static(ex, ey, eh, ea, eb, sb[0], sb[1], np.cos(sb[2]),
+                                             np.sin(sb[2]), sb[3], sb[4]):
                 self.obstacle_contact = True
                 result.obstacle_contact = True
 
@@ -310,7 +336,7 @@ class World:
         sb = self.statics.box
         n = scan_t.size
         if a:
-            st = self.actors.states(scan_t)
+            st = self._vru_states.at_times(scan_t)
             la = np.broadcast_to(self.actors.length / 2, (n, a))
             wa = np.broadcast_to(self.actors.width / 2, (n, a))
             dyn = (st.x, st.y, st.heading, la, wa)
