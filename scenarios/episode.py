@@ -170,7 +170,6 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
     spec = parse_stack(stack)
     planner_name = canonical_planner(planner)
     geometry = setup.world.ego.geometry
-    world = World(setup.world, seed=np.random.default_rng([seed, WORLD_STREAM]), dt=cycle_time)
     follower = PathFollower(setup.route, setup.target_speed,
                             FollowerParams(wheelbase=geometry.wheelbase))
     agent = make_planner(planner_name, follower, geometry=geometry)
@@ -179,6 +178,10 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
     judge = PathFollower(setup.route, setup.target_speed,
                          replace(follower.params, n_states=JUDGE_STATES))
     perception = Perception(spec, saferad_params, vehicle=geometry)
+    # stacks without a pipeline (oracle, blind) never read the radar: skip it (the radar has
+    # its own random stream, so the world runs identically without it)
+    world = World(setup.world, seed=np.random.default_rng([seed, WORLD_STREAM]), dt=cycle_time,
+                  radar=perception.pipeline is not None)
     counts = SetCounts() if perception.pipeline is not None else None
     metrics = EpisodeMetrics(geometry)
 
