@@ -311,9 +311,9 @@ def _sets(points, labels, series, cells) -> list[str]:
 
 def _paired(paired: list[dict[str, Any]] | None) -> list[str]:
     if not paired:
-        return ['<h2>Paired statistics</h2><p class="note">Not available for this store: '
-                "no paired statistics were computed (they need the statistics module and "
-                "stacks run on the same seeds).</p>"]
+        return ['<h2>Paired statistics</h2><p class="note">Not shown: no paired statistics '
+                "were given to this report (the per-grid-point paired tests on shared seeds "
+                "are rendered here when the caller passes them).</p>"]
     head = list(dict.fromkeys(k for row in paired for k in row))
     body = []
     for row in paired:

@@ -108,7 +108,7 @@ def test_drill_down_commands_rerun_the_stored_key(report):
 
 def test_provenance_and_paired_sections_render_what_they_are_given(tmp_path):
     page = write_html_report(_rows(), tmp_path).read_text()
-    assert "Not recorded" in page and "Not available for this store" in page
+    assert "Not recorded" in page and "Not shown: no paired statistics" in page
     meta = {"format": "saferad-results", "created_at": "2026-12-15T21:00:00Z",
             "campaigns": json.dumps([{"sha256": "ab12", "file": "c.toml", "episodes": 20}]),
             "runs": json.dumps([{"campaign": "ab12", "command": "saferad campaign run c.toml",
