@@ -10,8 +10,8 @@ Parked cars [K]: length U(3.9, 5.0) m and width U(1.70, 1.95) m (small to large 
 one in ten is a van (:data:`~sim.actors.LARGE_VEHICLE` class, 4.9 x 2.0 m); nose in or out
 at random, lateral and heading jitter ``Scenario.parked_jitter``.
 Structure (``LotLayout.walls``): a wall 1 m outside the lot on all four sides (façade
-segments of 10 m or less); ``LotLayout.furniture``: a kerb 0.15 m inside the long walls with
-a 0.6 m planted strip behind it (walled lots only), lamp poles between bays on the
+segments of 10 m or less); ``LotLayout.furniture`` (walled lots only): a kerb 0.15 m inside the long walls with
+a 0.6 m planted strip behind it, lamp poles between bays on the
 back-to-back line every 10 m, and poles at the aisle ends [K]; ``LotLayout.pillars``: pillars on
 the back-to-back line every ``pillar_every`` bays.
 """
@@ -94,14 +94,14 @@ def structure(sc: Scenario):
             parts.append((*_segments(-hl, hl, y, WALL.length, True), WALL.width / 2, WALL))
         for x in (-hl, hl):
             parts.append((*_segments(-hd, hd, x, WALL.length, False), WALL.width / 2, WALL))
-    if lay.furniture:
+    if lay.furniture and lay.walls:  # an open lot (no walls) has no street furniture
         edge = lay.half_depth
         for side in (-1.0, 1.0):
-            if lay.walls:  # a walled lot's edge: kerb and planted strip before the wall
-                parts.append((*_segments(-hl + 0.5, hl - 0.5, side * (edge + 0.15),
-                                         KERB.length, True), KERB.width / 2, KERB))
-                parts.append((*_segments(-hl + 0.5, hl - 0.5, side * (edge + 0.5),
-                                         VEGETATION.length, True), 0.3, VEGETATION))
+            # the lot's edge: kerb and planted strip before the wall
+            parts.append((*_segments(-hl + 0.5, hl - 0.5, side * (edge + 0.15),
+                                     KERB.length, True), KERB.width / 2, KERB))
+            parts.append((*_segments(-hl + 0.5, hl - 0.5, side * (edge + 0.5),
+                                     VEGETATION.length, True), 0.3, VEGETATION))
             if lay.rows_per_side >= 2:  # lamp poles between bays, on the back-to-back line
                 y = side * (lay.aisle_width / 2 + lay.spot_depth)
                 n = lay.spots_per_row

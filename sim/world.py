@@ -43,6 +43,7 @@ from sim.truth import (
     GroundTruth,
     conflicts_for_path,
     ground_truth,
+    states_rows,
 )
 
 #: Origin of the microsecond clock of timestamps (arbitrary, as in RadarScenes).
@@ -300,18 +301,21 @@ class World:
         result = StepResult([], {"t": grid[odo], "x": states[odo, 0], "y": states[odo, 1],
                                  "yaw": states[odo, 2], "v": states[odo, 3],
                                  "yaw_rate": states[odo, 4]})
-        self._check_contacts(grid[odo], states[odo], result)
+        self._check_contacts(grid[odo], states[odo], result, scan_t)
         if scan_t.size:
             result.scans = self._scan(scan_t, scan_m, scan_states)
         self.last_scans = result.scans
         return result
 
-    def _check_contacts(self, grid: np.ndarray, states: np.ndarray, result: StepResult) -> None:
+    def _check_contacts(self, grid: np.ndarray, states: np.ndarray, result: StepResult,
+                        scan_t: np.ndarray) -> None:
+        """Contacts at the physics sub-steps ``grid`` (ego ``states``); the VRUs are evaluated
+        there and at the step's scan times ``scan_t`` together with the next cycle's plan
+        times (one evaluation; the scans take their rows)."""
         ex, ey, eh, ea, eb = self.ego_spec.geometry.box(states[:, 0], states[:, 1], states[:, 2])
         if len(self.actors):
-            # the VRUs at the step's times, with the next cycle's plan times (one evaluation;
-            # the scans of the step take their rows)
-            vru = self._vru_states.with_next(grid, self.t)
+            vru = states_rows(self._vru_states.with_next(np.concatenate([grid, scan_t]),
+                                                         self.t), slice(0, grid.size))
         if self.contact is None and len(self.actors):
             k, a = boxkernels.first_overlap(ex, ey, eh, ea, eb, vru.x, vru.y, vru.heading,
                                             self.actors.length / 2, self.actors.width / 2)
