@@ -10,8 +10,8 @@ Parked cars [K]: length U(3.9, 5.0) m and width U(1.70, 1.95) m (small to large 
 one in ten is a van (:data:`~sim.actors.LARGE_VEHICLE` class, 4.9 x 2.0 m); nose in or out
 at random, lateral and heading jitter ``Scenario.parked_jitter``.
 Structure (``LotLayout.walls``): a wall 1 m outside the lot on all four sides (façade
-segments of 10 m or less); ``LotLayout.furniture`` (walled lots only): a kerb 0.15 m inside the long walls with
-a 0.6 m planted strip behind it, lamp poles between bays on the
+segments of 10 m or less); ``LotLayout.furniture`` (walled lots only): a kerb 0.15 m
+inside the long walls with a 0.6 m planted strip behind it, lamp poles between bays on the
 back-to-back line every 10 m, and poles at the aisle ends [K]; ``LotLayout.pillars``: pillars on
 the back-to-back line every ``pillar_every`` bays.
 """
