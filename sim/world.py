@@ -309,13 +309,12 @@ class World:
 
     def _check_contacts(self, grid: np.ndarray, states: np.ndarray, result: StepResult,
                         scan_t: np.ndarray) -> None:
-        """Contacts at the physics sub-steps ``grid`` (ego ``states``); the VRUs are evaluated
-        there and at the step's scan times ``scan_t`` together with the next cycle's plan
-        times (one evaluation; the scans take their rows)."""
         ex, ey, eh, ea, eb = self.ego_spec.geometry.box(states[:, 0], states[:, 1], states[:, 2])
         if len(self.actors):
-            vru = states_rows(self._vru_states.with_next(np.concatenate([grid, scan_t]),
-                                                         self.t), slice(0, grid.size))
+            # the VRUs at the step's times and its scan times, with the next cycle's plan
+            # times (one evaluation; the scans of the step take their rows)
+            both = self._vru_states.with_next(np.concatenate([grid, scan_t]), self.t)
+            vru = states_rows(both, slice(0, grid.size))
         if self.contact is None and len(self.actors):
             k, a = boxkernels.first_overlap(ex, ey, eh, ea, eb, vru.x, vru.y, vru.heading,
                                             self.actors.length / 2, self.actors.width / 2)
