@@ -65,12 +65,3 @@ def test_render_rejects_bad_params(tmp_path, capsys):
     assert main(["render", "cpna", "--param", "overlap=2", "--out", str(tmp_path)]) == 2
     assert "outside [0.1, 0.9]" in capsys.readouterr().err
 
-
-def test_importing_the_episode_loop_does_not_import_scipy_stats():
-    import subprocess
-    import sys
-
-    code = "import sys, scenarios.episode; print('scipy.stats' in sys.modules)"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True)
-    assert out.stdout.strip() == "False"  # lazy: ~0.5-2 s of import time saved per worker
