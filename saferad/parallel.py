@@ -83,7 +83,9 @@ class LocalPool(ProcessPoolExecutor):
         """Cancel every queued task and stop the workers now (a running task is lost: it
         was not finished). Returns once the workers have exited, at most ``timeout`` s
         after SIGTERM, SIGKILL for any still alive."""
-        procs = list((self._processes or {}).values())  # stable attribute since Python 3.2
+        # private attributes, stable since Python 3.9; shutdown(wait=False) drops them
+        procs = list((self._processes or {}).values())
+        manager = self._executor_manager_thread
         self.shutdown(wait=False, cancel_futures=True)
         for p in procs:
             if p.is_alive():
@@ -93,7 +95,10 @@ class LocalPool(ProcessPoolExecutor):
             if p.is_alive():
                 p.kill()
                 p.join(timeout)
-        self.shutdown(wait=True)
+        if manager is not None:
+            # it sees the dead workers and closes its pipes; joined here, it cannot race the
+            # interpreter's exit hook that would write to them (EBADF noise on stderr)
+            manager.join(timeout)
 
 
 def local_executor(workers: int) -> LocalPool:

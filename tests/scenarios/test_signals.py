@@ -110,6 +110,7 @@ def test_signal_leaves_no_process_behind(tmp_path, sig):
         assert proc.returncode == -signal.SIGKILL
         return
     assert proc.returncode == {signal.SIGTERM: 143, signal.SIGINT: 130}[sig]
+    assert "Traceback" not in err and "Exception ignored" not in err, err[-2000:]
     last = err.strip().splitlines()[-1]
     m = re.search(r"stopped by (SIG\w+): \d+ episodes run now, (\d+) of 400 stored in "
                   r"(\S+), (\d+) not run; run the same command again to resume", last)
