@@ -45,7 +45,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     exp.add_argument("--format", choices=("csv", "parquet"), default=None,
                      help="default: from the extension of --out (.csv, .parquet)")
     exp.add_argument("--out", required=True, help="output file")
-    rep = sub.add_parser("report", help="Markdown report with tables and PNG plots")
+    rep = sub.add_parser("report", help="HTML report (index.html) and Markdown report "
+                                        "(report.md) with tables and plots")
     rep.add_argument("store", help="results store (SQLite)")
     rep.add_argument("--out", required=True, help="output folder")
 
@@ -64,14 +65,16 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {n} episodes to {args.out}")
         return 0
     from scenarios.campaign import iter_results
+    from scenarios.html_report import write_html_report
     from scenarios.provenance import provenance_lines
     from scenarios.report import write_report
 
     with ResultStore(args.store, readonly=True) as store:
         rows = list(iter_results(store))
-        extra = provenance_lines(store.meta())
-    md = write_report(rows, args.out, source=args.store, extra=extra)
-    print(f"wrote {md}")
+        meta = store.meta()
+    md = write_report(rows, args.out, source=args.store, extra=provenance_lines(meta), html=True)
+    page = write_html_report(rows, args.out, source=args.store, provenance=meta)
+    print(f"wrote {page} and {md}")
     return 0
 
 

@@ -105,3 +105,30 @@ def test_bad_arguments_are_clear():
         run_episode("cpna", planner="swerve")
     with pytest.raises(ValueError, match="seed must be a non-negative integer"):
         run_episode("cpna", seed=-1)
+
+
+@pytest.mark.parametrize("stack", ["oracle", "blind"])
+def test_stacks_without_a_pipeline_give_identical_results_with_and_without_the_radar(
+        stack, monkeypatch):
+    # run_episode skips the radar for oracle and blind; forcing it on must not change a
+    # single figure (the radar draws from its own stream)
+    import dataclasses
+
+    import scenarios.episode as ep
+    from sim import World
+
+    skipped = run_episode("cpna", stack, seed=3)
+
+    class RadarOn(World):
+        def __init__(self, *a, **k):
+            k["radar"] = True
+            super().__init__(*a, **k)
+
+    monkeypatch.setattr(ep, "World", RadarOn)
+    forced = run_episode("cpna", stack, seed=3)
+    a = {k: v for k, v in dataclasses.asdict(skipped).items() if k != "wall_time_s"}
+    b = {k: v for k, v in dataclasses.asdict(forced).items() if k != "wall_time_s"}
+    assert a.keys() == b.keys()
+    for k in a:
+        assert (a[k] == b[k]) or (isinstance(a[k], float) and math.isnan(a[k])
+                                  and math.isnan(b[k])), k
