@@ -64,20 +64,23 @@ class TargetClass:
             raise ValueError(f"rcs_clip must be (low, high) with low <= high, got {self.rcs_clip}")
 
 
-#: Adult pedestrian: 0.5 x 0.6 m (issue #3); RCS -8 +- 4 dBsm clipped [-17, -2], Swerling I,
-#: 2 points per scan, micro-Doppler 0.4 m/s (radar-model notes section 1, 7).
-PEDESTRIAN = TargetClass("pedestrian", LABEL_PEDESTRIAN, 0.5, 0.6, 1.75, -8.0, 4.0, (-17.0, -2.0),
-                         1, 2.0, aspect_db=1.0, micro_doppler=0.4)
-#: Child: 0.3 x 0.7 m (issue #3), 1.2 m tall [K]; RCS -11 +- 4 dBsm (notes: -3 dB offset), Sw I.
-CHILD = TargetClass("child", LABEL_PEDESTRIAN, 0.3, 0.7, 1.2, -11.0, 4.0, (-20.0, -5.0),
+#: Adult pedestrian: Euro NCAP EPTa box 0.60 (along the heading) x 0.50 x 1.80 m (Vector
+#: catalogue `NCAP_Adult`, ncap-scenarios notes section 2); RCS -8 +- 4 dBsm clipped
+#: [-17, -2], Swerling I, 2 points per scan, micro-Doppler 0.4 m/s (radar-model notes 1, 7).
+PEDESTRIAN = TargetClass("pedestrian", LABEL_PEDESTRIAN, 0.60, 0.50, 1.80, -8.0, 4.0,
+                         (-17.0, -2.0), 1, 2.0, aspect_db=1.0, micro_doppler=0.4)
+#: Child: Euro NCAP EPTc box 0.711 x 0.298 x 1.154 m (`NCAP_Child`, same notes); RCS
+#: -11 +- 4 dBsm (notes: -3 dB offset), Sw I.
+CHILD = TargetClass("child", LABEL_PEDESTRIAN, 0.711, 0.298, 1.154, -11.0, 4.0, (-20.0, -5.0),
                     1, 2.0, aspect_db=1.0, micro_doppler=0.4)
 #: Pedestrian group (members not separable): 1.2 x 1.6 m [K]; RCS -3 +- 4 dBsm [K, three
 #: adults]; RadarScenes shows about 2-6 points per scan (notes section 4) -> 4.
 GROUP = TargetClass("pedestrian_group", LABEL_GROUP, 1.2, 1.6, 1.75, -3.0, 4.0, (-12.0, 3.0),
                     1, 4.0, aspect_db=1.0, micro_doppler=0.4)
-#: Cyclist: 1.9 x 0.5 m (issue #3); RCS -2 +- 5 dBsm clipped [-7, 8], Swerling III, 3 points,
+#: Cyclist: Euro NCAP EBTa bicycle box 1.89 x 0.50 m (`NCAP_Bicycle`), 1.7 m tall with the
+#: rider [K]; RCS -2 +- 5 dBsm clipped [-7, 8], Swerling III, 3 points,
 #: larger side-on (aspect 5 dB [K]), pedal/wheel micro-Doppler 0.3 m/s [K].
-CYCLIST = TargetClass("cyclist", LABEL_BICYCLE, 1.9, 0.5, 1.7, -2.0, 5.0, (-7.0, 8.0),
+CYCLIST = TargetClass("cyclist", LABEL_BICYCLE, 1.89, 0.5, 1.7, -2.0, 5.0, (-7.0, 8.0),
                       3, 3.0, aspect_db=5.0, micro_doppler=0.3)
 #: Parked car: 4.5 x 1.8 m (issue #3); RCS +10 +- 6 dBsm, Swerling III; labelled STATIC as in
 #: RadarScenes (only moving objects are annotated). Points per scan: range-dependent, see
@@ -164,6 +167,29 @@ class SpeedProfile:
                 out_t.append(ti)
                 out_v.append(vi)
         return cls(tuple(out_t), tuple(out_v))
+
+    def time_at(self, s: float) -> float:
+        """The first time (s) at which the travelled distance reaches ``s`` m (the inverse
+        of the profile's distance; ValueError if it never does)."""
+        t = np.asarray(self.times, dtype=float)
+        v = np.asarray(self.speeds, dtype=float)
+        if s <= 0:
+            return float(t[0])
+        done = 0.0
+        for i in range(t.size - 1):
+            dt = t[i + 1] - t[i]
+            seg = 0.5 * (v[i] + v[i + 1]) * dt
+            if done + seg >= s - 1e-12 and seg > 0:
+                rest, k = s - done, (v[i + 1] - v[i]) / dt
+                if abs(k) < 1e-12:
+                    return float(t[i] + rest / v[i])
+                # v_i tau + k tau^2 / 2 = rest, the root on [0, dt]
+                tau = (-v[i] + math.sqrt(max(v[i] * v[i] + 2 * k * rest, 0.0))) / k
+                return float(t[i] + min(max(tau, 0.0), dt))
+            done += seg
+        if v[-1] > 0:
+            return float(t[-1] + (s - done) / v[-1])
+        raise ValueError(f"the profile never covers {s} m (it stops after {done:.3f} m)")
 
 
 @dataclass(frozen=True)
