@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import math
 
-from sim import CHILD, CYCLIST, GROUP, PEDESTRIAN, TargetClass
 from scenarios.catalogue.core import (
     BIKE_CENTRE,
     BIKE_CRANK,
@@ -56,6 +55,7 @@ from scenarios.catalogue.core import (
     timed_vru,
 )
 from scenarios.catalogue.variation import HESITATE_BEFORE, Vary
+from sim import CHILD, CYCLIST, GROUP, PEDESTRIAN, TargetClass
 
 BIKE_ACCEL_LEN = 7.0 - BIKE_CRANK  # 6.38 m: start at A - steady - 7, target A - 0.62
 
@@ -75,15 +75,20 @@ def crossing(name, p, rng, vary: Vary, *, kind, side, start, speed_kmh, steady=N
 
     ``start``: distance of the VRU's reference point from the ego centreline at the start
     (pedestrians: box centre; bicycles: rear axle), m. Pedestrians give ``steady`` (the
-    steady-state distance ``D - G``), bicycles ``accel_len``. ``run_up_extra`` is added to
-    the 6 s run-up (junction tests). ``obstruction(x_line) -> (statics, boxes)``.
+    steady-state distance ``D - G``), bicycles ``accel_len``. ``run_up_extra`` (junction
+    tests) is J, the junction entry to the front bumper's target; the 6 s run-up then ends
+    at the junction entry instead of the VRU's line. ``obstruction(x_line) -> (statics, boxes)``.
     """
     walk = -side  # +1: walking +y
     v_ego = vary.ego_speed(p["ego_speed"])
     trial = vary.draw(kind)
     v = vary.vru_speed(trial, speed_kmh)
     x_line0 = X_IMPACT + kind.width / 2  # the VRU's near edge touches the bumper
-    x_start = x_line0 - EGO_INIT_TTC * p["ego_speed"] / 3.6 - run_up_extra
+    run_up = EGO_INIT_TTC * p["ego_speed"] / 3.6  # the rear axle, 6 s x test speed before
+    if run_up_extra:  # ... the junction entry, J before the front bumper's target
+        x_start = X_IMPACT - run_up - run_up_extra
+    else:  # ... the VRU's line
+        x_start = x_line0 - run_up
     t_impact = (X_IMPACT - EGO.d_front - x_start) / v_ego
     y_target = LANE_Y + impact_offset(p["overlap"]) + walk * centre_ahead(kind)
     y0 = LANE_Y + side * start + (walk * BIKE_CENTRE if kind is CYCLIST else 0.0)

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 
-from sim import CYCLIST, PEDESTRIAN, VRU, SpeedProfile, TargetClass
 from scenarios.catalogue.core import (
     BIKE_CENTRE,
     EGO,
@@ -32,6 +31,7 @@ from scenarios.catalogue.core import (
     register,
 )
 from scenarios.catalogue.variation import Vary
+from sim import CYCLIST, PEDESTRIAN, VRU, SpeedProfile, TargetClass
 
 
 def trigger_distance(v_ego: float, v_vru: float, a: float, s: float) -> float:

@@ -20,8 +20,6 @@ from __future__ import annotations
 import math
 
 from agents import Route
-from sim import CHILD, PEDESTRIAN, RADARSCENES_MOUNTINGS, REAR_MOUNTINGS, EgoSpec, RadarParams
-from sim import Scenario
 from scenarios.catalogue.core import (
     EGO,
     IMPACT_LINE,
@@ -40,6 +38,15 @@ from scenarios.catalogue.core import (
 )
 from scenarios.catalogue.longitudinal import standing
 from scenarios.catalogue.variation import Vary
+from sim import (
+    CHILD,
+    PEDESTRIAN,
+    RADARSCENES_MOUNTINGS,
+    REAR_MOUNTINGS,
+    EgoSpec,
+    RadarParams,
+    Scenario,
+)
 
 REAR_RADAR = RadarParams(mountings=RADARSCENES_MOUNTINGS + REAR_MOUNTINGS)
 X_L = -5.0  # world x of the collision point L, m

@@ -21,7 +21,6 @@ import math
 import numpy as np
 
 from agents import Route
-from sim import CYCLIST, PEDESTRIAN, VRU, Scenario
 from scenarios.catalogue.core import (
     EGO,
     IMPACT_LINE,
@@ -43,6 +42,7 @@ from scenarios.catalogue.core import (
     timed_vru,
 )
 from scenarios.catalogue.variation import Vary
+from sim import CYCLIST, PEDESTRIAN, VRU, Scenario
 
 TURN_TTC = 8.0  # s, CPTA `Ego_initTTC`
 R2_KMH, R2_M = (10.0, 15.0, 20.0), (9.0, 11.75, 14.75)
