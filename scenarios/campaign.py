@@ -11,6 +11,9 @@ A campaign file is TOML::
     ego_speed = [10, 20, 30]       # a list: one value of a grid axis
     overlap = 0.25                 # a single value
 
+    variation = "protocol"         # optional top-level key: none (default) | protocol |
+                                   # naturalistic (what each seed draws; catalogue.variation)
+
 Unknown keys, unknown scenarios or parameters, values outside their ranges: errors, never
 silently ignored. Episodes run through any ``concurrent.futures.Executor``
 (:mod:`saferad.parallel`: a local process pool, spawn, one BLAS/OpenMP thread per worker;
@@ -31,11 +34,11 @@ from typing import Any
 
 from tqdm import tqdm
 
-from scenarios.catalogue import build_scenario, get_scenario, resolve_params
+from scenarios.catalogue import build_scenario, check_variation, get_scenario, resolve_params
 from scenarios.stacks import make_planner, parse_stack
 from scenarios.store import EpisodeKey, ResultStore, canonical_params
 
-TOP_KEYS = {"seeds", "stacks", "planners", "scenario"}
+TOP_KEYS = {"seeds", "stacks", "planners", "scenario", "variation"}
 
 
 @dataclass(frozen=True)
@@ -46,10 +49,13 @@ class Campaign:
     stacks: tuple[str, ...]
     planners: tuple[str, ...]
     seeds: tuple[int, ...]
+    variation: str = "none"
 
     def episodes(self) -> list[EpisodeKey]:
-        """Every episode, in a fixed order."""
-        return [EpisodeKey(name, canonical_params(params), stack, planner, seed)
+        """Every episode, in a fixed order. A varied trial's key carries ``variation`` in
+        its params (nominal keys stay as they were)."""
+        extra = {} if self.variation == "none" else {"variation": self.variation}
+        return [EpisodeKey(name, canonical_params({**params, **extra}), stack, planner, seed)
                 for (name, params), stack, planner, seed
                 in itertools.product(self.scenarios, self.stacks, self.planners, self.seeds)]
 
@@ -90,6 +96,13 @@ def parse_campaign(data: dict[str, Any], where: str = "campaign") -> Campaign:
         raise ValueError(f"{where}: planners must be a non-empty list")
     for p in planners:
         _check_planner(p)
+    variation = data.get("variation", "none")
+    if not isinstance(variation, str):
+        raise ValueError(f"{where}: variation must be a string, got {variation!r}")
+    try:
+        check_variation(variation)
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from None
     tables = data.get("scenario")
     if not isinstance(tables, list) or not tables:
         raise ValueError(f"{where}: needs at least one [[scenario]] table")
@@ -114,7 +127,7 @@ def parse_campaign(data: dict[str, Any], where: str = "campaign") -> Campaign:
     for dup in {(n, canonical_params(p)) for n, p in grid if grid.count((n, p)) > 1}:
         raise ValueError(f"{where}: scenario {dup[0]} with {dup[1]} appears twice")
     return Campaign(tuple(grid), tuple(dict.fromkeys(stacks)), tuple(dict.fromkeys(planners)),
-                    tuple(seeds))
+                    tuple(seeds), variation)
 
 
 def _check_planner(name: Any) -> None:
@@ -129,8 +142,10 @@ def run_key(key: EpisodeKey) -> tuple[EpisodeKey, str, dict[str, Any] | None, st
     from scenarios.episode import run_episode
 
     try:
-        r = run_episode(key.scenario, key.stack, key.planner, key.seed,
-                        params=key.params_dict())
+        params = key.params_dict()
+        variation = params.pop("variation", "none")
+        setup = build_scenario(key.scenario, params, key.seed, variation)
+        r = run_episode(setup, key.stack, key.planner, key.seed)
         return key, "ok", r.summary(), None
     except Exception:  # noqa: BLE001 - any failure of one episode is data, not a crash
         return key, "failed", None, traceback.format_exc(limit=20)

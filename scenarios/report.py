@@ -2,7 +2,10 @@
 
 Metric definitions (written into every report):
 
+* **grid point** — one scenario with one parameter set (and variation mode); the
+  per-grid-point and paired tables never pool grid points, the tables marked *pooled* do;
 * **contact rate** — share of episodes with ego-VRU contact, with a 95 % Wilson interval;
+  **avoided** — the share without contact;
 * **impact speed** — ego speed at first contact (km/h), mean over contacts;
 * **outcome bands** (Euro NCAP style, on the ego's impact speed against its initial speed):
   *avoided* (no contact), *reduced >= 50 %*, *reduced < 50 %*, *not reduced* (impact at
@@ -13,6 +16,14 @@ Metric definitions (written into every report):
   per km driven;
 * **time to goal** — mean time to reach the route's end, over the episodes that did (the
   price of caution), and the share that did;
+* **paired comparisons** — two stacks on the same seeds of one grid point: the seeds where
+  only one avoided contact, the exact McNemar p-value on them, and the mean paired
+  difference in impact speed (km/h, 0 when avoided) with a 95 % bootstrap interval over
+  seeds (see :mod:`scenarios.stats`; also written to ``grid_stats.csv`` and
+  ``paired_stats.csv``);
+* **avoidance envelope** — from ``saferad campaign envelope``: the highest value of the
+  searched parameter (bisection) at which the stack avoided contact on >= 95 % of the
+  seeds;
 * **closed-loop sets** — SPEC 10's A, B, C, F summed over every cycle of every episode of a
   stack (B: detections of VRUs in conflict with the plan).
 """
@@ -23,7 +34,6 @@ import json
 import math
 from collections import defaultdict
 from pathlib import Path as FsPath
-from statistics import NormalDist
 from typing import Any
 
 import numpy as np
@@ -31,23 +41,15 @@ import numpy as np
 from saferad import SetCounts
 from saferad.evaluation import COUNT_KEYS
 from saferad.plotting import new_figure
+from scenarios.stats import grid_stats, paired_stats, wilson_ci, write_csv
 
 NEAR_MISS_TTC = 1.0  # s
 NEAR_MISS_GAP = 0.5  # m
 
 
-Z95 = NormalDist().inv_cdf(0.975)  # 1.959964
-
-
-def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """95 % Wilson score interval of a proportion k/n."""
-    if n == 0:
-        return (math.nan, math.nan)
-    p = k / n
-    den = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, centre - half), min(1.0, centre + half))
+def wilson(k: int, n: int) -> tuple[float, float]:
+    """95 % Wilson score interval of a proportion k/n (:func:`scenarios.stats.wilson_ci`)."""
+    return wilson_ci(k, n)
 
 
 def outcome_band(row: dict[str, Any]) -> str:
@@ -119,8 +121,11 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
     return out + [""]
 
 
-def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = "") -> FsPath:
-    """Write ``report.md`` and its PNG plots into ``out``; returns the Markdown path."""
+def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = "",
+                 envelopes: list[dict[str, Any]] | None = None) -> FsPath:
+    """Write ``report.md``, its PNG plots and the statistics CSVs (``grid_stats.csv``,
+    ``paired_stats.csv``) into ``out``; ``envelopes`` are rows from
+    :meth:`scenarios.store.ResultStore.envelopes`. Returns the Markdown path."""
     out = FsPath(out)
     out.mkdir(parents=True, exist_ok=True)
     if not rows:
@@ -143,7 +148,7 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
         lines += [f"Results: `{source}` — {len(rows)} episodes, {len(scen)} scenarios, "
                   f"{len(stacks)} stacks.", ""]
 
-    lines += ["## Per stack", ""]
+    lines += ["## Per stack (pooled over every grid point)", ""]
     hdr = ["stack", "episodes", "contact rate [95 % CI]", "impact km/h", *BANDS, "NCAP score",
            "near miss", "false brakes / km", "time to goal s (reached)"]
     body = []
@@ -158,7 +163,10 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
                      f"{_num(m['time_to_goal'], '.1f')} ({_pct(m['goal_share'])})"])
     lines += _table(hdr, body)
 
-    lines += ["## Per scenario and stack", ""]
+    lines += grid_point_lines(rows, out)
+    if envelopes:
+        lines += envelope_lines(envelopes)
+    lines += ["## Per scenario and stack (pooled over the scenario's grid points)", ""]
     hdr = ["scenario", "stack", "episodes", "contact rate [95 % CI]", "impact km/h",
            "near miss", "min gap m (median)", "false brakes / km", "time to goal s"]
     body = []
@@ -282,3 +290,53 @@ def _plots(out: FsPath, scen: list[str], stacks: list[str], by_cell: dict,
         paths.append(out / "sets.png")
         fig.savefig(paths[-1], dpi=100)
     return paths
+
+
+def _ci(lo: float, hi: float, fmt=_pct) -> str:
+    return f"[{fmt(lo)}, {fmt(hi)}]"
+
+
+def grid_point_lines(rows: list[dict[str, Any]], out: FsPath) -> list[str]:
+    """The per-grid-point and paired tables (Markdown lines); writes their CSVs."""
+    g, pairs = grid_stats(rows), paired_stats(rows)
+    write_csv(out / "grid_stats.csv", g)
+    write_csv(out / "paired_stats.csv", pairs)
+    lines = ["## Per grid point", "", "One row per scenario parameter set and stack; "
+             "never pooled. Also in `grid_stats.csv`.", ""]
+    body = [[r["grid_point"], f"`{r['stack']}` / {r['planner']}", str(r["episodes"]),
+             f"{_pct(r['contact_rate'])} {_ci(r['ci_low'], r['ci_high'])}",
+             _pct(r["avoided_share"]), _num(r["impact_kmh_contacts"], ".1f")] for r in g]
+    lines += _table(["grid point", "stack / planner", "episodes", "contact rate [95 % CI]",
+                     "avoided", "impact km/h (contacts)"], body)
+    lines += ["## Paired comparisons (same seeds, per grid point)", "",
+              "a vs b on the seeds both ran: seeds only a (only b) avoided, exact McNemar "
+              "p-value on those, mean impact-speed difference a - b (km/h, 0 = avoided) with "
+              "a 95 % bootstrap interval over seeds. Also in `paired_stats.csv`.", ""]
+    body = [[r["grid_point"], f"`{r['a']}`", f"`{r['b']}`", str(r["seeds"]),
+             str(r["a_only_avoided"]), str(r["b_only_avoided"]), _num(r["mcnemar_p"], ".3g"),
+             f"{_num(r['impact_diff_kmh'], '+.1f')} "
+             f"{_ci(r['diff_ci_low'], r['diff_ci_high'], lambda v: _num(v, '+.1f'))}"]
+            for r in pairs]
+    lines += _table(["grid point", "a", "b", "seeds", "only a avoided", "only b avoided",
+                     "McNemar p", "Δ impact km/h [95 % CI]"], body) if body else \
+        ["(a single stack: nothing to pair)", ""]
+    return lines
+
+
+def envelope_lines(envelopes: list[dict[str, Any]]) -> list[str]:
+    """The avoidance envelopes found by ``saferad campaign envelope``."""
+    lines = ["## Avoidance envelope", "", "Highest value of the searched parameter at which "
+             "the stack avoided contact on >= 95 % of the seeds (bisection; `>= hi`: avoided "
+             "over the whole range, `< lo`: not even at its low end).", ""]
+    body = []
+    for e in envelopes:
+        if e["status"] == "above":
+            value = f">= {e['hi']:g}"
+        elif e["status"] == "below":
+            value = f"< {e['lo']:g}"
+        else:
+            value = f"{e['value']:.2f} (fails at {e['fail_at']:.2f})"
+        body.append([e["scenario"], f"`{e['stack']}` / {e['planner']}", e["param"],
+                     f"[{e['lo']:g}, {e['hi']:g}]", str(e["seeds"]), e["variation"], value])
+    return lines + _table(["scenario", "stack / planner", "parameter", "range", "seeds",
+                           "variation", "envelope"], body)

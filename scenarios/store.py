@@ -34,13 +34,24 @@ CREATE TABLE IF NOT EXISTS episodes (
     finished_at REAL NOT NULL,
     UNIQUE (scenario, params, stack, planner, seed)
 );
+CREATE TABLE IF NOT EXISTS envelopes (
+    scenario TEXT NOT NULL,
+    params TEXT NOT NULL,
+    param TEXT NOT NULL,
+    stack TEXT NOT NULL,
+    planner TEXT NOT NULL,
+    result TEXT NOT NULL,
+    finished_at REAL NOT NULL,
+    UNIQUE (scenario, params, param, stack, planner)
+);
 """
 
 
 def canonical_params(params: dict[str, Any]) -> str:
-    """The key form of a parameter set: JSON with sorted keys and no spaces."""
-    return json.dumps({k: float(v) for k, v in params.items()}, sort_keys=True,
-                      separators=(",", ":"))
+    """The key form of a parameter set: JSON with sorted keys and no spaces (numbers as
+    floats; categorical values such as ``variant`` or ``variation`` as strings)."""
+    return json.dumps({k: v if isinstance(v, str) else float(v) for k, v in params.items()},
+                      sort_keys=True, separators=(",", ":"))
 
 
 @dataclass(frozen=True)
@@ -138,6 +149,23 @@ class ResultStore:
         for *k, status, error, result in cur:
             yield Row(EpisodeKey(*k), status, error,
                       json.loads(result) if result is not None else None)
+
+    def record_envelope(self, scenario: str, params: str, param: str, stack: str,
+                        planner: str, result: dict[str, Any]) -> None:
+        """Store (replace) the avoidance envelope found for one search
+        (:mod:`scenarios.envelope`); ``params`` the fixed parameters, canonical JSON."""
+        self._db.execute(
+            "INSERT OR REPLACE INTO envelopes (scenario, params, param, stack, planner, "
+            "result, finished_at) VALUES (?, ?, ?, ?, ?, ?, ?)",
+            (scenario, params, param, stack, planner, _encode(result), time.time()))
+
+    def envelopes(self) -> list[dict[str, Any]]:
+        """Every stored envelope, one dict each (the result with its search key)."""
+        cur = self._db.execute("SELECT scenario, params, param, stack, planner, result "
+                               "FROM envelopes ORDER BY scenario, params, param, stack, "
+                               "planner")
+        return [{**json.loads(res), "scenario": sc, "params": pa, "param": pm,
+                 "stack": st, "planner": pl} for sc, pa, pm, st, pl, res in cur]
 
     def count(self) -> int:
         return int(self._db.execute("SELECT COUNT(*) FROM episodes").fetchone()[0])

@@ -1,10 +1,11 @@
-"""``saferad scenarios list``: the catalogue with every parameter, default and range."""
+"""``saferad scenarios list``: the catalogue with every parameter, default and range, and
+where each scenario comes from ("Euro NCAP <code>" or "testbed")."""
 
 from __future__ import annotations
 
 import argparse
 
-from scenarios.catalogue import CATALOGUE
+from scenarios.catalogue import CATALOGUE, VARIATIONS, Choice
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -14,9 +15,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     for sdef in CATALOGUE.values():
-        print(f"{sdef.name}: {sdef.summary}")
+        print(f"{sdef.name} [{sdef.source}]: {sdef.summary}")
         for key, p in sdef.params.items():
+            if isinstance(p, Choice):
+                print(f"    {key:<14} default {p.default}, one of {', '.join(p.options)}"
+                      f" — {p.help}")
+                continue
             unit = f" {p.unit}" if p.unit else ""
+            grid = f"; protocol values {', '.join(f'{g:g}' for g in sorted(p.grid))}" if p.grid else ""
             print(f"    {key:<14} default {p.default:g}{unit}, range [{p.lo:g}, {p.hi:g}]"
-                  f" — {p.help}")
+                  f" — {p.help}{grid}")
+    print(f"\nvariation (campaign key / run_episode argument): {', '.join(VARIATIONS)}")
     return 0

@@ -62,8 +62,13 @@ def test_grid_expansion_and_seeds():
     ({**SMALL, "scenario": [{"name": "cpna"}, {"name": "cpna", "ego_speed": 20}]},
      "appears twice"),
     ({**SMALL, "scenario": [{"name": ["cpna", "cpfa"]}]}, "name must be one string"),
-    ({**SMALL, "scenario": [{"name": "cbla", "ego_speed": 15, "vru_speed": 20}]},
-     "ego_speed must exceed"),
+    ({**SMALL, "scenario": [{"name": "cbla", "ego_speed": 15}]}, r"outside \[20.0, 30.0\]"),
+    ({**SMALL, "variation": "wild"}, "unknown variation 'wild'; valid: none, protocol, "
+                                     "naturalistic"),
+    ({**SMALL, "variation": 1}, "variation must be a string"),
+    ({**SMALL, "scenario": [{"name": "cpra_m", "variant": "teen"}]},
+     "variant='teen' is not one of adult, child"),
+    ({**SMALL, "scenario": [{"name": "cpra_m", "ego_speed": 2}]}, "outside"),
 ])
 def test_bad_campaigns_are_clear_errors(data, match):
     with pytest.raises(ValueError, match=match):
