@@ -20,6 +20,7 @@ like any others. The envelope itself is stored with
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from typing import Any
@@ -107,6 +108,25 @@ def _probe(search: EnvelopeSearch, value: float, store: ResultStore, executor: E
             "passes": avoided / len(rows) >= THRESHOLD}
 
 
+def bisect_envelope(passes: Callable[[float], bool], lo: float, hi: float, tol: float
+                    ) -> dict[str, Any]:
+    """The bisection on its own: ``passes(value)`` says whether the stack avoids contact
+    often enough there. Returns ``status`` ("below", "above", "found"), ``value`` (the
+    highest passing value seen; NaN if none) and ``fail_at`` (the lowest failing one)."""
+    if not passes(lo):
+        return {"status": "below", "value": math.nan, "fail_at": lo}
+    if passes(hi):
+        return {"status": "above", "value": hi, "fail_at": math.nan}
+    a, b = lo, hi
+    while b - a > tol + 1e-9:
+        m = (a + b) / 2
+        if passes(m):
+            a = m
+        else:
+            b = m
+    return {"status": "found", "value": a, "fail_at": b}
+
+
 def find_envelope(search: EnvelopeSearch, store: ResultStore, executor: Executor, *,
                   progress: bool = False) -> dict[str, Any]:
     """Run the bisection (resuming from ``store``), record and return the envelope."""
@@ -119,23 +139,13 @@ def find_envelope(search: EnvelopeSearch, store: ResultStore, executor: Executor
 
     out: dict[str, Any] = {"lo": search.lo, "hi": search.hi, "seeds": search.seeds,
                            "variation": search.variation, "tol": search.tol,
-                           "threshold": THRESHOLD, "value": math.nan, "fail_at": math.nan}
-    if not ok(search.lo):
-        out.update(status="below", fail_at=search.lo)
-    elif ok(search.hi):
-        out.update(status="above", value=search.hi)
-    else:
-        a, b = search.lo, search.hi
-        while b - a > search.tol + 1e-9:
-            m = (a + b) / 2
-            if ok(m):
-                a = m
-            else:
-                b = m
-        out.update(status="found", value=a, fail_at=b)
+                           "threshold": THRESHOLD}
+    out.update(bisect_envelope(ok, search.lo, search.hi, search.tol))
     out["probes"] = probes
     fixed = resolve_params(search.scenario, {**search.fixed, search.param: search.lo})
     fixed.pop(search.param)
+    if search.variation != "none":
+        fixed["variation"] = search.variation
     store.record_envelope(search.scenario, canonical_params(fixed), search.param, search.stack,
                           search.planner, out)
     return out

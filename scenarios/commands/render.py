@@ -10,14 +10,16 @@ from scenarios.episode import run_episode
 from scenarios.render import render_episode
 
 
-def parse_param(text: str) -> tuple[str, float]:
+def parse_param(text: str) -> tuple[str, float | str]:
+    """``NAME=VALUE``: a number, or a word for a categorical parameter (``variant=child``;
+    the catalogue checks it)."""
     key, sep, value = text.partition("=")
     if not sep:
         raise ValueError(f"--param takes NAME=VALUE, got {text!r}")
     try:
         return key.strip(), float(value)
     except ValueError:
-        raise ValueError(f"--param {key}: {value!r} is not a number") from None
+        return key.strip(), value.strip()
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

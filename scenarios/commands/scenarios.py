@@ -22,7 +22,8 @@ def run(args: argparse.Namespace) -> int:
                       f" — {p.help}")
                 continue
             unit = f" {p.unit}" if p.unit else ""
-            grid = f"; protocol values {', '.join(f'{g:g}' for g in sorted(p.grid))}" if p.grid else ""
+            values = ", ".join(f"{g:g}" for g in sorted(p.grid))
+            grid = f"; protocol values {values}" if p.grid else ""
             print(f"    {key:<14} default {p.default:g}{unit}, range [{p.lo:g}, {p.hi:g}]"
                   f" — {p.help}{grid}")
     print(f"\nvariation (campaign key / run_episode argument): {', '.join(VARIATIONS)}")

@@ -21,7 +21,7 @@ from scenarios.report import wilson, write_report
 from scenarios.store import ResultStore, canonical_params
 
 SMALL = {"seeds": 2, "stacks": ["saferad@-10", "blind"],
-         "scenario": [{"name": "cpra_m", "ego_speed": [4, 6]}]}
+         "scenario": [{"name": "cpra_m", "ego_speed": [6, 8]}]}
 
 
 def results_of(store):
@@ -164,7 +164,7 @@ def test_store_never_duplicates_and_checks_its_schema(tmp_path):
 def test_sigkill_loses_nothing_reported_and_never_duplicates(tmp_path):
     campaign = tmp_path / "c.toml"
     campaign.write_text('seeds = 3\nstacks = ["saferad@-10", "oracle"]\n'
-                        '[[scenario]]\nname = "cpra_m"\nego_speed = [4, 6]\n')
+                        '[[scenario]]\nname = "cpra_m"\nego_speed = [6, 8]\n')
     store = tmp_path / "r.sqlite"
     cmd = [sys.executable, "-m", "scenarios.cli", "campaign", "run", str(campaign), "--out",
            str(store), "--workers", "2"]
@@ -193,7 +193,7 @@ def test_sigkill_loses_nothing_reported_and_never_duplicates(tmp_path):
         assert s.count() == 12  # every episode exactly once
     assert {k: final[k] for k in survived} == survived  # nothing reported was lost or changed
     clean = parse_campaign({"seeds": 3, "stacks": ["saferad@-10", "oracle"],
-                            "scenario": [{"name": "cpra_m", "ego_speed": [4, 6]}]})
+                            "scenario": [{"name": "cpra_m", "ego_speed": [6, 8]}]})
     with ResultStore(tmp_path / "clean.sqlite") as s, ThreadPoolExecutor(1) as ex:
         run_campaign(clean, s, ex, progress=False)
         assert results_of(s) == final

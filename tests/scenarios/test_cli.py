@@ -53,6 +53,7 @@ def test_render_writes_one_gif_per_stack(tmp_path):
     from PIL import Image
 
     code = main(["render", "cpra_s", "--stacks", "oracle,blind", "--every", "6",
+                 "--param", "ego_speed=8", "--param", "variant=child",
                  "--out", str(tmp_path)])
     assert code == 0
     gifs = sorted(p.name for p in tmp_path.glob("*.gif"))

@@ -88,3 +88,17 @@ def test_bad_inputs_are_clear():
         SpeedProfile.walk(1.0, 5.0, stops=[(6.0, 1.0)])
     with pytest.raises(ValueError, match="swerling must be 0, 1 or 3"):
         TargetClass("x", 7, 1, 1, 1, 0, 1, (-1, 1), 2, 1.0)
+
+
+def test_speed_profile_time_at_inverts_the_distance():
+    p = SpeedProfile.walk(1.5, 12.0, t_start=0.7, accel=0.8, stops=[(5.0, 1.2)])
+    vru = VRU(PEDESTRIAN, ((0.0, 0.0), (12.0, 0.0)), p)
+    t = np.linspace(0.0, 15.0, 3001)
+    s = ActorSet((vru,)).states(t).s[:, 0]
+    for target in (0.3, 2.0, 4.999, 5.0 + 1e-6, 7.5, 11.9):
+        t_hit = p.time_at(target)
+        # the first grid time at or past the target distance is within one grid step
+        first = t[np.argmax(s >= target - 1e-9)]
+        assert abs(first - t_hit) <= 0.0051
+    with pytest.raises(ValueError, match="never covers"):
+        p.time_at(12.5)
