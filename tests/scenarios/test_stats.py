@@ -87,3 +87,33 @@ def test_grid_points_are_never_pooled_and_pairs_are_on_seeds():
     assert p["impact_diff_kmh"] == pytest.approx(-4.4)
     assert p["diff_ci_low"] <= -4.4 <= p["diff_ci_high"]
     assert pairs[p20]["impact_diff_kmh"] == 0.0 and pairs[p20]["mcnemar_p"] == 1.0
+
+
+def test_the_report_shows_grid_points_and_pairs_and_writes_their_csvs(tmp_path):
+    import csv
+    from concurrent.futures import ThreadPoolExecutor
+
+    from scenarios.campaign import iter_results, parse_campaign, run_campaign
+    from scenarios.report import write_report
+    from scenarios.store import ResultStore
+
+    c = parse_campaign({"seeds": 2, "stacks": ["blind", "oracle"], "variation": "protocol",
+                        "scenario": [{"name": "cpra_s", "ego_speed": 8,
+                                      "variant": "child"}]})
+    with ResultStore(tmp_path / "r.sqlite") as store, ThreadPoolExecutor(2) as ex:
+        run_campaign(c, store, ex, progress=False)
+        rows = list(iter_results(store))
+    md = write_report(rows, tmp_path / "rep").read_text()
+    assert "## Per grid point" in md and "## Paired comparisons" in md
+    assert "## Per stack (pooled over every grid point)" in md
+    assert "cpra_s ego_speed=8 overlap=0.5 variant=child variation=protocol" in md
+    with open(tmp_path / "rep" / "paired_stats.csv") as fh:
+        pairs = list(csv.DictReader(fh))
+    assert len(pairs) == 1  # one pair of stacks at the one grid point
+    for p in pairs:
+        assert (p["a"], p["b"], p["seeds"]) == ("blind / brake", "oracle / brake", "2")
+        # blind never avoids; oracle stops for a standing pedestrian: 2 discordant seeds
+        assert (p["a_only_avoided"], p["b_only_avoided"]) == ("0", "2")
+        assert float(p["mcnemar_p"]) == pytest.approx(0.5)  # 2 * 0.5^2
+    with open(tmp_path / "rep" / "grid_stats.csv") as fh:
+        assert len(list(csv.DictReader(fh))) == 2
