@@ -36,6 +36,8 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
+from scenarios.catalogue import get_scenario
+
 BOOTSTRAP_SEED = 20240607
 BOOTSTRAP_RESAMPLES = 9999
 
@@ -83,11 +85,17 @@ def _ok(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def grid_label(scenario: str, params: str | dict[str, Any]) -> str:
-    """``scenario k=v ...`` for a grid point (parameters in key order)."""
+    """``scenario k=v ...`` for a grid point: the ego speed, the variation and every other
+    parameter that differs from the catalogue default (all of them for unknown scenarios)."""
     p = json.loads(params) if isinstance(params, str) else params
+    try:
+        defaults = get_scenario(scenario).defaults()
+    except ValueError:
+        defaults = {}
     parts = [f"{k}={v:g}" if isinstance(v, (int, float)) else f"{k}={v}"
-             for k, v in sorted(p.items()) if k != "occupancy"]
-    return f"{scenario} " + " ".join(parts)
+             for k, v in sorted(p.items())
+             if k in ("ego_speed", "variation") or k not in defaults or defaults[k] != v]
+    return " ".join([scenario, *parts])
 
 
 def impact_kmh(row: dict[str, Any]) -> float:

@@ -106,7 +106,7 @@ def test_the_report_shows_grid_points_and_pairs_and_writes_their_csvs(tmp_path):
     md = write_report(rows, tmp_path / "rep").read_text()
     assert "## Per grid point" in md and "## Paired comparisons" in md
     assert "## Per stack (pooled over every grid point)" in md
-    assert "cpra_s ego_speed=8 overlap=0.5 variant=child variation=protocol" in md
+    assert "cpra_s ego_speed=8 variant=child variation=protocol" in md
     with open(tmp_path / "rep" / "paired_stats.csv") as fh:
         pairs = list(csv.DictReader(fh))
     assert len(pairs) == 1  # one pair of stacks at the one grid point
