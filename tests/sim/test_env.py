@@ -94,7 +94,7 @@ def test_contact_terminates_with_penalty_and_ground_truth():
     env = ParkingVRUEnv({"scenario": _ped_ahead})
     _, info = env.reset(seed=0)
     assert info["in_conflict"]  # driving on at 3 m/s reaches it within 3 s
-    assert info["min_distance"] == pytest.approx(9.0 - 0.25 - 3.8)
+    assert info["min_distance"] == pytest.approx(9.0 - 0.30 - 3.8)  # EPTa: 0.60 m long
     for _ in range(40):
         _, r, te, tr, info = env.step(np.array([0.0, 0.0], dtype=np.float32))
         if te:

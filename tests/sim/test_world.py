@@ -45,20 +45,20 @@ def test_braking_stops_without_reversing_and_clips_commands():
 
 
 def test_contact_time_and_impact_speed_by_hand():
-    # pedestrian 0.5 m deep facing +y at x = 10: its rear face (towards the ego) at 9.75 m.
-    # Front bumper 3.8 m ahead of the rear axle reaches it when x = 5.95, at t = 2.975 s.
+    # pedestrian (EPTa, 0.60 m long) facing +x at x = 10: its rear face (towards the ego) at
+    # 9.70 m. Front bumper 3.8 m ahead of the rear axle reaches it when x = 5.9, at t = 2.95 s.
     ped = standing(PEDESTRIAN, 10.0, 0.0, facing=(1.0, 0.0))
     w = bare_world([ped], ego=(0.0, 0.0, 0.0, 2.0))
     while not w.crashed and w.t < 5:
         w.step(0.0, 0.0)
     c = w.contact
     assert c is not None and c.actor == 0 and c.track_id == w.track_ids[0]
-    assert 2.97 <= c.time <= 2.99
+    assert 2.94 <= c.time <= 2.96
     assert c.impact_speed == pytest.approx(2.0)
 
 
 def test_no_contact_when_passing_beside():
-    # half widths 0.95 + 0.3 = 1.25 m < 1.4 m lateral offset
+    # half widths 0.95 + 0.25 = 1.2 m < 1.4 m lateral offset
     ped = standing(PEDESTRIAN, 10.0, 1.4, facing=(1.0, 0.0))
     w = bare_world([ped], ego=(0.0, 0.0, 0.0, 3.0))
     for _ in range(60):
@@ -71,9 +71,9 @@ def test_ground_truth_footprints_and_distance():
     ped = standing(PEDESTRIAN, 10.0, 0.0, facing=(1.0, 0.0))
     w = bare_world([ped], ego=(0.0, 0.0, 0.0, 0.0))
     gt = w.ground_truth()
-    # ego front bumper at 3.8, pedestrian rear face at 9.75
-    assert gt.min_distance == pytest.approx(5.95)
-    np.testing.assert_allclose(np.sort(gt.footprints[0, :, 0]), [9.75, 9.75, 10.25, 10.25])
+    # ego front bumper at 3.8, pedestrian (0.60 m long, facing +x) rear face at 9.70
+    assert gt.min_distance == pytest.approx(5.9)
+    np.testing.assert_allclose(np.sort(gt.footprints[0, :, 0]), [9.7, 9.7, 10.3, 10.3])
     np.testing.assert_allclose(np.sort(gt.ego_footprint[:, 0]), [-1.0, -1.0, 3.8, 3.8])
     assert gt.labels[0] == 7
 
@@ -136,13 +136,13 @@ def test_scan_timing_is_free_running_and_unique():
 
 
 def test_conflict_with_straight_plan_by_hand():
-    # ego at rest at x = 0; plan: 2 m/s straight for 3 s. Pedestrian (0.5 deep) at x = 8:
+    # ego at rest at x = 0; plan: 2 m/s straight for 3 s. Pedestrian (0.5 wide) at x = 8:
     # inflated front 3.8 + 0.3 + 2 t reaches 7.75 at t = 1.825 -> first plan time 2.0 s.
     peds = [standing(PEDESTRIAN, 8.0, 0.0, facing=(0.0, 1.0)),
-            # facing +y: half depth 0.25 across the aisle -> near face at 1.45 - 0.25 = 1.2 m,
+            # facing +y: half length 0.30 across the aisle -> near face at 1.50 - 0.30 = 1.2 m,
             # inside 0.95 + 0.3 = 1.25
-            standing(PEDESTRIAN, 8.0, 1.45, facing=(0.0, 1.0)),
-            standing(PEDESTRIAN, 8.0, 1.55, facing=(0.0, 1.0)),  # near face 1.3: outside
+            standing(PEDESTRIAN, 8.0, 1.50, facing=(0.0, 1.0)),
+            standing(PEDESTRIAN, 8.0, 1.60, facing=(0.0, 1.0)),  # near face 1.3: outside
             standing(PEDESTRIAN, 30.0, 0.0)]  # beyond the 3 s horizon
     w = bare_world(peds, ego=(0.0, 0.0, 0.0, 0.0))
     plan = Path.constant_motion(2.0, 0.0)
