@@ -79,3 +79,21 @@ def test_naturalistic_trials_hesitate_sometimes_and_walk_at_an_angle():
         angles.append(np.degrees(np.arctan2(x0 - x1, y1 - y0)))
     assert 2 <= stops <= 20  # about 20 % of the seeds
     assert np.std(angles) > 3 and np.abs(angles).max() <= 20 + 1e-9
+
+
+@pytest.mark.parametrize("body, match", [
+    ('variation = "wild"\n[[scenario]]\nname = "cpna"\n', "unknown variation 'wild'"),
+    ('[[scenario]]\nname = "cpra_s"\nvariant = "teen"\n', "is not one of adult, child"),
+    ('[[scenario]]\nname = "cpra_s"\nego_speed = 12\n', "outside [4.0, 8.0]"),
+])
+def test_bad_campaign_files_exit_2_with_one_line_and_write_nothing(tmp_path, capsys, body,
+                                                                   match):
+    from scenarios.cli import main
+
+    f = tmp_path / "c.toml"
+    f.write_text('seeds = 2\nstacks = ["blind"]\n' + body)
+    out = tmp_path / "r.sqlite"
+    assert main(["campaign", "run", str(f), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert match in err and len(err.splitlines()) == 1
+    assert not out.exists()
