@@ -32,7 +32,7 @@ def test_bisection_brackets_the_step_within_tol():
 
 def test_envelope_runs_into_the_store_and_resumes(tmp_path):
     path = tmp_path / "r.sqlite"
-    search = EnvelopeSearch("cpra_m", "blind", seeds=2, variation="protocol")
+    search = EnvelopeSearch("cpra_m", "blind", lo=6.0, hi=8.0, seeds=2, variation="protocol")
     with ResultStore(path) as store, ThreadPoolExecutor(2) as ex:
         out = find_envelope(search, store, ex)
         n = store.count()
@@ -40,12 +40,12 @@ def test_envelope_runs_into_the_store_and_resumes(tmp_path):
         assert store.count() == n == 2  # blind never avoids: one probe at the low end
         envs = store.envelopes()
         rows = list(iter_results(store))
-    assert out["status"] == again["status"] == "below" and out["fail_at"] == 4.0
+    assert out["status"] == again["status"] == "below" and out["fail_at"] == 6.0
     assert [p["avoided"] for p in out["probes"]] == [0]
     assert envs[0]["stack"] == "blind" and envs[0]["param"] == "ego_speed"
     assert '"variation":"protocol"' in envs[0]["params"]
     md = write_report(rows, tmp_path / "rep", envelopes=envs).read_text()
-    assert "## Avoidance envelope" in md and "< 4" in md
+    assert "## Avoidance envelope" in md and "< 6" in md
 
 
 @pytest.mark.parametrize("argv, match", [

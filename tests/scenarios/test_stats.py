@@ -89,20 +89,23 @@ def test_grid_points_are_never_pooled_and_pairs_are_on_seeds():
     assert pairs[p20]["impact_diff_kmh"] == 0.0 and pairs[p20]["mcnemar_p"] == 1.0
 
 
+def full_row(params, stack, seed, contact, v_kmh=0.0):
+    """An episode row as the store gives it, with every field the report reads."""
+    return {**row("cpra_s", params, stack, seed, contact, v_kmh), "error": None,
+            "min_gap_m": 0.0 if contact else 0.8, "min_ttc_s": 0.0 if contact else 2.0,
+            "pet_s": math.nan, "false_brakes": 0, "distance_m": 5.0,
+            "time_to_goal_s": math.nan, "set_counts": None}
+
+
 def test_the_report_shows_grid_points_and_pairs_and_writes_their_csvs(tmp_path):
     import csv
-    from concurrent.futures import ThreadPoolExecutor
 
-    from scenarios.campaign import iter_results, parse_campaign, run_campaign
     from scenarios.report import write_report
-    from scenarios.store import ResultStore
 
-    c = parse_campaign({"seeds": 2, "stacks": ["blind", "oracle"], "variation": "protocol",
-                        "scenario": [{"name": "cpra_s", "ego_speed": 8,
-                                      "variant": "child"}]})
-    with ResultStore(tmp_path / "r.sqlite") as store, ThreadPoolExecutor(2) as ex:
-        run_campaign(c, store, ex, progress=False)
-        rows = list(iter_results(store))
+    params = '{"ego_speed":8.0,"occupancy":0.5,"overlap":0.5,"variant":"child",' \
+             '"variation":"protocol"}'
+    rows = [full_row(params, "blind", s, True, 8.0) for s in range(2)] + \
+        [full_row(params, "oracle", s, False) for s in range(2)]
     md = write_report(rows, tmp_path / "rep").read_text()
     assert "## Per grid point" in md and "## Paired comparisons" in md
     assert "## Per stack (pooled over every grid point)" in md
@@ -110,10 +113,11 @@ def test_the_report_shows_grid_points_and_pairs_and_writes_their_csvs(tmp_path):
     with open(tmp_path / "rep" / "paired_stats.csv") as fh:
         pairs = list(csv.DictReader(fh))
     assert len(pairs) == 1  # one pair of stacks at the one grid point
-    for p in pairs:
-        assert (p["a"], p["b"], p["seeds"]) == ("blind / brake", "oracle / brake", "2")
-        # blind never avoids; oracle stops for a standing pedestrian: 2 discordant seeds
-        assert (p["a_only_avoided"], p["b_only_avoided"]) == ("0", "2")
-        assert float(p["mcnemar_p"]) == pytest.approx(0.5)  # 2 * 0.5^2
+    p = pairs[0]
+    assert (p["a"], p["b"], p["seeds"]) == ("blind / brake", "oracle / brake", "2")
+    assert (p["a_only_avoided"], p["b_only_avoided"]) == ("0", "2")
+    assert float(p["mcnemar_p"]) == pytest.approx(0.5)  # 2 * 0.5^2
+    assert float(p["impact_diff_kmh"]) == pytest.approx(8.0)
     with open(tmp_path / "rep" / "grid_stats.csv") as fh:
-        assert len(list(csv.DictReader(fh))) == 2
+        g = list(csv.DictReader(fh))
+    assert [r["contacts"] for r in g] == ["2", "0"]
