@@ -144,8 +144,8 @@ def run_key(key: EpisodeKey) -> tuple[EpisodeKey, str, dict[str, Any] | None, st
     try:
         params = key.params_dict()
         variation = params.pop("variation", "none")
-        setup = build_scenario(key.scenario, params, key.seed, variation)
-        r = run_episode(setup, key.stack, key.planner, key.seed)
+        r = run_episode(key.scenario, key.stack, key.planner, key.seed, params=params,
+                        variation=variation)
         return key, "ok", r.summary(), None
     except Exception:  # noqa: BLE001 - any failure of one episode is data, not a crash
         return key, "failed", None, traceback.format_exc(limit=20)

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
+from saferad.units import KMH_PER_MPS
 from scenarios.catalogue import get_scenario
 
 BOOTSTRAP_SEED = 20240607
@@ -100,7 +101,7 @@ def grid_label(scenario: str, params: str | dict[str, Any]) -> str:
 
 def impact_kmh(row: dict[str, Any]) -> float:
     """The episode's impact speed in km/h; 0 when it avoided contact."""
-    return float(row["impact_speed_mps"]) * 3.6 if row["contact"] else 0.0
+    return float(row["impact_speed_mps"]) * KMH_PER_MPS if row["contact"] else 0.0
 
 
 def by_grid_point(rows: Iterable[dict[str, Any]]

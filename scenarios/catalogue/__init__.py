@@ -32,6 +32,7 @@ from scenarios.catalogue.core import (
     resolve_params,
 )
 from scenarios.catalogue.variation import VARIATIONS, Trial, Vary, check_variation
+from scenarios.seeds import SCENARIO_STREAM
 
 __all__ = ["CATALOGUE", "EGO", "KMH", "LANE_Y", "LAYOUT", "VARIATIONS", "Choice",
            "EpisodeSetup", "Param", "ScenarioDef", "Trial", "Vary", "build_scenario",
@@ -45,5 +46,5 @@ def build_scenario(name: str, params: dict[str, Any] | None = None, seed: int = 
     trial's ego speed and VRU kinematics (see :mod:`scenarios.catalogue.variation`)."""
     check_variation(variation)
     resolved = resolve_params(name, params)
-    rng = np.random.default_rng([seed, 0x5CE7])
+    rng = np.random.default_rng([seed, SCENARIO_STREAM])
     return CATALOGUE[name].build(resolved, rng, Vary(variation, seed))

@@ -22,10 +22,11 @@ from typing import Any
 import numpy as np
 
 from agents import Route
+from saferad.units import KMH_PER_MPS
 from sim import PARKED_CAR, EgoSpec, LotLayout, Scenario, SpeedProfile, StaticObject, TargetClass
 from sim.actors import VRU
 
-KMH = 1 / 3.6
+KMH = 1 / KMH_PER_MPS
 LAYOUT = LotLayout(aisle_length=60.0, rows_per_side=1, walls=False)
 LANE_Y = -LAYOUT.aisle_width / 4  # the ego's lane centre (its centreline), m
 EGO = EgoSpec()

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 
+from saferad.units import KMH_PER_MPS
 from scenarios.catalogue.core import (
     BIKE_CENTRE,
     BIKE_CRANK,
@@ -84,7 +85,7 @@ def crossing(name, p, rng, vary: Vary, *, kind, side, start, speed_kmh, steady=N
     trial = vary.draw(kind)
     v = vary.vru_speed(trial, speed_kmh)
     x_line0 = X_IMPACT + kind.width / 2  # the VRU's near edge touches the bumper
-    run_up = EGO_INIT_TTC * p["ego_speed"] / 3.6  # the rear axle, 6 s x test speed before
+    run_up = EGO_INIT_TTC * p["ego_speed"] / KMH_PER_MPS  # the rear axle, 6 s x test speed before
     if run_up_extra:  # ... the junction entry, J before the front bumper's target
         x_start = X_IMPACT - run_up - run_up_extra
     else:  # ... the VRU's line

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 
+from saferad.units import KMH_PER_MPS
 from scenarios.catalogue.core import (
     BIKE_CENTRE,
     EGO,
@@ -40,7 +41,7 @@ def trigger_distance(v_ego: float, v_vru: float, a: float, s: float) -> float:
 
 
 def along(name, p, rng, vary: Vary, kind: TargetClass, a: float, s: float):
-    v_e_nom, v_f_nom = p["ego_speed"] / 3.6, p["vru_speed"] / 3.6
+    v_e_nom, v_f_nom = p["ego_speed"] / KMH_PER_MPS, p["vru_speed"] / KMH_PER_MPS
     if v_e_nom <= v_f_nom:
         raise ValueError(f"scenario {name!r}: ego_speed must exceed the VRU's speed "
                          f"({p['ego_speed']} <= {p['vru_speed']} km/h)")
@@ -98,7 +99,7 @@ def _stationary(p, rng, vary):
     x = X_IMPACT + PEDESTRIAN.width / 2 + trial.lateral_m
     y = LANE_Y + impact_offset(p["overlap"])
     vru = standing(PEDESTRIAN, x, y)
-    x_start = X_IMPACT - EGO.d_front - p["ego_speed"] / 3.6 * p["time_to_impact"]
+    x_start = X_IMPACT - EGO.d_front - p["ego_speed"] / KMH_PER_MPS * p["time_to_impact"]
     return forward_setup("stationary_ped", p, [vru], (X_IMPACT - EGO.d_front - x_start) / v,
                          v, rng, x_start=x_start, trial=vary.record())
 

@@ -21,6 +21,7 @@ import math
 import numpy as np
 
 from agents import Route
+from saferad.units import KMH_PER_MPS
 from scenarios.catalogue.core import (
     EGO,
     IMPACT_LINE,
@@ -83,7 +84,7 @@ def _cpta(p, rng, vary: Vary):
     vp = vary.vru_speed(trial, p["vru_speed"])
     r = turn_radius(p["ego_speed"])
     x_enter = -LAYOUT.aisle_length / 2 - 1.0
-    lead = TURN_TTC * p["ego_speed"] / 3.6
+    lead = TURN_TTC * p["ego_speed"] / KMH_PER_MPS
     x_line0 = x_enter - r + LINE_FROM_APPROACH
     x_line = x_line0 + trial.lateral_m
     s = np.linspace(0.0, lead + r * math.pi / 2 + 40.0, 20001)
@@ -174,7 +175,7 @@ def _benign(p, rng, vary: Vary):
     t_clear = time_to_cover(y_clear - y0, 1.4, 1.0)
     x_cross = x0 + EGO.d_front + v * (t_clear + 3.0)
     crosser = VRU.walking(PEDESTRIAN, [(x_cross, y0), (x_cross, y1)], 1.4)
-    cyclist = VRU.walking(CYCLIST, [(28.0, -LANE_Y), (-35.0, -LANE_Y)], 12 / 3.6)
+    cyclist = VRU.walking(CYCLIST, [(28.0, -LANE_Y), (-35.0, -LANE_Y)], 12 / KMH_PER_MPS)
     x_end = x_cross + 15.0
     free = bays(-1, x_cross - 0.6, x_cross + 0.6) | bays(1, x_cross - 0.6, x_cross + 0.6)
     world = Scenario(layout=LAYOUT, ego=EGO, ego_start=(x0, LANE_Y, 0.0, v), goal_x=x_end,

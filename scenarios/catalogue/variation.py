@@ -35,6 +35,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from saferad.units import KMH_PER_MPS
+from scenarios.seeds import TRIAL_STREAM
 from sim import TargetClass
 
 VARIATIONS = ("none", "protocol", "naturalistic")
@@ -91,16 +93,16 @@ class Vary:
 
     def __init__(self, mode: str = "none", seed: int = 0) -> None:
         self.mode = check_variation(mode)
-        self._rng = np.random.default_rng([int(seed), 0x7A1A])
+        self._rng = np.random.default_rng([int(seed), TRIAL_STREAM])
         self.drawn: list[Trial] = []
         self.ego_delta_kmh = 0.0
 
     def ego_speed(self, kmh: float) -> float:
         """The ego's speed this trial, m/s (test speed + the VUT tolerance draw)."""
         if self.mode == "none":
-            return kmh / 3.6
+            return kmh / KMH_PER_MPS
         self.ego_delta_kmh = float(self._rng.uniform(*VUT_SPEED_TOL))
-        return (kmh + self.ego_delta_kmh) / 3.6
+        return (kmh + self.ego_delta_kmh) / KMH_PER_MPS
 
     def draw(self, kind: TargetClass, *, crossing: bool = True) -> Trial:
         """Draw one VRU's trial (``crossing`` False: no path angle or hesitation)."""
@@ -132,7 +134,7 @@ class Vary:
 
     def vru_speed(self, trial: Trial, kmh: float) -> float:
         """The VRU's speed this trial, m/s."""
-        return (kmh + trial.vru_speed_kmh) * trial.vru_speed_factor / 3.6
+        return (kmh + trial.vru_speed_kmh) * trial.vru_speed_factor / KMH_PER_MPS
 
     def record(self) -> dict[str, float]:
         """What was drawn, flat (for the episode's result)."""

@@ -7,13 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from scenarios.metrics import ego_box, post_encroachment_time, time_to_collision
+from saferad.vehicle import VehicleGeometry
+from scenarios.metrics import post_encroachment_time, time_to_collision
 from scenarios.stacks import footprint_clusters, make_planner, parse_stack
 
 
 def test_ttc_of_an_ego_approaching_a_standing_pedestrian():
     # front bumper at x = 3.8; pedestrian box 0.5 (x) x 0.6 centred at x = 10: gap 5.95 m
-    e = ego_box(0.0, 0.0, 0.0, 3.8, 1.0, 1.9)
+    e = VehicleGeometry(1.9, 3.8, 1.0).box(0.0, 0.0, 0.0)
     v = (np.array([10.0]), np.array([0.0]), np.array([0.0]), np.array([0.25]),
          np.array([0.3]))
     ttc = time_to_collision(e, 5.0, v, np.zeros(1), np.zeros(1))
@@ -27,7 +28,7 @@ def test_pet_of_a_pedestrian_crossing_after_the_ego_passed():
     # arriving on the ego's line (|y| <= 0.95 + 0.3) at t = 3 s; the ego's body covered
     # x = 10 from t = (10 - 3.8) / 5 = 1.24 until (10 + 1.0 + 0.25) / 5 = 2.25 s
     t = np.round(np.arange(0, 4.001, 0.01), 2)
-    e = ego_box(5.0 * t, 0.0, 0.0, 3.8, 1.0, 1.9)
+    e = VehicleGeometry(1.9, 3.8, 1.0).box(5.0 * t, 0.0, 0.0)
     py = np.clip(3.0 - 1.0 * t, -3, 3)[:, None]
     v = (np.full((t.size, 1), 10.0), py, np.full((t.size, 1), -math.pi / 2),
          np.array([0.25]), np.array([0.3]))
@@ -63,8 +64,10 @@ def test_planner_names():
 
     f = PathFollower(Route.straight((0, 0), 0, 10), 3.0)
     assert make_planner("brake@2/3", f).params.confirm_n == 3
-    with pytest.raises(ValueError, match="unknown planner"):
+    with pytest.raises(ValueError, match="planner 'brake@3'"):
         make_planner("brake@3", f)
+    with pytest.raises(ValueError, match="unknown planner 'fancy'"):
+        make_planner("fancy", f)
 
 
 def test_footprint_clusters_in_the_vehicle_frame():
@@ -101,3 +104,40 @@ def test_an_override_reaches_the_pipeline():
 
     perc = Perception(parse_stack("saferad@-10[min_pts=2]"))
     assert perc.pipeline.params.min_pts == 2 and perc.pipeline.treatment == "posteriori"
+
+
+def test_planner_names_have_one_canonical_spelling():
+    from scenarios.stacks import PLANNERS, canonical_planner
+
+    assert {canonical_planner(t) for t in (" brake", "brake", "brake@1/1", "brake @1/1")} \
+        == {"brake"}
+    assert canonical_planner(" brake@2/3 ") == "brake@2/3"
+    for bad, match in (("brake@0/0", "planner 'brake@0/0': confirm_k must be >= 1"),
+                       ("brake@2/1", "planner 'brake@2/1'"), ("brake[x=1]", "no \\[options\\]"),
+                       ("swerve", "unknown planner 'swerve'; valid: brake")):
+        with pytest.raises(ValueError, match=match):
+            canonical_planner(bad)
+    with pytest.raises(TypeError, match="a planner is a string"):
+        canonical_planner(3)
+    assert set(PLANNERS) == {"brake"}
+
+
+def test_registries_build_planners_and_stacks_that_follow_the_protocols():
+    from agents import BlindPlanner, PathFollower, Planner, Route
+    from saferad import ClusterSummaries, Path, PointCloud
+    from scenarios.stacks import STACKS, Perception
+
+    f = PathFollower(Route.straight((0, 0), 0.0, 10), 3.0)
+    assert isinstance(make_planner("brake", f), Planner)
+    assert isinstance(BlindPlanner(f), Planner)
+    plan = Path.constant_motion(3.0, 0.0)
+    fp = np.array([[[5.0, -0.3], [5.5, -0.3], [5.5, 0.3], [5.0, 0.3]]])
+    for name, d in STACKS.items():
+        perc = Perception(parse_stack(name))
+        assert perc.needs_truth == (name == "oracle") == d.needs_truth
+        _, clusters = perc.step(PointCloud.empty(), (0.0, 0.0, 0.0), plan,
+                                fp if perc.needs_truth else None)
+        assert isinstance(clusters, ClusterSummaries)
+        assert len(clusters) == (1 if name == "oracle" else 0)  # an empty cloud: no clusters
+    with pytest.raises(ValueError, match="needs the true VRU footprints"):
+        Perception(parse_stack("oracle")).step(PointCloud.empty(), (0.0, 0.0, 0.0), plan)

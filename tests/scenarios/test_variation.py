@@ -36,9 +36,9 @@ def test_same_seed_same_world_and_trial_for_every_stack_and_planner():
     setups = [build_scenario("cpna", {"ego_speed": 10}, seed=5, variation="naturalistic")
               for _ in range(2)]
     assert setups[0].world == setups[1].world and setups[0].trial == setups[1].trial
-    runs = [run_episode(s, stack, planner, seed=5, trace=True)
-            for s, (stack, planner) in zip(setups, [("blind", "brake"),
-                                                    ("oracle", "brake@2/3")], strict=True)]
+    runs = [run_episode("cpna", stack, planner, seed=5, params={"ego_speed": 10},
+                        variation="naturalistic", trace=True)
+            for stack, planner in [("blind", "brake"), ("oracle", "brake@2/3")]]
     n = min(len(r.trace) for r in runs)
     assert n > 20
     for a, b in zip(runs[0].trace[:n], runs[1].trace[:n], strict=True):
