@@ -24,6 +24,7 @@ from scenarios.catalogue.core import (
     KMH,
     LANE_Y,
     LAYOUT,
+    X_IMPACT,
     Choice,
     EpisodeSetup,
     Param,
@@ -34,7 +35,7 @@ from scenarios.catalogue.core import (
 from scenarios.catalogue.variation import VARIATIONS, Trial, Vary, check_variation
 from scenarios.seeds import SCENARIO_STREAM
 
-__all__ = ["CATALOGUE", "EGO", "KMH", "LANE_Y", "LAYOUT", "VARIATIONS", "Choice",
+__all__ = ["CATALOGUE", "EGO", "KMH", "LANE_Y", "LAYOUT", "VARIATIONS", "X_IMPACT", "Choice",
            "EpisodeSetup", "Param", "ScenarioDef", "Trial", "Vary", "build_scenario",
            "check_variation", "get_scenario", "resolve_params"]
 

@@ -6,8 +6,8 @@
   differ between seeds);
 * ``"protocol"`` — each trial lands anywhere inside the test-conduct tolerances of the Euro
   NCAP AEB/LSS VRU test protocol (v4.5.1, section 8 "Test conduct"; the same bands since
-  v2.0): ego (VUT) speed *test speed + 1.0 km/h*, target speed *test speed +- 0.2 km/h*
-  (pedestrian target EPT) or *+- 0.5 km/h* (bicyclist target EBT), lateral deviation of the
+  v2.0): ego (VUT) speed *test speed + 1.0 km/h* (capped at the ego's top speed, 30 km/h),
+  target speed *test speed +- 0.2 km/h* (pedestrian target EPT) or *+- 0.5 km/h* (bicyclist target EBT), lateral deviation of the
   target from its path *0 +- 0.05 m*, and synchronisation — the target's position along its
   path when the ego reaches the impact position — *+- 0.1 m*. The protocol fixes only the
   limits, so each is drawn uniformly inside its band. [K] These values are as the protocol
@@ -37,11 +37,12 @@ import numpy as np
 
 from saferad.units import KMH_PER_MPS
 from scenarios.seeds import TRIAL_STREAM
-from sim import TargetClass
+from sim import EgoSpec, TargetClass
 
 VARIATIONS = ("none", "protocol", "naturalistic")
 
 VUT_SPEED_TOL = (0.0, 1.0)  # km/h added to the test speed (test speed + 1.0 km/h)
+V_MAX = EgoSpec().max_speed  # m/s: the ego's top speed caps the drawn speed (30 km/h)
 EPT_SPEED_TOL = 0.2  # +- km/h, pedestrian targets
 EBT_SPEED_TOL = 0.5  # +- km/h, bicyclist target
 LATERAL_TOL = 0.05  # +- m, target path
@@ -98,11 +99,14 @@ class Vary:
         self.ego_delta_kmh = 0.0
 
     def ego_speed(self, kmh: float) -> float:
-        """The ego's speed this trial, m/s (test speed + the VUT tolerance draw)."""
+        """The ego's speed this trial, m/s: test speed + the VUT tolerance draw, capped at
+        the ego's top speed (a 30 km/h test therefore runs at exactly 30 km/h)."""
         if self.mode == "none":
             return kmh / KMH_PER_MPS
-        self.ego_delta_kmh = float(self._rng.uniform(*VUT_SPEED_TOL))
-        return (kmh + self.ego_delta_kmh) / KMH_PER_MPS
+        drawn = float(self._rng.uniform(*VUT_SPEED_TOL))
+        v = min((kmh + drawn) / KMH_PER_MPS, max(V_MAX, kmh / KMH_PER_MPS))
+        self.ego_delta_kmh = v * KMH_PER_MPS - kmh
+        return v
 
     def draw(self, kind: TargetClass, *, crossing: bool = True) -> Trial:
         """Draw one VRU's trial (``crossing`` False: no path angle or hesitation)."""

@@ -17,9 +17,9 @@ WIDE = VehicleGeometry(width=2.6)
 
 
 def _setups():
-    """A pedestrian standing beside the lane: its near edge 1.5 m from the lane centre
-    (centre 1.75 m, half length 0.25 m across the lane). The default ego's obstacle tube
-    reaches 1.9 / 2 + 0.3 = 1.25 m, the wide ego's 2.6 / 2 + 0.3 = 1.6 m; neither body
+    """A pedestrian standing beside the lane: its near edge 1.45 m from the lane centre
+    (centre 1.75 m, half length 0.30 m across the lane: the EPTa box). The default ego's
+    obstacle tube reaches 1.9 / 2 + 0.3 = 1.25 m, the wide ego's 2.6 / 2 + 0.3 = 1.6 m; neither body
     (0.95 / 1.3 m) touches it."""
     base = build_scenario("stationary_ped", {"occupancy": 0.0}, 0)
     y = LANE_Y + 1.75
@@ -34,8 +34,8 @@ def test_the_planner_obstacle_tube_follows_the_scenario_ego():
     a = run_episode(narrow, "oracle", "brake", 0)
     b = run_episode(wide, "oracle", "brake", 0)
     assert not a.contact and not b.contact
-    assert a.brake_events == 0  # 1.5 m > 1.25 m: outside the default tube
-    assert b.brake_events >= 1  # 1.5 m < 1.6 m: inside the wide ego's tube
+    assert a.brake_events == 0  # 1.45 m > 1.25 m: outside the default tube
+    assert b.brake_events >= 1  # 1.45 m < 1.6 m: inside the wide ego's tube
 
 
 def test_the_saferad_drive_tube_follows_the_scenario_ego():

@@ -67,6 +67,14 @@ def test_protocol_trials_stay_inside_the_test_tolerances():
     assert np.abs(along).max() <= 0.1 + 1e-9 and np.ptp(along) > 0.1  # +- 0.1 m
 
 
+def test_a_protocol_trial_never_exceeds_the_egos_top_speed():
+    for seed in range(10):
+        s = build_scenario("cpna", {"ego_speed": 30}, seed=seed, variation="protocol")
+        assert s.world.ego_start[3] == pytest.approx(30 / 3.6)
+        r = run_episode(s, "blind", seed=seed) if seed == 0 else None
+        assert r is None or r.contact
+
+
 def test_naturalistic_trials_hesitate_sometimes_and_walk_at_an_angle():
     stops, angles = 0, []
     for seed in range(40):
