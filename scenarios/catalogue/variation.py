@@ -7,8 +7,8 @@
 * ``"protocol"`` — each trial lands anywhere inside the test-conduct tolerances of the Euro
   NCAP AEB/LSS VRU test protocol (v4.5.1, section 8 "Test conduct"; the same bands since
   v2.0): ego (VUT) speed *test speed + 1.0 km/h* (capped at the ego's top speed, 30 km/h),
-  target speed *test speed +- 0.2 km/h* (pedestrian target EPT) or *+- 0.5 km/h* (bicyclist target EBT), lateral deviation of the
-  target from its path *0 +- 0.05 m*, and synchronisation — the target's position along its
+  target speed *test speed +- 0.2 km/h* (pedestrian target EPT) or *+- 0.5 km/h*
+  (bicyclist target EBT), lateral deviation of the target from its path *0 +- 0.05 m*, and synchronisation — the target's position along its
   path when the ego reaches the impact position — *+- 0.1 m*. The protocol fixes only the
   limits, so each is drawn uniformly inside its band. [K] These values are as the protocol
   has them to our knowledge; the search corpus held no copy of that section to check them
