@@ -8,11 +8,12 @@
   NCAP AEB/LSS VRU test protocol (v4.5.1, section 8 "Test conduct"; the same bands since
   v2.0): ego (VUT) speed *test speed + 1.0 km/h* (capped at the ego's top speed, 30 km/h),
   target speed *test speed +- 0.2 km/h* (pedestrian target EPT) or *+- 0.5 km/h*
-  (bicyclist target EBT), lateral deviation of the target from its path *0 +- 0.05 m*, and synchronisation — the target's position along its
-  path when the ego reaches the impact position — *+- 0.1 m*. The protocol fixes only the
-  limits, so each is drawn uniformly inside its band. [K] These values are as the protocol
-  has them to our knowledge; the search corpus held no copy of that section to check them
-  against (the OpenSCENARIO encoding carries no tolerances: ncap-scenarios notes 9.10).
+  (bicyclist target EBT), lateral deviation of the target from its path *0 +- 0.05 m*,
+  and synchronisation — the target's position along its path when the ego reaches the
+  impact position — *+- 0.1 m*. The protocol fixes only the limits, so each is drawn
+  uniformly inside its band. [K] These values are as the protocol has them to our
+  knowledge; the search corpus held no copy of that section to check them against (the
+  OpenSCENARIO encoding carries no tolerances: ncap-scenarios notes 9.10).
 * ``"naturalistic"`` — wider, real-world-like behaviour on top of the protocol's ego-speed
   band: VRU speed x N(1, 0.15) clipped to [0.6, 1.4] for pedestrians (walking-speed spread
   of about 0.2 m/s around 1.2-1.5 m/s, Knoblauch, Pietrucha & Nitzburg 1996, TRR 1538 [S]),
