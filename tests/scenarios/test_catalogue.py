@@ -96,3 +96,13 @@ def test_every_scenario_says_where_it_comes_from():
     assert {n for n, s in sources.items() if s == "testbed"} == {
         "group_crossing", "stationary_ped", "aisle_turn", "benign"}
     assert sources["cpnco"] == "Euro NCAP CPNCO" and sources["cpra_s"] == "Euro NCAP CPRA/Cs"
+
+
+def test_scenarios_list_marks_each_scenario(capsys):
+    from scenarios.cli import main
+
+    assert main(["scenarios", "list"]) == 0
+    out = capsys.readouterr().out
+    assert "cpnco [Euro NCAP CPNCO]:" in out and "benign [testbed]:" in out
+    assert "variant        default adult, one of adult, child" in out
+    assert "protocol values 10, 15, 20, 25, 30" in out
