@@ -25,9 +25,9 @@ from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from typing import Any
 
-from scenarios.campaign import Campaign, _check_planner, run_campaign
+from scenarios.campaign import Campaign, run_campaign
 from scenarios.catalogue import Param, check_variation, get_scenario, resolve_params
-from scenarios.stacks import parse_stack
+from scenarios.stacks import canonical_planner, parse_stack
 from scenarios.store import ResultStore, canonical_params
 
 THRESHOLD = 0.95  # share of seeds that must avoid contact
@@ -55,7 +55,7 @@ class EnvelopeSearch:
 
     scenario: str
     stack: str
-    planner: str = "brake"
+    planner: str = "track"
     param: str = "ego_speed"
     lo: float | None = None
     hi: float | None = None
@@ -84,8 +84,8 @@ class EnvelopeSearch:
         if not (isinstance(self.tol, (int, float)) and self.tol > 0 and math.isfinite(self.tol)):
             raise ValueError(f"--tol must be > 0, got {self.tol!r}")
         check_variation(self.variation)
-        _check_planner(self.planner)
-        return EnvelopeSearch(self.scenario, parse_stack(self.stack).name, self.planner,
+        return EnvelopeSearch(self.scenario, parse_stack(self.stack).name,
+                              canonical_planner(self.planner),
                               self.param, lo, hi, self.seeds, self.variation, float(self.tol),
                               dict(self.fixed))
 

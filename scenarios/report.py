@@ -42,6 +42,7 @@ from saferad import SetCounts
 from saferad.evaluation import COUNT_KEYS
 from saferad.plotting import new_figure
 from saferad.units import KMH_PER_MPS
+from scenarios.attribution import CAUSES
 from scenarios.stats import grid_stats, paired_stats, wilson_ci, write_csv
 
 NEAR_MISS_TTC = 1.0  # s
@@ -99,6 +100,9 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "near_miss_rate": len(near) / n if n else math.nan,
         "false_brakes_per_km": (sum(r["false_brakes"] for r in ok) / km) if km > 0
         else math.nan,
+        "false_brakes_by_cause_per_km": {
+            c: (sum((r.get("false_brakes_by_cause") or {}).get(c, 0) for r in ok) / km)
+            if km > 0 else math.nan for c in CAUSES},
         "time_to_goal": float(np.mean(reached)) if reached else math.nan,
         "goal_share": len(reached) / n if n else math.nan,
     }
@@ -123,14 +127,18 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = "",
+                 extra: list[str] | None = None,
                  envelopes: list[dict[str, Any]] | None = None) -> FsPath:
     """Write ``report.md``, its PNG plots and the statistics CSVs (``grid_stats.csv``,
-    ``paired_stats.csv``) into ``out``; ``envelopes`` are rows from
-    :meth:`scenarios.store.ResultStore.envelopes`. Returns the Markdown path."""
+    ``paired_stats.csv``) into ``out``; returns the Markdown path. ``extra``: Markdown
+    lines appended (the store's provenance); ``envelopes``: rows from
+    :meth:`scenarios.store.ResultStore.envelopes`."""
     out = FsPath(out)
-    out.mkdir(parents=True, exist_ok=True)
     if not rows:
         raise ValueError("the results store holds no episodes")
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"report folder {out} is a file")
+    out.mkdir(parents=True, exist_ok=True)
     # one column per perception stack, or per stack and planner when planners vary
     several_planners = len({r["planner"] for r in rows}) > 1
 
@@ -163,6 +171,17 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
                      _num(m["false_brakes_per_km"]),
                      f"{_num(m['time_to_goal'], '.1f')} ({_pct(m['goal_share'])})"])
     lines += _table(hdr, body)
+
+    lines += ["## False brakes per km by cause", "",
+              "A false brake is triggered by anything but a VRU in conflict with the nominal "
+              "plan (or followed in the lane); causes from the ground truth at the trigger "
+              "(`scenarios.attribution`).", ""]
+    causes = [c for c in CAUSES if any(summaries[s]["false_brakes_by_cause_per_km"][c]
+                                       for s in stacks)]
+    body = [[f"`{s}`", _num(summaries[s]["false_brakes_per_km"]),
+             *(_num(summaries[s]["false_brakes_by_cause_per_km"][c]) for c in causes)]
+            for s in stacks]
+    lines += _table(["stack", "all", *causes], body)
 
     lines += grid_point_lines(rows, out)
     if envelopes:
@@ -226,7 +245,10 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
         for line in (__doc__ or "").split("Metric definitions (written into every report):")[1]
         .strip().splitlines()] + [""]
     md = out / "report.md"
-    md.write_text("\n".join(lines))
+    lines += extra or []
+    tmp = md.with_name(f".{md.name}.tmp")
+    tmp.write_text("\n".join(lines))
+    tmp.replace(md)
     return md
 
 

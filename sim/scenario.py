@@ -89,13 +89,15 @@ class EgoSpec:
     SPEC 11; read as ``width``, ``d_front``, ``d_rear``, ``wheelbase``), steering lock
     ``max_steer`` 0.6 rad (≈34 deg, a typical passenger car [K]), ``accel_range`` (-6, 2)
     m/s^2 (strong braking / gentle parking-lot acceleration [K]; mirrored when reversing),
-    ``max_speed`` 30 km/h (SPEC 4 v_max), ``allow_reverse`` False."""
+    ``max_speed`` 30 km/h (SPEC 4 v_max), ``allow_reverse`` False, ``actuation_delay`` 0.2 s
+    between a longitudinal command and its effect (brake build-up, :mod:`sim.actuation`)."""
 
     geometry: VehicleGeometry = DEFAULT_VEHICLE
     max_steer: float = 0.6
     accel_range: tuple[float, float] = (-6.0, 2.0)
     max_speed: float = 30 / KMH_PER_MPS
     allow_reverse: bool = False
+    actuation_delay: float = 0.2
 
     def __post_init__(self) -> None:
         if not isinstance(self.geometry, VehicleGeometry):
@@ -104,6 +106,10 @@ class EgoSpec:
         for name in ("max_steer", "max_speed"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if not (isinstance(self.actuation_delay, (int, float))
+                and 0 <= self.actuation_delay < math.inf):
+            raise ValueError(f"actuation_delay must be a number >= 0 s, got "
+                             f"{self.actuation_delay!r}")
         lo, hi = self.accel_range
         if not lo < 0 < hi:
             raise ValueError(f"accel_range must be (min < 0, max > 0), got {self.accel_range}")

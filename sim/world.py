@@ -27,12 +27,20 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from saferad.kinematics import advance
+from sim import boxkernels
 from sim.actors import PARKED_CAR, PILLAR, WALL, ActorSet, ActorStates, TargetClass
-from sim.geometry import box_corners, box_distance, boxes_overlap
+from sim.actuation import DelayedActuator
+from sim.geometry import box_corners, box_distance
 from sim.radar import RadarParams, ScanRequests, Targets, simulate_scans
 from sim.scan import RadarScan, merge_cycle
 from sim.scenario import Scenario
-from sim.truth import Conflicts, GroundTruth, conflicts_for_path, ground_truth
+from sim.truth import (
+    ActorStatesCache,
+    Conflicts,
+    GroundTruth,
+    conflicts_for_path,
+    ground_truth,
+)
 
 #: Origin of the microsecond clock of timestamps (arbitrary, as in RadarScenes).
 TIME_ORIGIN_US = 1_000_000_000
@@ -114,8 +122,10 @@ class World:
         self.ego_spec = spec
         x, y, yaw, v = scenario.ego_start
         self.ego = EgoState(float(x), float(y), float(yaw), float(v))
+        self.actuator = DelayedActuator(spec.actuation_delay)
         self.t = 0.0
         self.actors = ActorSet(scenario.vrus)
+        self._vru_states = ActorStatesCache(self.actors)  # one evaluation per time
         self.track_ids = tuple(
             vru.track_id or str(uuidlib.UUID(bytes=self.rng.bytes(16), version=4))
             for vru in scenario.vrus)
@@ -255,7 +265,7 @@ class World:
         """Poses, velocities and footprints of every actor now, and the ego's distances."""
         return ground_truth(self.t, self.ego, self.ego_spec.geometry, self.actors,
                             self.track_ids, self.targets.label[: len(self.actors)],
-                            self._static_corners)
+                            self._static_corners, self._vru_states.at(self.t))
 
     def conflicts(self, path, *, t: float | None = None,
                   pose: tuple[float, float, float] | None = None,
@@ -269,7 +279,7 @@ class World:
         t = self.t if t is None else float(t)
         pose = self.ego.pose if pose is None else pose
         return conflicts_for_path(self.actors, self.track_ids, self.ego_spec.geometry, path, t,
-                                  pose, margin)
+                                  pose, margin, self._vru_states)
 
     # -- stepping --------------------------------------------------------------------------
     def step(self, accel: float, steer: float) -> StepResult:
@@ -304,9 +314,13 @@ class World:
         scan_m = np.asarray(scan_m, dtype=int)
         order = np.argsort(scan_t, kind="stable")
         scan_t, scan_m = scan_t[order], scan_m[order]
-        # one time grid: sub-steps and scan times, integrated in order
-        grid = np.concatenate([sub, scan_t])
-        kind = np.concatenate([np.zeros(sub.size, dtype=bool), np.ones(scan_t.size, dtype=bool)])
+        # one time grid: sub-steps, scan times and actuator switches, integrated in order
+        act = self.actuator
+        act.push(t0, accel, math.copysign(1.0, v) if v != 0.0 else 0.0)
+        switch = np.asarray(act.switch_times(t0, t1), dtype=float)
+        grid = np.concatenate([sub, scan_t, switch])
+        kind = np.concatenate([np.zeros(sub.size, np.int8), np.ones(scan_t.size, np.int8),
+                               np.full(switch.size, 2, np.int8)])
         go = np.argsort(grid, kind="stable")
         grid, kind = grid[go], kind[go]
         states = np.empty((grid.size, 5))  # x, y, yaw, v, yaw_rate
@@ -315,38 +329,46 @@ class World:
         kappa = math.tan(steer) / spec.wheelbase
         v_lo = -spec.max_speed if spec.allow_reverse else 0.0
         tp = t0
+        applied = act.effective(*act.at(t0), v)
         for i, tg in enumerate(grid):
             h = tg - tp
             if h > 0:
-                x, y, yaw, v = advance(x, y, yaw, v, accel, kappa, h, v_lo, spec.max_speed)
+                applied = act.effective(*act.at(tp), v)
+                x, y, yaw, v = advance(x, y, yaw, v, applied, kappa, h, v_lo, spec.max_speed)
             states[i] = (x, y, yaw, v, v * kappa)
             tp = tg
-        self.ego = EgoState(float(x), float(y), float(yaw), float(v), float(v * kappa), accel,
-                            steer)
+        self.ego = EgoState(float(x), float(y), float(yaw), float(v), float(v * kappa),
+                            float(applied), steer)
         self.t = t1
-        result = StepResult([], {"t": grid[~kind], "x": states[~kind, 0], "y": states[~kind, 1],
-                                 "yaw": states[~kind, 2], "v": states[~kind, 3],
-                                 "yaw_rate": states[~kind, 4]})
+        odo = kind == 0
+        result = StepResult([], {"t": grid[odo], "x": states[odo, 0], "y": states[odo, 1],
+                                 "yaw": states[odo, 2], "v": states[odo, 3],
+                                 "yaw_rate": states[odo, 4]})
+        keep = kind != 2
+        grid, kind, states = grid[keep], kind[keep], states[keep]
         self._check_contacts(grid, states, result)
         if scan_t.size:
-            result.scans = self._scan(scan_t, scan_m, states[kind])
+            result.scans = self._scan(scan_t, scan_m, states[kind == 1])
         self.last_scans = result.scans
         return result
 
     def _check_contacts(self, grid: np.ndarray, states: np.ndarray, result: StepResult) -> None:
-        ebox = self.ego_spec.geometry.box(states[:, 0, None], states[:, 1, None],
-                                          states[:, 2, None])
+        ex, ey, eh, ea, eb = self.ego_spec.geometry.box(states[:, 0], states[:, 1], states[:, 2])
+        if len(self.actors):
+            # the VRUs at the step's times, with the next cycle's plan times (one evaluation;
+            # the scans of the step take their rows)
+            vru = self._vru_states.with_next(grid, self.t)
         if self.contact is None and len(self.actors):
-            st = self.actors.states(grid)
-            hit = boxes_overlap(ebox, (st.x, st.y, st.heading, self.actors.length / 2,
-                                       self.actors.width / 2))
-            if hit.any():
-                k, a = np.argwhere(hit)[0]
+            k, a = boxkernels.first_overlap(ex, ey, eh, ea, eb, vru.x, vru.y, vru.heading,
+                                            self.actors.length / 2, self.actors.width / 2)
+            if k >= 0:
                 self.contact = Contact(float(grid[k]), float(abs(states[k, 3])), int(a),
                                        self.track_ids[a])
                 result.contact = self.contact
-        if not self.obstacle_contact and self.statics.box[0].size:
-            if boxes_overlap(ebox, self.statics.box).any():
+        sb = self.statics.box
+        if not self.obstacle_contact and sb[0].size:
+            if boxkernels.any_overlap_static(ex, ey, eh, ea, eb, sb[0], sb[1], np.cos(sb[2]),
+                                             np.sin(sb[2]), sb[3], sb[4]):
                 self.obstacle_contact = True
                 result.obstacle_contact = True
 
@@ -360,7 +382,7 @@ class World:
         sb = self.statics.box
         n = scan_t.size
         if a:
-            st = self.actors.states(scan_t)
+            st = self._vru_states.at_times(scan_t)
             la = np.broadcast_to(self.actors.length / 2, (n, a))
             wa = np.broadcast_to(self.actors.width / 2, (n, a))
             dyn = (st.x, st.y, st.heading, la, wa)
