@@ -31,7 +31,8 @@ COLUMNS: tuple[str, ...] = (
 )
 _STR = ("scenario", "params", "stack", "planner", "status", "error")
 _INT = ("seed", "false_brakes", "brake_events", "cycles", *(f"n_{k}" for k in COUNT_KEYS))
-#: column -> type: "str", "int", "bool" or "float" (``param_<name>`` columns are floats)
+#: column -> type: "str", "int", "bool" or "float" (``param_<name>`` columns are floats,
+#: or strings for categorical parameters such as ``variant`` and ``variation``)
 TYPES: dict[str, str] = {c: ("str" if c in _STR else "int" if c in _INT
                              else "bool" if c == "contact" else "float") for c in COLUMNS}
 FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
@@ -78,7 +79,7 @@ def export_rows(store: ResultStore) -> tuple[list[dict[str, Any]], tuple[str, ..
                for c in COLUMNS}
         params = json.loads(r["params"])
         for k, v in params.items():
-            out[f"param_{k}"] = _typed(v, "float")
+            out[f"param_{k}"] = _typed(v, "str" if isinstance(v, str) else "float")
         names.update(params)
         rows.append(out)
     columns = (*COLUMNS, *(f"param_{k}" for k in sorted(names)))
@@ -125,7 +126,9 @@ def export(store: ResultStore, out: str | os.PathLike[str], fmt: str | None = No
         else:
             arrow = {"str": pa.string(), "int": pa.int64(), "bool": pa.bool_(),
                      "float": pa.float64()}
-            schema = pa.schema([(c, arrow[TYPES.get(c, "float")]) for c in columns])
+            kinds = {c: TYPES.get(c) or ("str" if any(isinstance(r.get(c), str) for r in rows)
+                                         else "float") for c in columns}
+            schema = pa.schema([(c, arrow[kinds[c]]) for c in columns])
             table = pa.table({c: [r.get(c) for r in rows] for c in columns}, schema=schema)
             pq.write_table(table, tmp)
         os.replace(tmp, out)

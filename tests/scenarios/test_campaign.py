@@ -246,8 +246,9 @@ def test_export_csv_and_parquet_are_typed(tmp_path):
     assert param_cols == sorted(param_cols) and "param_ego_speed" in param_cols
     for r in rows:  # the flattened columns repeat the params JSON
         params = json.loads(r["params"])
-        assert {f"param_{k}": float(v) for k, v in params.items()} == \
-            {c: float(r[c]) for c in param_cols}
+        assert {f"param_{k}": str(v) if isinstance(v, str) else float(v)
+                for k, v in params.items()} == \
+            {c: r[c] if isinstance(params[c[6:]], str) else float(r[c]) for c in param_cols}
     blind = [r for r in rows if r["stack"] == "blind"]
     assert all(r["contact"] == "True" for r in blind)  # cpra_m is timed to collide
     assert all(r["n_B"] == "" for r in blind)  # no pipeline: NULL, not 'nan' or 0
@@ -258,6 +259,7 @@ def test_export_csv_and_parquet_are_typed(tmp_path):
     assert schema["error"] == "string" and schema["params"] == "string"
     assert schema["contact"] == "bool" and schema["seed"] == "int64"
     assert schema["min_ttc_s"] == "double" and schema["param_ego_speed"] == "double"
+    assert schema["param_variant"] == "string"  # a categorical parameter
     d = table.to_pydict()
     assert all(e is None for e in d["error"])
     assert [v is None for v in d["n_B"]] == [st == "blind" for st in d["stack"]]
