@@ -61,7 +61,7 @@ def test_envelope_runs_into_the_store_and_resumes(tmp_path):
 def test_bad_envelope_arguments_are_one_line_errors_and_write_nothing(tmp_path, capsys,
                                                                       argv, match):
     out = tmp_path / "r.sqlite"
-    assert main(["campaign", "envelope", *argv, "--out", str(out)]) == 2
+    assert main(["campaign", "envelope", *argv, "--planner", "brake", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()
     assert match in err and len(err.splitlines()) == 1
     assert not out.exists()
