@@ -17,7 +17,8 @@ def advance(x: float, y: float, yaw: float, v: float, a: float, kappa: float, h:
     speed) and curvature ``kappa`` (1/m), exact on the circle.
 
     A speed crossing zero stops there (no reversing through zero); the speed is held within
-    ``[v_lo, v_hi]`` (reaching a limit part-way: ramp, then hold).
+    ``[v_lo, v_hi]`` (reaching a limit part-way: ramp, then hold). A speed already outside
+    the limits with ``a = 0`` is held as it is (nothing moves it towards them).
     """
     v1 = v + a * h
     if v > 0 > v1 or v < 0 < v1:  # stops inside the step
@@ -25,7 +26,8 @@ def advance(x: float, y: float, yaw: float, v: float, a: float, kappa: float, h:
         v1 = 0.0
     else:
         v1c = min(max(v1, v_lo), v_hi)
-        if v1c == v1:
+        if v1c == v1 or a == 0.0:
+            v1c = v1
             ds = 0.5 * (v + v1) * h
         else:
             ds = (v1c * v1c - v * v) / (2 * a) + v1c * (h - (v1c - v) / a)

@@ -11,9 +11,13 @@ A campaign file is TOML::
     ego_speed = [10, 20, 30]       # a list: one value of a grid axis
     overlap = 0.25                 # a single value
 
+    variation = "protocol"         # optional top-level key: none (default) | protocol |
+                                   # naturalistic (what each seed draws; catalogue.variation)
+
 Unknown keys, unknown scenarios or parameters, values outside their ranges, seeds outside
 [0, 2**63 - 1], more than :data:`MAX_EPISODES` episodes (counted before the grid is
-built): errors, never silently ignored. Episodes run through any ``concurrent.futures.Executor``
+built), unknown variation modes or variants: errors, never silently ignored. Episodes run
+through any ``concurrent.futures.Executor``
 (:mod:`saferad.parallel`: a local process pool, spawn, one BLAS/OpenMP thread per worker;
 or Dask). Every episode depends only on its
 key, so results never depend on worker count or completion order.
@@ -34,11 +38,11 @@ from typing import Any
 
 from tqdm import tqdm
 
-from scenarios.catalogue import build_scenario, get_scenario, resolve_params
+from scenarios.catalogue import build_scenario, check_variation, get_scenario, resolve_params
 from scenarios.stacks import canonical_planner, parse_stack
 from scenarios.store import EpisodeKey, ResultStore, canonical_params
 
-TOP_KEYS = {"seeds", "stacks", "planners", "scenario"}
+TOP_KEYS = {"seeds", "stacks", "planners", "scenario", "variation"}
 #: seeds are SQLite integers: 0 <= seed < 2**63
 MAX_SEED = 2**63 - 1
 #: a campaign larger than this is refused before anything is built (about 6 days of work
@@ -63,10 +67,13 @@ class Campaign:
     stacks: tuple[str, ...]
     planners: tuple[str, ...]
     seeds: tuple[int, ...]
+    variation: str = "none"
 
     def episodes(self) -> list[EpisodeKey]:
-        """Every episode, in a fixed order."""
-        return [EpisodeKey(name, canonical_params(params), stack, planner, seed)
+        """Every episode, in a fixed order. A varied trial's key carries ``variation`` in
+        its params (nominal keys stay as they were)."""
+        extra = {} if self.variation == "none" else {"variation": self.variation}
+        return [EpisodeKey(name, canonical_params({**params, **extra}), stack, planner, seed)
                 for (name, params), stack, planner, seed
                 in itertools.product(self.scenarios, self.stacks, self.planners, self.seeds)]
 
@@ -120,6 +127,13 @@ def parse_campaign(data: dict[str, Any], where: str = "campaign") -> Campaign:
         raise ValueError(f"{where}: planners must be a non-empty list")
     # one spelling per planner, as for stacks: " brake", "brake" and "brake@1/1" are one
     planners = [canonical_planner(p) for p in planners]
+    variation = data.get("variation", "none")
+    if not isinstance(variation, str):
+        raise ValueError(f"{where}: variation must be a string, got {variation!r}")
+    try:
+        check_variation(variation)
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from None
     tables = data.get("scenario")
     if not isinstance(tables, list) or not tables:
         raise ValueError(f"{where}: needs at least one [[scenario]] table")
@@ -159,7 +173,7 @@ def parse_campaign(data: dict[str, Any], where: str = "campaign") -> Campaign:
             raise ValueError(f"{where}: scenario {n} with {canonical_params(p)} appears twice")
         seen.add((n, canonical_params(p)))
     return Campaign(tuple(grid), tuple(dict.fromkeys(stacks)), tuple(dict.fromkeys(planners)),
-                    tuple(seeds))
+                    tuple(seeds), variation)
 
 
 # -- running --------------------------------------------------------------------------------
@@ -168,8 +182,10 @@ def run_key(key: EpisodeKey) -> tuple[EpisodeKey, str, dict[str, Any] | None, st
     from scenarios.episode import run_episode
 
     try:
-        r = run_episode(key.scenario, key.stack, key.planner, key.seed,
-                        params=key.params_dict())
+        params = key.params_dict()
+        variation = params.pop("variation", "none")
+        r = run_episode(key.scenario, key.stack, key.planner, key.seed, params=params,
+                        variation=variation)
         return key, "ok", r.summary(), None
     except Exception:  # noqa: BLE001 - any failure of one episode is data, not a crash
         return key, "failed", None, traceback.format_exc(limit=20)

@@ -138,7 +138,7 @@ class EpisodeResult:
 def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: str = "brake",
                 seed: int = 0, *, params: dict[str, float] | None = None,
                 saferad_params: SaferadParams | None = None, trace: bool = False,
-                cycle_time: float = CYCLE_TIME) -> EpisodeResult:
+                cycle_time: float = CYCLE_TIME, variation: str = "none") -> EpisodeResult:
     """Run one closed-loop episode.
 
     Parameters
@@ -151,7 +151,11 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
         ``"brake"``, ``"brake@k/n"``, ``"track"``, ``"track@m/n"``, ``"track[static=off]"``
         (see :data:`scenarios.stacks.PLANNERS`); the result records its canonical name.
     seed : int
-        Draws parked cars, radar phases, noise and RCS fluctuation.
+        Draws parked cars, radar phases, noise and RCS fluctuation, and the trial.
+    variation : str
+        ``"none"`` (the nominal trial), ``"protocol"`` or ``"naturalistic"``: what the seed
+        draws for the ego's speed and the VRUs' kinematics, the same for every stack and
+        planner (:mod:`scenarios.catalogue.variation`). Only with a catalogue name.
     saferad_params : SaferadParams, optional
         The perception's parameters; their vehicle is replaced by the scenario's ego.
     trace : bool
@@ -164,9 +168,12 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     seed = int(seed)
     if isinstance(scenario, EpisodeSetup):
+        if variation != "none":
+            raise ValueError("variation applies to a catalogue name; a built EpisodeSetup "
+                             "already holds its trial (build_scenario(..., variation=...))")
         setup = scenario
     else:
-        setup = build_scenario(scenario, params, seed)
+        setup = build_scenario(scenario, params, seed, variation)
     spec = parse_stack(stack)
     planner_name = canonical_planner(planner)
     geometry = setup.world.ego.geometry

@@ -60,6 +60,9 @@ def campaign_sha256(campaign: Any) -> str:
     doc = {"scenarios": [[n, sorted(p.items())] for n, p in campaign.scenarios],
            "stacks": list(campaign.stacks), "planners": list(campaign.planners),
            "seeds": list(campaign.seeds)}
+    variation = getattr(campaign, "variation", "none")
+    if variation != "none":  # a varied campaign is another campaign (nominal hashes unchanged)
+        doc["variation"] = variation
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
 
 

@@ -2,7 +2,10 @@
 
 Metric definitions (written into every report):
 
+* **grid point** — one scenario with one parameter set (and variation mode); the
+  per-grid-point and paired tables never pool grid points, the tables marked *pooled* do;
 * **contact rate** — share of episodes with ego-VRU contact, with a 95 % Wilson interval;
+  **avoided** — the share without contact;
 * **impact speed** — ego speed at first contact (km/h), in two named definitions: the
   *mean over contacts* (the tables' "impact km/h") and the *mean over all episodes* with an
   avoided episode counting 0 (the second impact-speed plot), which mixes how often and how
@@ -16,6 +19,14 @@ Metric definitions (written into every report):
   per km driven;
 * **time to goal** — mean time to reach the route's end, over the episodes that did (the
   price of caution), and the share that did;
+* **paired comparisons** — two stacks on the same seeds of one grid point: the seeds where
+  only one avoided contact, the exact McNemar p-value on them, and the mean paired
+  difference in impact speed (km/h, 0 when avoided) with a 95 % bootstrap interval over
+  seeds (see :mod:`scenarios.stats`; also written to ``grid_stats.csv`` and
+  ``paired_stats.csv``);
+* **avoidance envelope** — from ``saferad campaign envelope``: the highest value of the
+  searched parameter (bisection) at which the stack avoided contact on >= 95 % of the
+  seeds;
 * **closed-loop sets** — the evaluation sets A (critical), B (detections of VRUs in conflict
   with the plan), F (kept by the filter), C (clustered), summed over every cycle of every
   episode of a stack. Each stack drives its own episodes, so the rows compare *different
@@ -35,23 +46,20 @@ from pathlib import Path as FsPath
 from typing import Any
 
 import numpy as np
-from scipy.stats import binomtest
 
 from saferad import SetCounts
 from saferad.evaluation import COUNT_KEYS
 from saferad.units import KMH_PER_MPS
 from scenarios.attribution import CAUSES
+from scenarios.stats import grid_stats, paired_stats, wilson_ci, write_csv
 
 NEAR_MISS_TTC = 1.0  # s
 NEAR_MISS_GAP = 0.5  # m
 
 
-def wilson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Wilson score interval of a proportion k/n (scipy's ``binomtest``); NaNs for n = 0."""
-    if n == 0:
-        return (math.nan, math.nan)
-    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
-    return (float(ci.low), float(ci.high))
+def wilson(k: int, n: int) -> tuple[float, float]:
+    """95 % Wilson score interval of a proportion k/n (:func:`scenarios.stats.wilson_ci`)."""
+    return wilson_ci(k, n)
 
 
 def outcome_band(row: dict[str, Any]) -> str:
@@ -129,10 +137,13 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = "",
-                 extra: list[str] | None = None, html: bool = False) -> FsPath:
-    """Write ``report.md`` and its PNG plots into ``out``; returns the Markdown path.
-    ``extra``: Markdown lines appended (the store's provenance); ``html``: link the HTML
-    report (``index.html``) written beside it."""
+                 extra: list[str] | None = None,
+                 envelopes: list[dict[str, Any]] | None = None, html: bool = False) -> FsPath:
+    """Write ``report.md``, its PNG plots and the statistics CSVs (``grid_stats.csv``,
+    ``paired_stats.csv``) into ``out``; returns the Markdown path. ``extra``: Markdown
+    lines appended (the store's provenance); ``envelopes``: rows from
+    :meth:`scenarios.store.ResultStore.envelopes`; ``html``: link the HTML report
+    (``index.html``) written beside it."""
     out = FsPath(out)
     if not rows:
         raise ValueError("the results store holds no episodes")
@@ -157,7 +168,7 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
         lines += [f"Results: `{source}` — {len(rows)} episodes, {len(scen)} scenarios, "
                   f"{len(stacks)} stacks.", ""]
 
-    lines += ["## Per stack", ""]
+    lines += ["## Per stack (pooled over every grid point)", ""]
     hdr = ["stack", "episodes", "contact rate [95 % CI]", "impact km/h (mean over contacts)",
            *BANDS, "NCAP score",
            "near miss", "false brakes / km", "time to goal s (reached)"]
@@ -184,7 +195,10 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
             for s in stacks]
     lines += _table(["stack", "all", *causes], body)
 
-    lines += ["## Per scenario and stack", ""]
+    lines += grid_point_lines(rows, out)
+    if envelopes:
+        lines += envelope_lines(envelopes)
+    lines += ["## Per scenario and stack (pooled over the scenario's grid points)", ""]
     hdr = ["scenario", "stack", "episodes", "contact rate [95 % CI]",
            "impact km/h (mean over contacts)", "near miss", "min gap m (median)",
            "false brakes / km", "time to goal s"]
@@ -331,3 +345,53 @@ def _plots(out: FsPath, rows: list[dict[str, Any]], label) -> list[FsPath]:
         fig.savefig(out / name, dpi=100)
         paths.append(out / name)
     return paths
+
+
+def _ci(lo: float, hi: float, fmt=_pct) -> str:
+    return f"[{fmt(lo)}, {fmt(hi)}]"
+
+
+def grid_point_lines(rows: list[dict[str, Any]], out: FsPath) -> list[str]:
+    """The per-grid-point and paired tables (Markdown lines); writes their CSVs."""
+    g, pairs = grid_stats(rows), paired_stats(rows)
+    write_csv(out / "grid_stats.csv", g)
+    write_csv(out / "paired_stats.csv", pairs)
+    lines = ["## Per grid point", "", "One row per scenario parameter set and stack; "
+             "never pooled. Also in `grid_stats.csv`.", ""]
+    body = [[r["grid_point"], f"`{r['stack']}` / {r['planner']}", str(r["episodes"]),
+             f"{_pct(r['contact_rate'])} {_ci(r['ci_low'], r['ci_high'])}",
+             _pct(r["avoided_share"]), _num(r["impact_kmh_contacts"], ".1f")] for r in g]
+    lines += _table(["grid point", "stack / planner", "episodes", "contact rate [95 % CI]",
+                     "avoided", "impact km/h (contacts)"], body)
+    lines += ["## Paired comparisons (same seeds, per grid point)", "",
+              "a vs b on the seeds both ran: seeds only a (only b) avoided, exact McNemar "
+              "p-value on those, mean impact-speed difference a - b (km/h, 0 = avoided) with "
+              "a 95 % bootstrap interval over seeds. Also in `paired_stats.csv`.", ""]
+    body = [[r["grid_point"], f"`{r['a']}`", f"`{r['b']}`", str(r["seeds"]),
+             str(r["a_only_avoided"]), str(r["b_only_avoided"]), _num(r["mcnemar_p"], ".3g"),
+             f"{_num(r['impact_diff_kmh'], '+.1f')} "
+             f"{_ci(r['diff_ci_low'], r['diff_ci_high'], lambda v: _num(v, '+.1f'))}"]
+            for r in pairs]
+    lines += _table(["grid point", "a", "b", "seeds", "only a avoided", "only b avoided",
+                     "McNemar p", "Δ impact km/h [95 % CI]"], body) if body else \
+        ["(a single stack: nothing to pair)", ""]
+    return lines
+
+
+def envelope_lines(envelopes: list[dict[str, Any]]) -> list[str]:
+    """The avoidance envelopes found by ``saferad campaign envelope``."""
+    lines = ["## Avoidance envelope", "", "Highest value of the searched parameter at which "
+             "the stack avoided contact on >= 95 % of the seeds (bisection; `>= hi`: avoided "
+             "over the whole range, `< lo`: not even at its low end).", ""]
+    body = []
+    for e in envelopes:
+        if e["status"] == "above":
+            value = f">= {e['hi']:g}"
+        elif e["status"] == "below":
+            value = f"< {e['lo']:g}"
+        else:
+            value = f"{e['value']:.2f} (fails at {e['fail_at']:.2f})"
+        body.append([e["scenario"], f"`{e['stack']}` / {e['planner']}", e["param"],
+                     f"[{e['lo']:g}, {e['hi']:g}]", str(e["seeds"]), e["variation"], value])
+    return lines + _table(["scenario", "stack / planner", "parameter", "range", "seeds",
+                           "variation", "envelope"], body)

@@ -48,6 +48,7 @@ SCENARIO_IDS: dict[str, str] = {
     "saferad/CBNAO-v0": "cbnao", "saferad/CPLA-v0": "cpla", "saferad/CBLA-v0": "cbla",
     "saferad/StationaryPed-v0": "stationary_ped", "saferad/CPRA-Cs-v0": "cpra_s",
     "saferad/CPRA-Cm-v0": "cpra_m", "saferad/CPTA-v0": "cpta", "saferad/Benign-v0": "benign",
+    "saferad/CBFA-v0": "cbfa", "saferad/AisleTurn-v0": "aisle_turn",
 }
 
 #: The spec's cap, in steps of 0.1 s (the env's default ``dt``): 40 s, longer than the

@@ -76,19 +76,22 @@ class TargetClass:
             raise ValueError(f"label must be a RadarScenes raw id 0..11, got {self.label}")
 
 
-#: Adult pedestrian: 0.5 x 0.6 m (issue #3), 1.75 m; whole-body RCS -1.4 +- 4 dBsm (3GPP TR
+#: Adult pedestrian: Euro NCAP EPTa box 0.60 (along the heading) x 0.50 x 1.80 m (Vector
+#: catalogue `NCAP_Adult`, ncap-scenarios notes section 2); whole-body RCS -1.4 +- 4 dBsm (3GPP TR
 #: 38.901 human model: mean -1.37, sigma 3.94), segments Swerling I (Nakagami m = 1, Lee 2016).
-PEDESTRIAN = TargetClass("pedestrian", Label.PEDESTRIAN, 0.5, 0.6, 1.75, -1.4, 4.0,
+PEDESTRIAN = TargetClass("pedestrian", Label.PEDESTRIAN, 0.60, 0.50, 1.80, -1.4, 4.0,
                          (-12.0, 6.0), 1, model="pedestrian")
-#: Child: 0.3 x 0.7 m (issue #3), 1.2 m tall [K]; 3 dB below an adult (radar-model notes).
-CHILD = TargetClass("child", Label.PEDESTRIAN, 0.3, 0.7, 1.2, -4.4, 4.0, (-15.0, 3.0), 1,
+#: Child: Euro NCAP EPTc box 0.711 x 0.298 x 1.154 m (`NCAP_Child`, same notes); 3 dB below
+#: an adult (radar-model notes).
+CHILD = TargetClass("child", Label.PEDESTRIAN, 0.711, 0.298, 1.154, -4.4, 4.0, (-15.0, 3.0), 1,
                     model="pedestrian")
 #: Pedestrian group (members not separable): 1.2 x 1.6 m, three adults [K].
 GROUP = TargetClass("pedestrian_group", Label.PEDESTRIAN_GROUP, 1.2, 1.6, 1.75, 3.4, 3.0,
                     (-6.0, 10.0), 1, model="group")
-#: Cyclist: 1.9 x 0.5 m (issue #3); RCS +2 +- 5 dBsm [K] (-7..+5 from behind, ACEA 2018,
+#: Cyclist: Euro NCAP EBTa bicycle box 1.89 x 0.50 m (`NCAP_Bicycle`), 1.7 m with the rider;
+#: RCS +2 +- 5 dBsm [K] (-7..+5 from behind, ACEA 2018,
 #: larger side-on), frame Swerling III, segments with wheel and pedal micro-Doppler.
-CYCLIST = TargetClass("cyclist", Label.BICYCLE, 1.9, 0.5, 1.7, 2.0, 5.0, (-7.0, 12.0), 3,
+CYCLIST = TargetClass("cyclist", Label.BICYCLE, 1.89, 0.5, 1.7, 2.0, 5.0, (-7.0, 12.0), 3,
                       model="cyclist")
 #: Passenger car (moving or parked): 4.5 x 1.8 x 1.5 m; whole-car +21 +- 5 dBsm, the sum over
 #: RadarScenes' detections of a car at 10 m (6.5 x +3.5 dBsm mean, ±7 dB spread) [K; above
@@ -193,6 +196,29 @@ class SpeedProfile:
                 out_t.append(ti)
                 out_v.append(vi)
         return cls(tuple(out_t), tuple(out_v))
+
+    def time_at(self, s: float) -> float:
+        """The first time (s) at which the travelled distance reaches ``s`` m (the inverse
+        of the profile's distance; ValueError if it never does)."""
+        t = np.asarray(self.times, dtype=float)
+        v = np.asarray(self.speeds, dtype=float)
+        if s <= 0:
+            return float(t[0])
+        done = 0.0
+        for i in range(t.size - 1):
+            dt = t[i + 1] - t[i]
+            seg = 0.5 * (v[i] + v[i + 1]) * dt
+            if done + seg >= s - 1e-12 and seg > 0:
+                rest, k = s - done, (v[i + 1] - v[i]) / dt
+                if abs(k) < 1e-12:
+                    return float(t[i] + rest / v[i])
+                # v_i tau + k tau^2 / 2 = rest, the root on [0, dt]
+                tau = (-v[i] + math.sqrt(max(v[i] * v[i] + 2 * k * rest, 0.0))) / k
+                return float(t[i] + min(max(tau, 0.0), dt))
+            done += seg
+        if v[-1] > 0:
+            return float(t[-1] + (s - done) / v[-1])
+        raise ValueError(f"the profile never covers {s} m (it stops after {done:.3f} m)")
 
 
 @dataclass(frozen=True)

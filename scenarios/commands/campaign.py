@@ -1,4 +1,5 @@
-"""``saferad campaign run|export|report``: campaigns into a results store, and out of it.
+"""``saferad campaign run|export|report|envelope``: campaigns into a results store, and out
+of it; ``envelope`` searches the avoidance envelope (:mod:`scenarios.envelope`).
 
 Exit codes of ``campaign run``: 0 every episode stored ok; 1 the run finished but some
 episodes failed (stored as failed; ``--retry-failed`` runs them again); 2 an error, one
@@ -49,6 +50,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                                         "(report.md) with tables and plots")
     rep.add_argument("store", help="results store (SQLite)")
     rep.add_argument("--out", required=True, help="output folder")
+    env = sub.add_parser("envelope", help="bisect for the highest ego speed (or parameter) at "
+                         "which a stack avoids contact on >= 95 %% of seeds (resumes)")
+    env.add_argument("scenario", help="catalogue scenario, e.g. cpna")
+    env.add_argument("--stack", required=True, help="perception stack, e.g. saferad@-10")
+    env.add_argument("--planner", required=True, help="planner, e.g. track or brake")
+    env.add_argument("--seeds", type=int, default=10, help="seeds 0..N-1 per probe (10)")
+    env.add_argument("--param", default=None, metavar="NAME=lo:hi",
+                     help="parameter and range to search (default: ego_speed over its "
+                          "catalogue range)")
+    env.add_argument("--variation", default="protocol",
+                     help="trial variation: none, protocol (default) or naturalistic")
+    env.add_argument("--tol", type=float, default=0.5,
+                     help="stop when the bracket is this narrow (parameter units; 0.5)")
+    env.add_argument("--out", required=True, help="results store (SQLite), shared with "
+                     "campaigns")
+    env.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                     help="parallel workers (default: the number of cores)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -56,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.action == "run":
         return _run(args)
+    if args.action == "envelope":
+        return _envelope(args)
     if args.action == "export":
         from scenarios.export import export, export_format
 
@@ -68,12 +88,16 @@ def run(args: argparse.Namespace) -> int:
     from scenarios.html_report import write_html_report
     from scenarios.provenance import provenance_lines
     from scenarios.report import write_report
+    from scenarios.stats import paired_stats
 
     with ResultStore(args.store, readonly=True) as store:
         rows = list(iter_results(store))
         meta = store.meta()
-    md = write_report(rows, args.out, source=args.store, extra=provenance_lines(meta), html=True)
-    page = write_html_report(rows, args.out, source=args.store, provenance=meta)
+        envelopes = store.envelopes()
+    md = write_report(rows, args.out, source=args.store, extra=provenance_lines(meta),
+                      envelopes=envelopes, html=True)
+    page = write_html_report(rows, args.out, source=args.store, provenance=meta,
+                             paired=paired_stats(rows))
     print(f"wrote {page} and {md}")
     return 0
 
@@ -180,3 +204,46 @@ def _duration(seconds: float) -> str:
     if seconds < 7200:
         return f"{seconds / 60:.0f} min"
     return f"{seconds / 3600:.1f} h"
+
+
+def _envelope(args: argparse.Namespace) -> int:
+    """Bisect for the avoidance envelope (:mod:`scenarios.envelope`) into ``--out``; the
+    run is recorded in the store's ``meta.runs`` like a campaign run (``campaign`` =
+    ``"envelope"``)."""
+    from saferad.parallel import check_executor, open_executor
+    from scenarios.envelope import EnvelopeSearch, find_envelope, parse_param_range
+    from scenarios.provenance import git_commit, package_version
+    from scenarios.store import ResultStore, iso_now
+
+    name, lo, hi = ("ego_speed", None, None) if args.param is None \
+        else parse_param_range(args.param)
+    search = EnvelopeSearch(args.scenario, args.stack, args.planner, name, lo, hi,
+                            args.seeds, args.variation, args.tol).checked()
+    check_executor("local", args.workers, None)
+    with ResultStore(args.out) as store:
+        argv = getattr(args, "command_line", None) or ["saferad", *sys.argv[1:]]
+        run = {"campaign": "envelope", "command": " ".join(argv),
+               "version": package_version(), "git": git_commit(), "started_at": iso_now(),
+               "finished_at": None, "outcome": None}
+        store.set_meta("runs", [*store.meta_json("runs", []), run])
+        outcome = "error"
+        try:
+            with open_executor("local", args.workers, None) as ex:
+                env = find_envelope(search, store, ex)
+            outcome = "complete"
+        finally:
+            runs = store.meta_json("runs", [])
+            for r in reversed(runs):
+                if r["started_at"] == run["started_at"] and r["command"] == run["command"]:
+                    r.update(finished_at=iso_now(), outcome=outcome)
+                    break
+            store.set_meta("runs", runs)
+    if env["status"] == "found":
+        what = f"{env['value']:.2f} (fails at {env['fail_at']:.2f})"
+    elif env["status"] == "above":
+        what = f">= {env['hi']:g} (avoided over the whole range)"
+    else:
+        what = f"< {env['lo']:g} (fails at the low end)"
+    print(f"{search.scenario} {search.stack} / {search.planner}: {search.param} envelope "
+          f"{what}; {len(env['probes'])} probes x {search.seeds} seeds -> {args.out}")
+    return 0

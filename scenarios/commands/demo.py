@@ -57,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
     from scenarios.html_report import episode_slug, write_html_report
     from scenarios.provenance import begin_run, end_run, provenance_lines
     from scenarios.report import write_report
+    from scenarios.stats import paired_stats
     from scenarios.store import ResultStore
 
     ref = resources.files("scenarios") / "data" / "demo_campaign.toml"
@@ -70,14 +71,15 @@ def run(args: argparse.Namespace) -> int:
         rows = list(iter_results(store))
         meta = store.meta()
         md = write_report(rows, out, source=str(out / "results.sqlite"),
-                          extra=provenance_lines(meta), html=True)
+                          extra=provenance_lines(meta), envelopes=store.envelopes(), html=True)
         for row in pick_episodes(rows, args.drilldowns):
             rec = show_row(store, row, out / "episodes" / episode_slug(row))
             if not rec["identical"]:
                 raise RuntimeError(f"the re-run of {row['scenario']} {row['stack']} seed "
                                    f"{row['seed']} differs from the store in "
                                    f"{rec['differing_fields']}")
-    page = write_html_report(rows, out, source=str(out / "results.sqlite"), provenance=meta)
+    page = write_html_report(rows, out, source=str(out / "results.sqlite"), provenance=meta,
+                             paired=paired_stats(rows))
     print(f"campaign: {counts['total']} episodes ({counts['skipped']} already stored, "
           f"{counts['ran']} run, {counts['failed']} failed)")
     print(f"wrote {page}, {md}, {out / 'pipeline_birdseye.png'}, "

@@ -21,7 +21,7 @@ from scenarios.report import wilson, write_report
 from scenarios.store import ResultStore, canonical_params
 
 SMALL = {"seeds": 2, "stacks": ["saferad@-10", "blind"],
-         "scenario": [{"name": "cpra_m", "ego_speed": [4, 6]}]}
+         "scenario": [{"name": "cpra_m", "ego_speed": [6, 8]}]}
 
 
 def results_of(store):
@@ -68,8 +68,13 @@ def test_planner_names_are_normalised_like_stacks():
     ({**SMALL, "scenario": [{"name": "cpna"}, {"name": "cpna", "ego_speed": 20}]},
      "appears twice"),
     ({**SMALL, "scenario": [{"name": ["cpna", "cpfa"]}]}, "name must be one string"),
-    ({**SMALL, "scenario": [{"name": "cbla", "ego_speed": 15, "vru_speed": 20}]},
-     "ego_speed must exceed"),
+    ({**SMALL, "scenario": [{"name": "cbla", "ego_speed": 15}]}, r"outside \[20.0, 30.0\]"),
+    ({**SMALL, "variation": "wild"}, "unknown variation 'wild'; valid: none, protocol, "
+                                     "naturalistic"),
+    ({**SMALL, "variation": 1}, "variation must be a string"),
+    ({**SMALL, "scenario": [{"name": "cpra_m", "variant": "teen"}]},
+     "variant='teen' is not one of adult, child"),
+    ({**SMALL, "scenario": [{"name": "cpra_m", "ego_speed": 2}]}, "outside"),
 ])
 def test_bad_campaigns_are_clear_errors(data, match):
     with pytest.raises(ValueError, match=match):
@@ -172,7 +177,7 @@ def test_store_never_duplicates_and_checks_its_schema(tmp_path):
 def test_sigkill_loses_nothing_reported_and_never_duplicates(tmp_path):
     campaign = tmp_path / "c.toml"
     campaign.write_text('seeds = 3\nstacks = ["saferad@-10", "oracle"]\n'
-                        '[[scenario]]\nname = "cpra_m"\nego_speed = [4, 6]\n')
+                        '[[scenario]]\nname = "cpra_m"\nego_speed = [6, 8]\n')
     store = tmp_path / "r.sqlite"
     cmd = [sys.executable, "-m", "scenarios.cli", "campaign", "run", str(campaign), "--out",
            str(store), "--workers", "2"]
@@ -201,7 +206,7 @@ def test_sigkill_loses_nothing_reported_and_never_duplicates(tmp_path):
         assert s.count() == 12  # every episode exactly once
     assert {k: final[k] for k in survived} == survived  # nothing reported was lost or changed
     clean = parse_campaign({"seeds": 3, "stacks": ["saferad@-10", "oracle"],
-                            "scenario": [{"name": "cpra_m", "ego_speed": [4, 6]}]})
+                            "scenario": [{"name": "cpra_m", "ego_speed": [6, 8]}]})
     with ResultStore(tmp_path / "clean.sqlite") as s, ThreadPoolExecutor(1) as ex:
         run_campaign(clean, s, ex, progress=False)
         assert results_of(s) == final
@@ -241,8 +246,9 @@ def test_export_csv_and_parquet_are_typed(tmp_path):
     assert param_cols == sorted(param_cols) and "param_ego_speed" in param_cols
     for r in rows:  # the flattened columns repeat the params JSON
         params = json.loads(r["params"])
-        assert {f"param_{k}": float(v) for k, v in params.items()} == \
-            {c: float(r[c]) for c in param_cols}
+        assert {f"param_{k}": str(v) if isinstance(v, str) else float(v)
+                for k, v in params.items()} == \
+            {c: r[c] if isinstance(params[c[6:]], str) else float(r[c]) for c in param_cols}
     blind = [r for r in rows if r["stack"] == "blind"]
     assert all(r["contact"] == "True" for r in blind)  # cpra_m is timed to collide
     assert all(r["n_B"] == "" for r in blind)  # no pipeline: NULL, not 'nan' or 0
@@ -253,6 +259,7 @@ def test_export_csv_and_parquet_are_typed(tmp_path):
     assert schema["error"] == "string" and schema["params"] == "string"
     assert schema["contact"] == "bool" and schema["seed"] == "int64"
     assert schema["min_ttc_s"] == "double" and schema["param_ego_speed"] == "double"
+    assert schema["param_variant"] == "string"  # a categorical parameter
     d = table.to_pydict()
     assert all(e is None for e in d["error"])
     assert [v is None for v in d["n_B"]] == [st == "blind" for st in d["stack"]]

@@ -19,7 +19,7 @@ from scenarios.store import ResultStore
 def store(tmp_path_factory):
     path = tmp_path_factory.mktemp("show") / "r.sqlite"
     c = parse_campaign({"seeds": [2], "stacks": ["blind", "saferad@-10"],
-                        "scenario": [{"name": "cpra_s", "distance": 3.0}]})
+                        "scenario": [{"name": "cpra_s", "overlap": 0.25}]})
     with ResultStore(path) as s, ThreadPoolExecutor(1) as ex:
         run_campaign(c, s, ex, progress=False)
     return path
@@ -27,7 +27,7 @@ def store(tmp_path_factory):
 
 def _show(store, out, every=10):
     return main(["episode", "show", str(store), "--scenario", "cpra_s", "--stack", "blind",
-                 "--seed", "2", "--param", "distance=3", "--every", str(every),
+                 "--seed", "2", "--param", "overlap=0.25", "--every", str(every),
                  "--out", str(out)])
 
 
@@ -40,9 +40,11 @@ def test_show_reproduces_the_stored_episode_and_writes_its_drill_down(store, tmp
     with ResultStore(store) as s:
         stored = next(r.result for r in s.rows() if r.key.stack == "blind")
     assert rec["rerun"]["impact_speed_mps"] == stored["impact_speed_mps"]
-    assert rec["rerun"]["contact"] and rec["key"]["params"]["distance"] == 3.0
+    assert rec["rerun"]["contact"] and rec["key"]["params"]["overlap"] == 0.25
+    cycles = stored["cycles"]
     with Image.open(tmp_path / "d" / "birdseye.gif") as im:
-        assert im.n_frames == 5  # cycles 0, 10, 20, 30 and the last (contact), 37
+        # every 10th cycle and the last (contact)
+        assert im.n_frames == len(set(range(0, cycles, 10)) | {cycles - 1})
     for name in ("timeseries.png", "birdseye.png"):
         img = np.asarray(Image.open(tmp_path / "d" / name).convert("L"), dtype=float)
         assert img.shape[0] > 300 and img.std() > 10, name
@@ -67,7 +69,7 @@ def test_a_store_that_disagrees_is_reported_field_by_field(store, tmp_path, caps
 
 def test_missing_key_is_a_one_line_error_naming_what_the_store_has(store, capsys):
     assert main(["episode", "show", str(store), "--scenario", "cpra_s", "--stack", "rcs@-10",
-                 "--seed", "2", "--param", "distance=3", "--out", "unused"]) == 2
+                 "--seed", "2", "--param", "overlap=0.25", "--out", "unused"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "no stored episode" in err
     assert "stacks ['blind', 'saferad@-10']" in err
@@ -76,14 +78,17 @@ def test_missing_key_is_a_one_line_error_naming_what_the_store_has(store, capsys
 def test_time_series_and_titles_follow_the_episode():
     from scenarios.drilldown import rerun
 
-    key = episode_key("cpra_s", "blind", "brake", 2, {"distance": 3.0, "ego_speed": 4.0})
+    key = episode_key("cpra_s", "blind", "brake", 2, {"ego_speed": 4.0})
     r = rerun(key)
     s = time_series(r)
-    # blind never brakes: constant 4 km/h backwards into a pedestrian 3 m behind the bumper
+    # blind never brakes: constant 4 km/h backwards into an adult standing across the path,
+    # its centre 10 m behind the rear axle (9.17 m behind the bumper, Euro NCAP CPRA/Cs), its
+    # near side 0.25 m closer (EPTa 0.50 m wide)
+    gap0 = 10.0 - 1.0 - 0.25
     assert np.allclose(s["speed_kmh"], 4.0) and not s["braking"].any()
     assert np.allclose(s["decel_mps2"], 0.0)
-    assert s["gap_m"][0] == pytest.approx(3.0, abs=1e-6)
-    assert r.contact and r.contact_time_s == pytest.approx(3.0 / (4.0 / 3.6), abs=0.08)
+    assert s["gap_m"][0] == pytest.approx(gap0, abs=0.02)
+    assert r.contact and r.contact_time_s == pytest.approx(gap0 / (4.0 / 3.6), abs=0.08)
     assert np.all(np.diff(s["gap_m"]) < 0)
     titles = [frame_title(r, c) for c in r.trace]
     assert all("CONTACT" not in t for t in titles[:-1])  # not before it happens

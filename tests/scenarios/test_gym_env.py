@@ -43,7 +43,8 @@ def test_the_step_cap_never_cuts_a_catalogue_scenario_short():
     longest = 0.0
     for name, sdef in CATALOGUE.items():
         keys = list(sdef.params)
-        for combo in itertools.product(*((sdef.params[k].lo, sdef.params[k].hi)
+        for combo in itertools.product(*(getattr(sdef.params[k], "options", None)
+                                         or (sdef.params[k].lo, sdef.params[k].hi)
                                          for k in keys)):
             try:
                 setup = build_scenario(name, dict(zip(keys, combo, strict=True)))
@@ -56,16 +57,16 @@ def test_the_step_cap_never_cuts_a_catalogue_scenario_short():
 @pytest.mark.parametrize("how", ["by name", "by id"])
 def test_check_env_passes_for_a_catalogue_scenario(how):
     if how == "by name":
-        env = gym.make("saferad/ParkingVRU-v0", scenario="cpra_s", params={"ego_speed": 3.0})
+        env = gym.make("saferad/ParkingVRU-v0", scenario="cpra_s", params={"ego_speed": 4.0})
     else:
-        env = gym.make("saferad/CPRA-Cs-v0", params={"ego_speed": 3.0})
+        env = gym.make("saferad/CPRA-Cs-v0", params={"ego_speed": 4.0})
     assert isinstance(env.unwrapped, CatalogueEnv)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         check_env(env.unwrapped)
     _, info = env.reset(seed=4)
-    assert info["scenario"] == "cpra_s" and info["params"]["ego_speed"] == 3.0
-    assert env.unwrapped.world.ego.v == pytest.approx(-3.0 / 3.6)  # reversing at 3 km/h
+    assert info["scenario"] == "cpra_s" and info["params"]["ego_speed"] == 4.0
+    assert env.unwrapped.world.ego.v == pytest.approx(-4.0 / 3.6)  # reversing at 4 km/h
     env.close()
 
 
@@ -89,7 +90,7 @@ def test_name_and_id_give_the_same_episode_bit_for_bit():
 
 
 def test_reward_counts_progress_along_the_route_when_reversing():
-    env = CatalogueEnv("cpra_s", {"ego_speed": 4.0, "distance": 4.5})
+    env = CatalogueEnv("cpra_s", {"ego_speed": 4.0})
     env.reset(seed=0)
     _, r, te, tr, info = env.step(np.array([0.0, 0.0], dtype=np.float32))  # coast
     # 4 km/h backwards for one 0.1 s step: 0.111 m along the route (the aisle x is unchanged)

@@ -337,7 +337,7 @@ def test_multipath_ghosts_appear_mirrored_behind_a_wall():
                                s.time_s))
         found[prob] = ghosts
     assert sum(len(g[0]) for g in found[0.0]) == 0
-    n = 0
+    n, vrcs = 0, []
     for x, y, vrc, lab, t in found[1.0]:
         if not len(x):
             continue
@@ -345,8 +345,10 @@ def test_multipath_ghosts_appear_mirrored_behind_a_wall():
         px = 8.0 + 1.4 * t  # the pedestrian's centre then
         assert np.all(np.abs(y - 10.0) < 0.8) and np.all(np.abs(x - px) < 0.8)
         assert np.all(lab == 11)
-        # mirrored velocity (1.4, 0) seen from the front-left sensors: vr_comp > 0 (receding)
-        assert np.median(vrc) > 0.1
+        vrcs.append(vrc)
+    # mirrored velocity (1.4, 0) seen from the front-left sensors: vr_comp > 0 (receding),
+    # over all ghosts (one scan's few ghosts may all be a stance foot's, near 0 m/s)
+    assert np.median(np.concatenate(vrcs)) > 0.1
     assert n > 10
 
 
