@@ -79,6 +79,13 @@ class AebParams:
         crossing pedestrian's points look static to the cascade).
     moving_speed : float, default 0.5
         A track at least this fast counts as moving, m/s.
+    lateral_gate : float, default 2.71
+        Lateral-motion plausibility of a tracked (not ground-truth) track: its velocity
+        across the ego's heading, ``v_lat``, is predicted only when it differs significantly
+        from zero, ``v_lat^2 / var(v_lat)`` >= this (chi^2, 1 dof, 90 %, the filter's
+        covariance); otherwise the track is predicted with its along-heading velocity alone.
+        A velocity still near its prior, or the wander of a big cluster's centroid, does not
+        move an object sideways into the path. 0 predicts every track with its velocity.
     geometry : saferad.vehicle.VehicleGeometry, default RadarScenes' test vehicle
         The ego's footprint swept along the plan.
     """
@@ -101,6 +108,7 @@ class AebParams:
     stop_speed: float = 0.1
     track_exclusion: float = 1.0
     moving_speed: float = 0.5
+    lateral_gate: float = 2.71
     geometry: VehicleGeometry = DEFAULT_VEHICLE
 
     def __post_init__(self) -> None:
@@ -108,7 +116,7 @@ class AebParams:
             positive_float(name, getattr(self, name))
         for name in ("latency", "ttc_margin", "partial_lead", "warning_lead", "warning_min",
                      "track_margin", "grid_margin", "release_time", "stop_speed",
-                     "track_exclusion", "moving_speed"):
+                     "track_exclusion", "moving_speed", "lateral_gate"):
             positive_float(name, getattr(self, name), allow_zero=True)
         positive_int("min_age", self.min_age)
         positive_int("threat_cycles", self.threat_cycles)

@@ -12,6 +12,7 @@ deceleration, ramped at the staging's jerk; the world adds the actuation dead ti
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -130,17 +131,29 @@ class TrackPlanner:
         nominal = plan if st.published_nominal else self.follower.plan(ego)
         if tracks is None:
             tracks = self.tracker.step(dt, clusters, pose)
+            lateral = self.tracker.velocity_along(-math.sin(ego.yaw), math.cos(ego.yaw)) \
+                if a.lateral_gate > 0 else None
+        else:  # ground-truth tracks: every velocity is known
+            lateral = None
         st.tracks = tracks
         c, s = math.cos(ego.yaw), math.sin(ego.yaw)
         ok = tracks.confirmed & (tracks.age >= a.min_age)
         eligible = tracks if ok.all() else tracks.select(ok)
+        predicted = eligible
+        if lateral is not None and len(eligible):
+            # an implausible sideways velocity is not predicted (AebParams.lateral_gate)
+            v_lat, var = lateral[0][ok], lateral[1][ok]
+            drop = np.where(v_lat * v_lat < a.lateral_gate * var, v_lat, 0.0)
+            if drop.any():
+                predicted = dataclasses.replace(eligible, vx=eligible.vx + s * drop,
+                                                vy=eligible.vy - c * drop)
         if p.static and static_points is not None:
             sx, sy = static_points
             wx, wy = ego.x + c * sx - s * sy, ego.y + s * sx + c * sy
             near = self._near_moving(wx, wy, eligible)
             self.grid.update(wx[~near], wy[~near], (ego.x, ego.y))
         samples = footprint_samples(nominal, pose, a.sample_dt)
-        t_trk = track_ttc(samples, eligible, a)
+        t_trk = track_ttc(samples, predicted, a)
         best, source, index = math.inf, "", -1
         if t_trk.size and t_trk.min() < best:
             index = int(np.argmin(t_trk))

@@ -199,6 +199,18 @@ def update_kernel(x, P, rows, zx, zy, r2):
 
 
 @numba.njit(cache=True, nogil=True)
+def velocity_along_kernel(x, P, nx, ny):
+    """Velocity component along ``(nx, ny)`` and its variance per track of states ``x``
+    (N, 4) and covariances ``P`` (N, 4, 4)."""
+    n = x.shape[0]
+    v, var = np.empty(n), np.empty(n)
+    for i in range(n):
+        v[i] = nx * x[i, 2] + ny * x[i, 3]
+        var[i] = nx * nx * P[i, 2, 2] + 2.0 * nx * ny * P[i, 2, 3] + ny * ny * P[i, 3, 3]
+    return v, var
+
+
+@numba.njit(cache=True, nogil=True)
 def _manage_kernel(hist, age, misses, since, confirmed, hit, dt, confirm_n, confirm_m,
                    coast_time, tentative_misses):
     """Track bookkeeping after an update, in place: hit history (bit k: updated k cycles
@@ -260,6 +272,11 @@ class Tracker:
     def covariance(self) -> np.ndarray:
         """State covariances (N, 4, 4), order ``[x, y, vx, vy]``."""
         return self._P.copy()
+
+    def velocity_along(self, nx: float, ny: float) -> tuple[np.ndarray, np.ndarray]:
+        """Per track (order of :meth:`tracks`), the velocity component along the unit vector
+        ``(nx, ny)`` (world), m/s, and its variance ``n^T P_v n``, m^2/s^2."""
+        return velocity_along_kernel(self._x, self._P, nx, ny)
 
     def step(self, dt: float, clusters: ClusterSummaries, pose: tuple[float, float, float]
              ) -> Tracks:

@@ -53,6 +53,15 @@ def test_benign_drive_has_no_false_brake(stack):
     assert r.time_to_goal_s == r.time_to_goal_s  # reached (not NaN)
 
 
+@pytest.mark.parametrize("stack", ["rcs@-10", "saferad@-10", "oracle"])
+def test_benign_drive_has_no_false_brake_on_ten_seeds(stack):
+    # seed 6: the oncoming cyclist's first centroids step sideways; its track's lateral
+    # velocity is not yet significant and must not be predicted into the ego's lane
+    for seed in range(10):
+        r = run_episode("benign", stack, "track", seed=seed)
+        assert not r.contact and r.brake_events == 0, (seed, r.brake_log)
+
+
 def _summary(args):
     r = run_episode(*args[:3], seed=args[3], params=args[4])
     d = r.summary()
