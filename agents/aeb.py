@@ -237,15 +237,18 @@ def track_ttc_kernel(t, ex, ey, eyaw, off, ehl, ehw, tx, ty, tvx, tvy, th, thl, 
     return out
 
 
-def track_ttc(samples: tuple[np.ndarray, ...], tracks: Tracks, p: AebParams) -> np.ndarray:
-    """TTC (s) of each track along the swept footprint ``samples``; inf when no conflict."""
+def track_ttc(samples: tuple[np.ndarray, ...], tracks: Tracks, p: AebParams,
+              vx: np.ndarray | None = None, vy: np.ndarray | None = None) -> np.ndarray:
+    """TTC (s) of each track along the swept footprint ``samples``; inf when no conflict.
+    ``vx, vy`` (world, m/s; default the tracks') are the velocities predicted."""
     if not len(tracks):
         return np.empty(0)
     g = p.geometry
     t, ex, ey, eyaw = samples
     return track_ttc_kernel(t, ex, ey, eyaw, g.centre_offset, g.length / 2 + p.track_margin,
-                            g.width / 2 + p.track_margin, tracks.x, tracks.y, tracks.vx,
-                            tracks.vy, tracks.heading, tracks.half_length, tracks.half_width)
+                            g.width / 2 + p.track_margin, tracks.x, tracks.y,
+                            tracks.vx if vx is None else vx, tracks.vy if vy is None else vy,
+                            tracks.heading, tracks.half_length, tracks.half_width)
 
 
 def cell_ttc(plan: Path, pose: tuple[float, float, float], cx: np.ndarray, cy: np.ndarray,

@@ -12,7 +12,6 @@ deceleration, ramped at the staging's jerk; the world adds the actuation dead ti
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -139,21 +138,20 @@ class TrackPlanner:
         c, s = math.cos(ego.yaw), math.sin(ego.yaw)
         ok = tracks.confirmed & (tracks.age >= a.min_age)
         eligible = tracks if ok.all() else tracks.select(ok)
-        predicted = eligible
+        vx, vy = eligible.vx, eligible.vy  # the velocities predicted
         if lateral is not None and len(eligible):
             # an implausible sideways velocity is not predicted (AebParams.lateral_gate)
             v_lat, var = lateral[0][ok], lateral[1][ok]
             drop = np.where(v_lat * v_lat < a.lateral_gate * var, v_lat, 0.0)
             if drop.any():
-                predicted = dataclasses.replace(eligible, vx=eligible.vx + s * drop,
-                                                vy=eligible.vy - c * drop)
+                vx, vy = vx + s * drop, vy - c * drop
         if p.static and static_points is not None:
             sx, sy = static_points
             wx, wy = ego.x + c * sx - s * sy, ego.y + s * sx + c * sy
             near = self._near_moving(wx, wy, eligible)
             self.grid.update(wx[~near], wy[~near], (ego.x, ego.y))
         samples = footprint_samples(nominal, pose, a.sample_dt)
-        t_trk = track_ttc(samples, predicted, a)
+        t_trk = track_ttc(samples, eligible, a, vx, vy)
         best, source, index = math.inf, "", -1
         if t_trk.size and t_trk.min() < best:
             index = int(np.argmin(t_trk))
