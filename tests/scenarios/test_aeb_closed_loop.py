@@ -33,7 +33,10 @@ def test_perfect_tracks_avoid_contact_and_brake_only_for_vrus_in_conflict(name, 
 @pytest.mark.parametrize("kmh", [10, 20])
 def test_conventional_stack_stops_for_a_standing_pedestrian_via_the_grid(kmh):
     # the cascade removes every point of a standing pedestrian as static; only the grid
-    # sees it (seed 0 draws the pedestrian's RCS above the stack's -10 dBsm)
+    # sees it, and only the returns above the stack's -10 dBsm reach the grid: seed 0 draws
+    # the pedestrian's mean RCS at -10.9 dBsm, and its fluctuation lifts enough returns
+    # above the threshold. A pedestrian drawn well below it (seed 3: -17 dBsm) leaves the
+    # grid empty and the drive ends in contact -- the physics of the threshold, not the AEB.
     r = run_episode("stationary_ped", "rcs@-10", "track", seed=0, params={"ego_speed": kmh})
     assert not r.contact and r.min_gap_m > 0.3
     first = r.brake_log[0]
