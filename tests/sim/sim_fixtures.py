@@ -18,7 +18,7 @@ def bare_world(vrus=(), *, ego=(0.0, 0.0, 0.0, 0.0), radar: RadarParams | None =
                parked=(), statics=(), seed: int = 0, ego_spec: EgoSpec | None = None,
                **kw) -> World:
     """No walls, no parked cars unless ``parked`` spot indices or ``statics`` are given."""
-    layout = LotLayout(walls=False)
+    layout = LotLayout(walls=False, furniture=False)
     sc = Scenario(layout=layout, ego=ego_spec or EgoSpec(), ego_start=ego, vrus=tuple(vrus),
                   parked_spots=tuple(parked),
                   parked_jitter=(0.0, 0.0), statics=tuple(statics), radar=radar)
