@@ -34,6 +34,22 @@ def positive_int(name: str, value: Any) -> int:
     return int(value)
 
 
+def non_negative_int(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name} must be an integer, got {type(value).__name__} {value!r}")
+    if value < 0:
+        raise ValueError(f"{name} must be >= 0, got {value}")
+    return int(value)
+
+
+def min_pts_critical(value: Any, min_pts: int) -> int:
+    """SPEC 14.2's ``m``: an integer with ``2 <= m <= min_pts``."""
+    m = positive_int("min_pts_critical", value)
+    if not 2 <= m <= min_pts:
+        raise ValueError(f"min_pts_critical must be in [2, min_pts={min_pts}], got {m}")
+    return m
+
+
 def one_of(name: str, value: Any, choices: tuple[str, ...]) -> str:
     if not isinstance(value, str) or value not in choices:
         valid = ", ".join(repr(c) for c in choices)

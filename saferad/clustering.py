@@ -1,10 +1,20 @@
-"""DBSCAN on 2-D points (SPEC 8), with scikit-learn's labels, and per-cluster summaries.
+"""DBSCAN on 2-D points (SPEC 8, 14.2), with scikit-learn's labels, and per-cluster summaries.
 
-:func:`dbscan` is a uniform-grid DBSCAN (cell = eps, 3x3 neighbourhood) with union-find,
-compiled by numba. It reproduces ``sklearn.cluster.DBSCAN(eps, min_samples).fit(xy).labels_``
-exactly: neighbours are points with squared distance <= eps^2 (the point itself counts),
-clusters are numbered in the order of their lowest-index core point, and a border point
-takes the smallest label among the clusters of its core neighbours.
+:func:`dbscan` is a cell-table DBSCAN compiled by numba: points are binned into square
+cells of side ``eps``; one pass over each cell and its neighbour cells lists every pair
+within ``eps`` (squared distance ``<= eps^2``, inclusive) once, and that edge list serves
+the three uses: core counts, union-find over core-core edges, and border assignment. It
+reproduces ``sklearn.cluster.DBSCAN(eps, min_samples).fit(xy, sample_weight=w).labels_``
+exactly: the point itself counts, clusters are numbered in the order of their lowest-index
+core point, and a border point takes the smallest label among the clusters of its core
+neighbours (what scikit-learn's index-order expansion gives).
+
+Weights (SPEC 14.2) are integers: with ``min_pts_critical = m``, a critical point weighs
+``min_pts`` and any other point ``m``, and a point is core when its neighbours' weights sum
+to at least ``min_pts * m`` — the SPEC's ``w = min_pts / m`` against ``min_pts``, scaled by
+``m`` so the test is exact. [decided] scikit-learn sums float weights; for ``min_pts <= 7``
+that float sum takes the same decision in every summation order (checked exhaustively for
+all neighbour mixes); from 8 on, float rounding can make scikit-learn miss an exact tie.
 """
 
 from __future__ import annotations
@@ -14,34 +24,135 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from saferad._validation import float_array, positive_float, positive_int, require_finite
-
-
-def dbscan(x: np.ndarray, y: np.ndarray, eps: float = 1.0, min_pts: int = 4) -> np.ndarray:
-    """Cluster labels of points ``(x, y)`` (m); ``-1`` marks noise. Shape (n,), int64.
-
-    ``eps`` (m) is the inclusive neighbourhood radius; ``min_pts`` counts the point itself.
-    """
-    x = float_array("x", x)
-    y = float_array("y", y)
-    if x.shape != y.shape:
-        raise ValueError(f"x and y must have the same shape, got {x.shape} and {y.shape}")
-    require_finite("x", x)
-    require_finite("y", y)
-    eps = positive_float("eps", eps)
-    min_pts = positive_int("min_pts", min_pts)
-    return _dbscan_unchecked(x, y, eps, min_pts)
-
-
-def _dbscan_unchecked(x: np.ndarray, y: np.ndarray, eps: float, min_pts: int) -> np.ndarray:
-    if x.shape[0] and max(np.ptp(x), np.ptp(y)) / eps > MAX_SPAN_CELLS:
-        raise ValueError(f"points span more than {MAX_SPAN_CELLS:.0e} eps; use a larger eps "
-                         "or split the cloud")
-    return dbscan_kernel(x, y, eps, min_pts)
-
+from saferad import _validation as check
 
 #: Largest extent of a cloud in cells of eps: beyond it grid keys could overflow int64.
 MAX_SPAN_CELLS = 1e8
+#: The cell table is dense (one slot per cell of the bounding box) up to this many slots or
+#: 16 per point; sparser clouds fall back to sorted cell keys.
+_DENSE_CELLS = 1 << 16
+
+
+def dbscan(x: np.ndarray, y: np.ndarray, eps: float = 1.0, min_pts: int = 4, *,
+           critical: np.ndarray | None = None, min_pts_critical: int | None = None
+           ) -> np.ndarray:
+    """Cluster labels of points ``(x, y)`` (m); ``-1`` marks noise. Shape (n,), int64.
+
+    ``eps`` (m) is the inclusive neighbourhood radius; ``min_pts`` counts the point itself.
+    With ``min_pts_critical = m`` (``2 <= m <= min_pts``) and the boolean mask ``critical``,
+    critical points weigh ``min_pts / m`` (SPEC 14.2: scikit-learn's ``sample_weight``).
+    """
+    x = check.float_array("x", x)
+    y = check.float_array("y", y)
+    if x.shape != y.shape:
+        raise ValueError(f"x and y must have the same shape, got {x.shape} and {y.shape}")
+    check.require_finite("x", x)
+    check.require_finite("y", y)
+    eps = check.positive_float("eps", eps)
+    min_pts = check.positive_int("min_pts", min_pts)
+    if (critical is None) != (min_pts_critical is None):
+        raise ValueError("critical and min_pts_critical go together (both or neither)")
+    if x.shape[0] and max(np.ptp(x), np.ptp(y)) / eps > MAX_SPAN_CELLS:
+        raise ValueError(f"points span more than {MAX_SPAN_CELLS:.0e} eps; use a larger eps "
+                         "or split the cloud")
+    if critical is None:
+        return dbscan_kernel(x, y, eps, np.ones(x.shape[0], dtype=np.int64), min_pts)
+    m = check.min_pts_critical(min_pts_critical, min_pts)
+    critical = np.asarray(critical)
+    if critical.dtype != np.bool_ or critical.shape != x.shape:
+        raise ValueError(f"critical must be a boolean mask of shape {x.shape}")
+    weights, need = critical_weights(critical, min_pts, m)
+    return dbscan_kernel(x, y, eps, weights, need)
+
+
+@numba.njit(cache=True, nogil=True)
+def critical_weights(critical, min_pts, m):
+    """Integer weights and core threshold of SPEC 14.2 (``m = 0``: unweighted)."""
+    n = critical.shape[0]
+    if m == 0:
+        return np.ones(n, dtype=np.int64), np.int64(min_pts)
+    w = np.full(n, np.int64(m))
+    for i in range(n):
+        if critical[i]:
+            w[i] = min_pts
+    return w, np.int64(min_pts * m)
+
+
+@numba.njit(cache=True, nogil=True)
+def _cell_ranges(x, y, eps):
+    """Bin points into cells of side ``eps`` and sort them by cell key (column-major, so
+    the cells of rows ``gy-1 .. gy+1`` of one column are consecutive keys). Per sorted
+    position ``a``: ``own_hi[a]``, the end of the cells ``key, key+1`` (the rest of the own
+    column's forward neighbours), and ``next_lo[a] .. next_hi[a]``, the cells ``gy-1 .. gy+1``
+    of the next column: with them every neighbouring pair of cells is visited once."""
+    n = x.shape[0]
+    x0, y0 = x.min(), y.min()
+    gx = np.empty(n, dtype=np.int64)
+    gy = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        gx[i] = np.int64(np.floor((x[i] - x0) / eps))
+        gy[i] = np.int64(np.floor((y[i] - y0) / eps))
+    stride = gy.max() + 3  # one empty row of padding above and below
+    keys = (gx + 1) * stride + (gy + 1)
+    size = (gx.max() + 3) * stride
+    own_hi = np.empty(n, dtype=np.int64)
+    next_lo = np.empty(n, dtype=np.int64)
+    next_hi = np.empty(n, dtype=np.int64)
+    if size <= max(_DENSE_CELLS, 16 * n):  # dense table: counting sort, O(1) look-ups
+        start = np.zeros(size + 1, dtype=np.int64)
+        for i in range(n):
+            start[keys[i] + 1] += 1
+        for c in range(size):
+            start[c + 1] += start[c]
+        order = np.empty(n, dtype=np.int64)
+        fill = start.copy()
+        for i in range(n):  # ascending index within a cell
+            order[fill[keys[i]]] = i
+            fill[keys[i]] += 1
+        for a in range(n):
+            key = keys[order[a]]
+            own_hi[a] = start[key + 2]
+            next_lo[a] = start[key + stride - 1]
+            next_hi[a] = start[key + stride + 2]
+        return order, own_hi, next_lo, next_hi
+    order = np.argsort(keys, kind="mergesort")  # sparse: sorted keys, binary search
+    sk = keys[order]
+    for a in range(n):
+        key = sk[a]
+        own_hi[a] = np.searchsorted(sk, key + 2)
+        next_lo[a] = np.searchsorted(sk, key + stride - 1)
+        next_hi[a] = np.searchsorted(sk, key + stride + 2)
+    return order, own_hi, next_lo, next_hi
+
+
+@numba.njit(cache=True, nogil=True)
+def neighbour_pairs(x, y, eps):
+    """Every unordered pair of points with squared distance ``<= eps^2``, once: two int64
+    arrays ``(i, j)``. The only neighbour loop of the DBSCAN."""
+    n = x.shape[0]
+    if n == 0:
+        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
+    order, own_hi, next_lo, next_hi = _cell_ranges(x, y, eps)
+    cap = 0  # candidate pairs bound the pairs within eps: one allocation
+    for a in range(n):
+        cap += own_hi[a] - a - 1 + next_hi[a] - next_lo[a]
+    pi = np.empty(cap, dtype=np.int64)
+    pj = np.empty(cap, dtype=np.int64)
+    xs = x[order]
+    ys = y[order]
+    eps2 = eps * eps
+    m = 0
+    for a in range(n):
+        for part in range(2):
+            lo, hi = (a + 1, own_hi[a]) if part == 0 else (next_lo[a], next_hi[a])
+            for b in range(lo, hi):
+                ex = xs[a] - xs[b]
+                ey = ys[a] - ys[b]
+                if ex * ex + ey * ey <= eps2:
+                    pi[m] = order[a]
+                    pj[m] = order[b]
+                    m += 1
+    return pi[:m], pj[:m]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -57,101 +168,42 @@ def _find(parent, i):
 
 
 @numba.njit(cache=True, nogil=True)
-def dbscan_kernel(x, y, eps, min_pts):
-    """Compiled grid DBSCAN (see the module docstring); labels, int64."""
+def dbscan_kernel(x, y, eps, weights, need):
+    """Compiled DBSCAN (see the module docstring): a point is core when the integer
+    ``weights`` of its neighbours (itself included) sum to ``>= need``; labels, int64."""
     n = x.shape[0]
-    if n == 0:
-        return np.empty(0, dtype=np.int64)
-    eps2 = eps * eps
-    x0 = x.min()
-    y0 = y.min()
-    cx = np.empty(n, dtype=np.int64)
-    cy = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        cx[i] = np.int64(np.floor((x[i] - x0) / eps))
-        cy[i] = np.int64(np.floor((y[i] - y0) / eps))
-    ny = cy.max() + 3  # room for the -1 and +1 neighbour rows
-    keys = (cx + 1) * ny + (cy + 1)
-    order = np.argsort(keys, kind="mergesort")
-    sorted_keys = keys[order]
-
-    # neighbour counts (self included) -> core flags
-    count = np.zeros(n, dtype=np.int64)
-    for i in range(n):
-        base = keys[i]
-        for ddx in range(-1, 2):
-            for ddy in range(-1, 2):
-                key = base + ddx * ny + ddy
-                lo = np.searchsorted(sorted_keys, key)
-                hi = np.searchsorted(sorted_keys, key, side="right")
-                for m in range(lo, hi):
-                    j = order[m]
-                    ex = x[i] - x[j]
-                    ey = y[i] - y[j]
-                    if ex * ex + ey * ey <= eps2:
-                        count[i] += 1
-    core = count >= min_pts
-
-    # union-find over core-core edges
-    parent = np.arange(n)
-    for i in range(n):
-        if not core[i]:
-            continue
-        base = keys[i]
-        for ddx in range(-1, 2):
-            for ddy in range(-1, 2):
-                key = base + ddx * ny + ddy
-                lo = np.searchsorted(sorted_keys, key)
-                hi = np.searchsorted(sorted_keys, key, side="right")
-                for m in range(lo, hi):
-                    j = order[m]
-                    if j <= i or not core[j]:
-                        continue
-                    ex = x[i] - x[j]
-                    ey = y[i] - y[j]
-                    if ex * ex + ey * ey <= eps2:
-                        ri = _find(parent, i)
-                        rj = _find(parent, j)
-                        if ri != rj:
-                            if ri < rj:
-                                parent[rj] = ri
-                            else:
-                                parent[ri] = rj
-
-    # number clusters by their lowest-index core point
     labels = np.full(n, -1, dtype=np.int64)
-    root_label = np.full(n, -1, dtype=np.int64)
-    next_label = 0
+    if n == 0:
+        return labels
+    pi, pj = neighbour_pairs(x, y, eps)
+    mass = weights.copy()  # the point itself counts
+    for e in range(pi.shape[0]):
+        mass[pi[e]] += weights[pj[e]]
+        mass[pj[e]] += weights[pi[e]]
+    core = mass >= need
+    parent = np.arange(n)
+    for e in range(pi.shape[0]):  # union-find over core-core edges
+        i, j = pi[e], pj[e]
+        if core[i] and core[j]:
+            ri, rj = _find(parent, i), _find(parent, j)
+            if ri < rj:
+                parent[rj] = ri
+            elif rj < ri:
+                parent[ri] = rj
+    next_label = 0  # number clusters by their lowest-index core point
     for i in range(n):
         if core[i]:
             r = _find(parent, i)
-            if root_label[r] < 0:
-                root_label[r] = next_label
+            if labels[r] < 0:
+                labels[r] = next_label
                 next_label += 1
-            labels[i] = root_label[r]
-
-    # border points: the smallest label among core neighbours
-    for i in range(n):
-        if core[i]:
-            continue
-        best = -1
-        base = keys[i]
-        for ddx in range(-1, 2):
-            for ddy in range(-1, 2):
-                key = base + ddx * ny + ddy
-                lo = np.searchsorted(sorted_keys, key)
-                hi = np.searchsorted(sorted_keys, key, side="right")
-                for m in range(lo, hi):
-                    j = order[m]
-                    if not core[j]:
-                        continue
-                    ex = x[i] - x[j]
-                    ey = y[i] - y[j]
-                    if ex * ex + ey * ey <= eps2:
-                        lab = labels[j]
-                        if best < 0 or lab < best:
-                            best = lab
-        labels[i] = best
+            labels[i] = labels[r]
+    for e in range(pi.shape[0]):  # border points: the smallest label of a core neighbour
+        i, j = pi[e], pj[e]
+        if core[i] and not core[j] and (labels[j] < 0 or labels[i] < labels[j]):
+            labels[j] = labels[i]
+        elif core[j] and not core[i] and (labels[i] < 0 or labels[j] < labels[i]):
+            labels[i] = labels[j]
     return labels
 
 

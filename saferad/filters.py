@@ -44,6 +44,15 @@ def filter_config(params: SaferadParams) -> np.ndarray:
                      params.rcs_thresh, *lifts])
 
 
+def base_config(params: SaferadParams) -> np.ndarray:
+    """The base mask of SPEC 14.3 for :func:`filter_kernel`: box, static and doppler
+    criteria, no RCS criterion and nothing lifted."""
+    cfg = filter_config(params)
+    cfg[6] = -np.inf
+    cfg[7:] = 0.0
+    return cfg
+
+
 @numba.njit(cache=True, nogil=True)
 def filter_kernel(x, y, vr, vr_comp, rcs, in_region, cfg):
     """Compiled cascade: the same inclusive tests as :func:`criteria_masks`."""

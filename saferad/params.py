@@ -9,7 +9,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-from saferad._validation import finite_float, positive_float, positive_int
+from saferad._validation import (
+    finite_float,
+    min_pts_critical,
+    non_negative_int,
+    positive_float,
+    positive_int,
+)
 
 #: Filter criteria of the conventional cascade (SPEC 6), by name.
 FILTER_CRITERIA: tuple[str, ...] = ("box", "static", "doppler", "rcs")
@@ -56,6 +62,27 @@ class SaferadParams:
         DBSCAN core-point threshold, the point itself included (scikit-learn's ``min_samples``).
     vel_crit_offset, vel_crit_span : float, default 0.4, 1.1
         Velocity metric (SPEC 5): ``clip((|vr_comp| - offset) / span, 0, 1)``, m/s.
+
+    Extensions (SPEC 14; the defaults switch each off and reproduce SPEC 4-9 bit for bit):
+
+    accumulate : int, default 1
+        ``K``, cycles (pipeline steps) whose kept points join one DBSCAN (14.1): cycle ``t``
+        clusters ``F_t`` with the kept points of cycles ``t-K+1 .. t-1``, stored as world
+        positions and re-projected into cycle ``t``'s vehicle frame. ``K >= 1``.
+    min_pts_critical : int or None, default None
+        ``m``, criticality-adaptive clustering (14.2): points with ``crit >= crit_thresh``
+        weigh ``min_pts / m`` in DBSCAN's core test (scikit-learn's ``sample_weight``), so
+        ``m`` critical points make a core point. Points; ``2 <= m <= min_pts``.
+    a_priori : int, default 0
+        ``N``, cycles of the a-priori ring buffer (14.3): buffered raw points of cycles
+        ``t-N .. t-1`` that passed their own cycle's box, static and doppler criteria and lie
+        within ``eps`` (world frame) of a critical point of cycle ``t`` join cycle ``t``'s
+        DBSCAN. ``N >= 0``.
+    cfar_lift_db : float, default 0.0
+        ``Delta T``, threshold lowering at the sensor (14.5), dB >= 0: the radar lowers its
+        detection threshold by this much inside the stack's active and prior regions of the
+        previous cycle. The pipeline itself does not use it; the simulator's episode loop
+        hands it to the radar.
     """
 
     ego_width: float = 1.9
@@ -78,6 +105,10 @@ class SaferadParams:
     min_pts: int = 4
     vel_crit_offset: float = 0.4
     vel_crit_span: float = 1.1
+    accumulate: int = 1
+    min_pts_critical: int | None = None
+    a_priori: int = 0
+    cfar_lift_db: float = 0.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__  # frozen: normalise values once, here
@@ -108,6 +139,12 @@ class SaferadParams:
                 f"region_lifts has unknown criteria {unknown}; valid: {list(FILTER_CRITERIA)}")
         set_(self, "region_lifts", frozenset(lifts))
         set_(self, "min_pts", positive_int("min_pts", self.min_pts))
+        set_(self, "accumulate", positive_int("accumulate", self.accumulate))
+        set_(self, "a_priori", non_negative_int("a_priori", self.a_priori))
+        if self.min_pts_critical is not None:
+            set_(self, "min_pts_critical", min_pts_critical(self.min_pts_critical, self.min_pts))
+        set_(self, "cfar_lift_db",
+             positive_float("cfar_lift_db", self.cfar_lift_db, allow_zero=True))
 
     @property
     def tube_half_width(self) -> float:

@@ -1,26 +1,30 @@
-"""One SAFERad perception cycle, in the order of SPEC 9, with the region state between cycles.
+"""One SAFERad perception cycle, in the order of SPEC 9, with the state between cycles.
 
 The cycle runs as one compiled function (:func:`cycle_kernel`) composed of the kernels of
 the concept modules (criticality, regions, filters, clustering), so the per-cycle cost is
-the arithmetic, not interpreter overhead.
+the arithmetic, not interpreter overhead. The extensions of SPEC 14.1-14.4 run inside it:
+a store of earlier cycles' points (world frame) feeds accumulation (14.1) and the a-priori
+ring buffer (14.3), weights make DBSCAN criticality-adaptive (14.2), and prior discs from
+the map join the active regions (14.4).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
 
-from saferad._validation import one_of
+from saferad._validation import float_array, one_of, require_finite
 from saferad.clustering import (
     MAX_SPAN_CELLS,
     ClusterSummaries,
+    critical_weights,
     dbscan_kernel,
     summaries_kernel,
 )
 from saferad.criticality import Criticality, _check_params, criticality_kernel, velocity_kernel
-from saferad.filters import filter_config, filter_kernel
+from saferad.filters import base_config, filter_config, filter_kernel
 from saferad.frames import as_pose
 from saferad.params import SaferadParams
 from saferad.path import Path
@@ -30,6 +34,17 @@ from saferad.regions import RegionMemory, active_regions, inside_any, next_regio
 TREATMENTS = ("posteriori", "none")
 METRICS = ("drive_tube", "velocity")
 _NO_PATH = np.zeros((0, 6))
+_NO_DISCS = np.zeros((0, 3))
+_EMPTY_F = np.empty(0)
+#: The store of earlier cycles' points (14.1, 14.3), struct of arrays: world position (m),
+#: vr_comp (m/s), crit, cycle, kept in its own cycle (F), passed its base mask (14.3).
+STORE_FIELDS = ("wx", "wy", "vr_comp", "crit", "cycle", "kept", "base")
+
+
+def _empty_store() -> tuple[np.ndarray, ...]:
+    z = np.empty(0)
+    b = np.empty(0, dtype=np.bool_)
+    return (z, z, z, z, np.empty(0, dtype=np.int64), b, b)
 
 
 @dataclass(frozen=True)
@@ -45,19 +60,25 @@ class CycleResult:
     critical : ndarray of bool, (n,)
         Set A: ``crit >= crit_thresh``.
     in_region : ndarray of bool, (n,)
-        Inside a criticality region active in this cycle.
+        Inside a criticality region active in this cycle or a prior disc (14.4).
     kept : ndarray of bool, (n,)
         Set F: passed the filter (region points exempt from the lifted criteria).
     labels : ndarray of int, (n,)
         DBSCAN label among the kept points, ``-1`` for noise and for filtered points.
     clusters : ClusterSummaries
-        One row per label, VF positions.
+        One row per label, VF positions; with 14.1 / 14.3 over the earlier cycles' member
+        points too.
     n_active_regions : int
         Regions active in this cycle (born in the previous ``t_life`` cycles).
     region_x, region_y, region_radius : ndarray of float
         The active regions' centres in this cycle's VF and their radii, m.
     criticality : Criticality or None
         The drive-tube components (None for the velocity metric).
+    extra_x, extra_y, extra_labels : ndarray
+        Points of earlier cycles in this cycle's DBSCAN (14.1 accumulated, then 14.3
+        a-priori; each once), re-projected into this cycle's VF (m), and their labels.
+    n_accumulated : int
+        How many of them are accumulated kept points (14.1); the rest came from 14.3.
     """
 
     cycle: int
@@ -72,23 +93,34 @@ class CycleResult:
     region_y: np.ndarray
     region_radius: np.ndarray
     criticality: Criticality | None
+    extra_x: np.ndarray = field(default_factory=lambda: _EMPTY_F)
+    extra_y: np.ndarray = field(default_factory=lambda: _EMPTY_F)
+    extra_labels: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.int64))
+    n_accumulated: int = 0
 
     @property
     def clustered(self) -> np.ndarray:
         """Set C: points with a cluster label."""
         return self.labels >= 0
 
+    @property
+    def n_a_priori(self) -> int:
+        """Points of the a-priori buffer (14.3) in this cycle's DBSCAN, beyond 14.1's."""
+        return int(self.extra_labels.shape[0]) - self.n_accumulated
+
 
 class Pipeline:
-    """The SAFERad pipeline: criticality, regions, filter cascade, DBSCAN (SPEC 9).
+    """The SAFERad pipeline: criticality, regions, filter cascade, DBSCAN (SPEC 9, 14).
 
     Parameters
     ----------
     params : SaferadParams, optional
-        Every algorithm parameter; SPEC defaults when omitted.
+        Every algorithm parameter; SPEC defaults when omitted. Its extension fields
+        (``accumulate``, ``min_pts_critical``, ``a_priori``) switch on SPEC 14.1-14.3.
     treatment : {"posteriori", "none"}
         ``"posteriori"`` keeps criticality regions across cycles (the paper's treatment);
-        ``"none"`` is the conventional cascade.
+        ``"none"`` is the conventional cascade. [decided] The extensions and prior discs
+        act with either treatment (a-priori uses the critical points ``A_t``, not regions).
     metric : {"drive_tube", "velocity"}
         Criticality from the planned path (SPEC 4) or from ``|vr_comp|`` (SPEC 5).
     """
@@ -99,12 +131,16 @@ class Pipeline:
         self.treatment = one_of("treatment", treatment, TREATMENTS)
         self.metric = one_of("metric", metric, METRICS)
         self._regions = RegionMemory(self.params.region_radii)
+        self._store = _empty_store()
         self._cycle = 0
         p = self.params
         self._crit_cfg = np.array([p.d_front, p.d_rear, p.tube_half_width, p.insecurity_zone,
                                    p.v_max, p.t_react, p.a_brake, p.crit_thresh,
                                    p.vel_crit_offset, p.vel_crit_span])
         self._filter_cfg = filter_config(p)
+        self._base_cfg = base_config(p)
+        self._ext = np.array([p.accumulate, p.min_pts_critical or 0, p.a_priori],
+                             dtype=np.int64)
 
     def __repr__(self) -> str:
         return (f"Pipeline(treatment={self.treatment!r}, metric={self.metric!r}, "
@@ -116,15 +152,28 @@ class Pipeline:
         return self._cycle
 
     def reset(self) -> None:
-        """Forget all regions and restart the cycle count (a new sequence)."""
+        """Forget all regions and stored points and restart the cycle count (a new
+        sequence)."""
         self._regions.clear()
+        self._store = _empty_store()
         self._cycle = 0
 
+    def active_regions(self) -> np.ndarray:
+        """The posteriori regions active in the next ``step()``: ``(M, 3)`` world-frame
+        discs ``(x, y, r)``, m (what the sensor lifts its threshold in, SPEC 14.5)."""
+        if self.treatment != "posteriori":
+            return _NO_DISCS
+        cx, cy, birth = self._regions.state
+        ax, ay, ar = active_regions(cx, cy, birth, self._regions.radii, self._cycle)
+        return np.column_stack((ax, ay, ar))
+
     def step(self, cloud: PointCloud, ego_pose: tuple[float, float, float],
-             path: Path | None) -> CycleResult:
+             path: Path | None, prior_regions: np.ndarray | None = None) -> CycleResult:
         """Run one cycle on the raw cloud (VF) with the ego pose (world) and the plan (VF).
 
-        ``path`` may be None only with the velocity metric.
+        ``path`` may be None only with the velocity metric. ``prior_regions``: an ``(M, 3)``
+        array of world-frame discs ``(x, y, r)`` (m) from the map (SPEC 14.4); a point in
+        one (inclusive) is in a region for this cycle.
         """
         if not isinstance(cloud, PointCloud):
             raise TypeError(f"cloud must be a saferad.PointCloud, got {type(cloud).__name__}")
@@ -138,29 +187,47 @@ class Pipeline:
             raise TypeError(f"path must be a saferad.Path, got {type(path).__name__}")
         else:
             states, reversing = path.states, path.reversing
+        prior = _NO_DISCS if prior_regions is None else check_discs(prior_regions)
         t = self._cycle
         posteriori = self.treatment == "posteriori"
         cx, cy, birth = self._regions.state
+        p = self.params
         out = cycle_kernel(cloud.x, cloud.y, cloud.vr, cloud.vr_comp, cloud.rcs, states,
                            reversing, drive_tube, posteriori, px, py, yaw, cx, cy, birth,
-                           self._regions.radii, t, self._crit_cfg, self._filter_cfg,
-                           self.params.eps, self.params.min_pts)
+                           self._regions.radii, prior, t, self._crit_cfg, self._filter_cfg,
+                           self._base_cfg, p.eps, p.min_pts, self._ext, self._store)
         (crit_parts, critical, in_region, kept, labels, summaries, region_x, region_y,
-         region_r, new_state) = out
+         region_r, new_state, self._store, ex_x, ex_y, ex_labels, n_acc) = out
         if posteriori:
             self._regions.set_state(*new_state)
         self._cycle = t + 1
         return CycleResult(t, crit_parts[0], critical, in_region, kept, labels,
                            ClusterSummaries(*summaries), int(region_r.shape[0]), region_x,
                            region_y, region_r,
-                           Criticality(*crit_parts) if drive_tube else None)
+                           Criticality(*crit_parts) if drive_tube else None,
+                           ex_x, ex_y, ex_labels, int(n_acc))
+
+
+def check_discs(discs: object, name: str = "prior_regions") -> np.ndarray:
+    """World-frame discs ``(x, y, r)`` as a finite ``(M, 3)`` float array with ``r >= 0``."""
+    arr = float_array(name, discs, ndim=2)
+    if arr.shape[1] != 3:
+        raise ValueError(f"{name} must have shape (M, 3) of (x, y, r), got {arr.shape}")
+    require_finite(name, arr)
+    if (arr[:, 2] < 0).any():
+        raise ValueError(f"{name} radii must be >= 0, got {arr[:, 2].min()}")
+    return np.ascontiguousarray(arr)
 
 
 @numba.njit(cache=True, nogil=True)
 def cycle_kernel(x, y, vr, vr_comp, rcs, states, reversing, drive_tube, posteriori, px, py, yaw,
-                 reg_cx, reg_cy, reg_birth, radii, cycle, crit_cfg, filter_cfg, eps, min_pts):
-    """SPEC 9 steps 1-6 on one raw cloud; the regions' next state is returned, not stored."""
+                 reg_cx, reg_cy, reg_birth, radii, prior, cycle, crit_cfg, filter_cfg,
+                 base_cfg, eps, min_pts, ext, store):
+    """SPEC 9 steps 1-6 (and 14.1-14.4) on one raw cloud; the next region and store states
+    are returned, not kept. ``ext = (K, m or 0, N)``; ``store`` = the earlier cycles' points
+    (:data:`STORE_FIELDS`)."""
     n = x.shape[0]
+    accumulate, m_crit, a_priori = ext[0], ext[1], ext[2]
     # 1. criticality of every raw point
     if drive_tube:
         crit_parts = criticality_kernel(x, y, states, reversing, crit_cfg[0], crit_cfg[1],
@@ -172,7 +239,7 @@ def cycle_kernel(x, y, vr, vr_comp, rcs, states, reversing, drive_tube, posterio
         crit_parts = (v, z, z, z, z, z, z, np.ones(n, dtype=np.bool_))
     crit = crit_parts[0]
     critical = crit >= crit_cfg[7]
-    # 2. region membership (regions born before this cycle), in the world frame
+    # 2. region membership (regions born before this cycle, prior discs), world frame
     c, s = np.cos(yaw), np.sin(yaw)
     wx = px + c * x - s * y
     wy = py + s * x + c * y
@@ -182,23 +249,60 @@ def cycle_kernel(x, y, vr, vr_comp, rcs, states, reversing, drive_tube, posterio
     else:
         acx, acy, ar = reg_cx[:0], reg_cy[:0], radii[:0]
         in_region = np.zeros(n, dtype=np.bool_)
+    if prior.shape[0]:
+        in_region |= inside_any(wx, wy, prior[:, 0].copy(), prior[:, 1].copy(),
+                                prior[:, 2].copy())
     dx, dy = acx - px, acy - py
     region_x, region_y = c * dx + s * dy, -s * dx + c * dy
-    # 3. filter, 4. DBSCAN on F and cluster summaries
+    # 3. filter; 4. DBSCAN on F (with the points of 14.1 and 14.3) and cluster summaries
     kept = filter_kernel(x, y, vr, vr_comp, rcs, in_region, filter_cfg)
     idx = np.flatnonzero(kept)
+    swx, swy, svrc, scrit, scyc, skept, sbase = store
+    extra = np.zeros(swx.shape[0], dtype=np.bool_)
+    if accumulate > 1:
+        extra |= skept & (scyc >= cycle - accumulate + 1)
+    n_acc = int(extra.sum())
+    if a_priori > 0 and swx.shape[0]:
+        near = inside_any(swx, swy, wx[critical], wy[critical],
+                          np.full(int(critical.sum()), eps))
+        extra |= sbase & (scyc >= cycle - a_priori) & near
+    ex_idx = np.flatnonzero(extra)
+    ddx, ddy = swx[ex_idx] - px, swy[ex_idx] - py
+    jx = np.concatenate((x[idx], c * ddx + s * ddy))
+    jy = np.concatenate((y[idx], -s * ddx + c * ddy))
+    jcrit = np.concatenate((crit[idx], scrit[ex_idx]))
+    jvrc = np.concatenate((vr_comp[idx], svrc[ex_idx]))
     labels = np.full(n, -1, dtype=np.int64)
-    if idx.shape[0]:
-        kx, ky = x[idx], y[idx]
-        if max(kx.max() - kx.min(), ky.max() - ky.min()) / eps > MAX_SPAN_CELLS:
+    joint = np.empty(0, dtype=np.int64)
+    if jx.shape[0]:
+        if max(jx.max() - jx.min(), jy.max() - jy.min()) / eps > MAX_SPAN_CELLS:
             raise ValueError("kept points span more than 1e8 eps; use a larger eps")
-        labels[idx] = dbscan_kernel(kx, ky, eps, min_pts)
-    summaries = summaries_kernel(labels, x, y, crit, vr_comp)
+        weights, need = critical_weights(jcrit >= crit_cfg[7], min_pts, m_crit)
+        joint = dbscan_kernel(jx, jy, eps, weights, need)
+        labels[idx] = joint[:idx.shape[0]]
+    summaries = summaries_kernel(joint, jx, jy, jcrit, jvrc)
     # 5. regions born from this cycle's critical points, 6. the expired dropped
     if posteriori:
         new_state = next_regions(reg_cx, reg_cy, reg_birth, wx[critical], wy[critical], cycle,
                                  radii.shape[0])
     else:
         new_state = (reg_cx, reg_cy, reg_birth)
+    # the store for the next cycle: its last max(K-1, N) cycles
+    horizon = max(accumulate - 1, a_priori)
+    if horizon > 0:
+        base = filter_kernel(x, y, vr, vr_comp, rcs, in_region, base_cfg) if a_priori > 0 \
+            else np.zeros(n, dtype=np.bool_)
+        add = np.flatnonzero(kept | base)
+        live = scyc >= cycle + 1 - horizon
+        new_store = (np.concatenate((swx[live], wx[add])), np.concatenate((swy[live], wy[add])),
+                     np.concatenate((svrc[live], vr_comp[add])),
+                     np.concatenate((scrit[live], crit[add])),
+                     np.concatenate((scyc[live], np.full(add.shape[0], cycle, dtype=np.int64))),
+                     np.concatenate((skept[live], kept[add])),
+                     np.concatenate((sbase[live], base[add])))
+    else:
+        new_store = store
+    extra_labels = joint[idx.shape[0]:]
     return (crit_parts, critical, in_region, kept, labels, summaries, region_x, region_y, ar,
-            new_state)
+            new_state, new_store, jx[idx.shape[0]:], jy[idx.shape[0]:], extra_labels,
+            n_acc)
