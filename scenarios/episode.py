@@ -33,6 +33,7 @@ from scenarios.catalogue import EpisodeSetup, build_scenario
 from scenarios.metrics import ego_box, post_encroachment_time, time_to_collision
 from scenarios.stacks import Perception, make_planner, parse_stack
 from sim import RadarScan, World
+from sim.priors import world_priors
 
 CYCLE_TIME = 0.0735  # s, the radar cycle of the simulator's sensors
 JUDGE_STATES = 40  # states of 0.2 s: the 8 s horizon over which brake events are judged
@@ -137,7 +138,8 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
     # slower VRU ahead counts as justified once the ego would have reached it
     judge = PathFollower(setup.route, setup.target_speed,
                          replace(follower.params, n_states=JUDGE_STATES))
-    perception = Perception(spec, saferad_params)
+    perception = Perception(spec, saferad_params,
+                            world_priors(world) if spec.prior == "lot" else None)
     ego_spec = setup.world.ego
     counts = SetCounts() if perception.pipeline is not None else None
 

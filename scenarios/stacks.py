@@ -2,8 +2,11 @@
 
 A stack is written ``name`` or ``name@rcs_thresh`` (``rcs@-10``, ``saferad@-15``; the
 default threshold is -10 dBsm), optionally followed by overrides of ``SaferadParams`` fields
-in brackets, to measure the extensions of SPEC 7 and 13: ``saferad@-10[min_pts=3]``,
-``saferad@-10[region_lifts=rcs+static]``.
+in brackets, to measure the extensions of SPEC 7, 13 and 14: ``saferad@-10[min_pts=3]``,
+``saferad@-10[region_lifts=rcs+static]``, ``saferad@-10[accumulate=3]``,
+``saferad@-10[min_pts_critical=2]``, ``saferad@-10[a_priori=3]``,
+``saferad@-10[cfar_lift_db=3]``; ``prior=lot`` adds the map's prior discs (SPEC 14.4, from
+:mod:`sim.priors`): ``saferad@-10[prior=lot]``.
 
 * ``none`` — no filter but the box; DBSCAN on every point in the box.
 * ``rcs`` — the conventional cascade (SPEC 6) at the given RCS threshold.
@@ -66,15 +69,22 @@ class StackSpec:
         exactly, no rounding)."""
         text = self.kind if self.rcs_thresh is None else f"{self.kind}@{_number(self.rcs_thresh)}"
         if self.overrides:
-            items = [f"{k}={'+'.join(v)}" if k == "region_lifts" else f"{k}={_number(v)}"
+            items = [f"{k}={'+'.join(v)}" if k == "region_lifts" else
+                     f"{k}={v}" if k == "prior" else f"{k}={_number(v)}"
                      for k, v in self.overrides]
             text += "[" + ",".join(items) + "]"
         return text
+
+    @property
+    def prior(self) -> str | None:
+        """Source of the prior discs (SPEC 14.4): ``"lot"`` or None."""
+        return dict(self.overrides).get("prior")
 
     def params(self, base: SaferadParams | None = None) -> SaferadParams:
         """``base`` (SPEC defaults) with the threshold and the overrides applied."""
         base = base or SaferadParams()
         changes: dict[str, Any] = dict(self.overrides)
+        changes.pop("prior", None)
         if "region_lifts" in changes:
             changes["region_lifts"] = frozenset(changes["region_lifts"])
         if self.rcs_thresh is not None:
@@ -83,10 +93,14 @@ class StackSpec:
 
 
 OVERRIDE_RE = re.compile(r"^(?P<head>[^\[]+)(?:\[(?P<body>[^\]]*)\])?$")
-#: SaferadParams fields a stack name may override (numbers, and region_lifts as a+b).
+#: SaferadParams fields a stack name may override (numbers, and region_lifts as a+b), and
+#: ``prior`` (the prior discs' source, :data:`PRIORS`).
 OVERRIDABLE = ("crit_thresh", "eps", "min_pts", "static_vr_min", "doppler_vr_max",
                "tube_safety_margin", "insecurity_zone", "t_react", "a_brake", "v_max",
-               "region_lifts")
+               "region_lifts", "accumulate", "min_pts_critical", "a_priori", "cfar_lift_db",
+               "prior")
+INTEGER_FIELDS = ("min_pts", "accumulate", "min_pts_critical", "a_priori")
+PRIORS = ("lot",)
 
 
 def _parse_overrides(text: str, body: str) -> tuple[tuple[str, Any], ...]:
@@ -99,11 +113,17 @@ def _parse_overrides(text: str, body: str) -> tuple[tuple[str, Any], ...]:
                              f"FIELD one of {', '.join(OVERRIDABLE)}")
         if key == "region_lifts":
             out[key] = tuple(sorted({c.strip() for c in value.split("+") if c.strip()}))
+        elif key == "prior":
+            if value.strip() not in PRIORS:
+                raise ValueError(f"stack {text!r}: prior must be one of {', '.join(PRIORS)}, "
+                                 f"got {value!r}")
+            out[key] = value.strip()
         else:
             try:
-                out[key] = int(value) if key == "min_pts" else float(value)
+                out[key] = int(value) if key in INTEGER_FIELDS else float(value)
             except ValueError:
-                raise ValueError(f"stack {text!r}: {key} needs a number, got {value!r}") \
+                kind = "an integer" if key in INTEGER_FIELDS else "a number"
+                raise ValueError(f"stack {text!r}: {key} needs {kind}, got {value!r}") \
                     from None
     spec = tuple(sorted(out.items()))
     try:  # validate now, with SaferadParams' own messages
@@ -149,8 +169,12 @@ class Perception:
     """One stack running over an episode: ``step`` gives its cycle result (None for the
     ground-truth adapters) and the clusters the planner sees."""
 
-    def __init__(self, spec: StackSpec, params: SaferadParams | None = None) -> None:
+    def __init__(self, spec: StackSpec, params: SaferadParams | None = None,
+                 prior_regions: np.ndarray | None = None) -> None:
+        """``prior_regions``: the map's ``(M, 3)`` world discs (SPEC 14.4), used when the
+        stack asks for them (``[prior=...]``)."""
         self.spec = spec
+        self.prior_regions = prior_regions if spec.prior is not None else None
         base = params or SaferadParams()
         self.pipeline: Pipeline | None = None
         if spec.kind == "none":
@@ -166,7 +190,7 @@ class Perception:
              vru_footprints: np.ndarray) -> tuple[CycleResult | None, ClusterSummaries]:
         """``vru_footprints`` (A, 4, 2): true VRU corners, world frame (used by ``oracle``)."""
         if self.pipeline is not None:
-            result = self.pipeline.step(cloud, pose, plan)
+            result = self.pipeline.step(cloud, pose, plan, self.prior_regions)
             return result, result.clusters
         if self.spec.kind == "oracle":
             return None, footprint_clusters(vru_footprints, pose)
