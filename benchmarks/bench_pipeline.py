@@ -6,6 +6,10 @@ the same filter masks, and ``sklearn.cluster.DBSCAN``. Candidates are interleave
 frame; BLAS/OpenMP are pinned to one thread. First-call JIT cost is measured separately in
 fresh interpreters (cold: empty numba cache; warm: the on-disk cache filled by the cold run).
 
+Also, in the same run: DBSCAN alone at 300 points against ``sklearn.cluster.DBSCAN``
+(target <= 25 us, labels equal), and a step with the SPEC 14 extensions
+``accumulate=3, a_priori=3`` at 370 points against the default step (target <= 2x).
+
 Run: ``.venv/bin/python benchmarks/bench_pipeline.py [--frames 300] [--repeats 5]``
 """
 
@@ -22,7 +26,8 @@ import numpy as np
 from sklearn.cluster import DBSCAN
 from threadpoolctl import threadpool_limits
 
-from saferad import Path, Pipeline, SaferadParams
+from saferad import Path, Pipeline, SaferadParams, dbscan
+from saferad.clustering import dbscan_kernel
 from saferad.criticality import point_criticality
 from saferad.filters import filter_mask
 from saferad.frames import vehicle_to_world
@@ -102,6 +107,54 @@ def measure(n: int, frames: int, repeats: int) -> dict:
                 agree=agree / len(ours_t), regions=np.median(regions))
 
 
+def measure_dbscan(n: int, clouds: int, repeats: int) -> dict:
+    """DBSCAN alone on radar-like clouds (the kept points of random frames, topped up with
+    clutter to exactly ``n``): ours vs scikit-learn, interleaved."""
+    rng = np.random.default_rng(n)
+    data = []
+    for _ in range(clouds):
+        c = random_frame(2 * n, rng)
+        data.append((c.x[:n].copy(), c.y[:n].copy()))
+    model = DBSCAN(eps=1.0, min_samples=4)
+    ones = np.ones(n, dtype=np.int64)
+    ours_t, kern_t, base_t, agree = [], [], [], 0
+    for _ in range(repeats):
+        for x, y in data:
+            t0 = time.perf_counter_ns()
+            labels = dbscan(x, y, 1.0, 4)
+            t1 = time.perf_counter_ns()
+            dbscan_kernel(x, y, 1.0, ones, 4)
+            t2 = time.perf_counter_ns()
+            ref = model.fit(np.column_stack((x, y))).labels_
+            t3 = time.perf_counter_ns()
+            ours_t.append(t1 - t0)
+            kern_t.append(t2 - t1)
+            base_t.append(t3 - t2)
+            agree += int(np.array_equal(labels, ref))
+    return dict(ours=np.median(ours_t) / 1e3, kernel=np.median(kern_t) / 1e3,
+                base=np.median(base_t) / 1e3, agree=agree / len(ours_t))
+
+
+def measure_extensions(n: int, frames: int, repeats: int) -> dict:
+    """A default step vs a step with ``accumulate=3, a_priori=3``, interleaved per frame."""
+    seq = make_sequence(n, frames, seed=n + 1)
+    ext = SaferadParams(accumulate=3, a_priori=3)
+    base_t, ext_t, extra = [], [], []
+    for _ in range(repeats):
+        plain, both = Pipeline(), Pipeline(ext)
+        for cloud, pose, path in seq:
+            t0 = time.perf_counter_ns()
+            plain.step(cloud, pose, path)
+            t1 = time.perf_counter_ns()
+            r = both.step(cloud, pose, path)
+            t2 = time.perf_counter_ns()
+            base_t.append(t1 - t0)
+            ext_t.append(t2 - t1)
+            extra.append(r.extra_labels.size)
+    return dict(base=np.median(base_t) / 1e3, ext=np.median(ext_t) / 1e3,
+                ratio=np.median(ext_t) / np.median(base_t), extra=np.median(extra))
+
+
 JIT_PROBE = """
 import time; t0 = time.perf_counter()
 import numpy as np
@@ -145,6 +198,14 @@ def main() -> None:
             print(f"{m['n']:>6} | {m['ours_med']:>9.1f} {m['ours_p99']:>7.1f} | "
                   f"{m['base_med']:>12.1f} {m['base_p99']:>7.1f} | {m['ratio']:>7.1f}x | "
                   f"{100 * m['agree']:>11.1f}% | {m['regions']:.0f}")
+        d = measure_dbscan(300, 200, args.repeats)
+        print(f"\nDBSCAN alone, 300 points: kernel {d['kernel']:.1f} us (target <= 25 us; "
+              f"{d['ours']:.1f} us with dbscan()'s input checks), sklearn {d['base']:.1f} us "
+              f"({d['base'] / d['kernel']:.0f}x), labels equal {100 * d['agree']:.1f}%")
+        e = measure_extensions(370, args.frames, args.repeats)
+        print(f"step at 370 points: default {e['base']:.1f} us, accumulate=3 + a_priori=3 "
+              f"{e['ext']:.1f} us = {e['ratio']:.2f}x (target <= 2x; "
+              f"{e['extra']:.0f} earlier points per DBSCAN, median)")
     print("\ntargets: >= 10x at 92 points, >= 8x at 370 points")
 
 
