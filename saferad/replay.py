@@ -7,13 +7,17 @@ the evaluated frames (``|vx| <= 30 km/h``). Sequences run in parallel through an
 so an interrupted run resumes. The aggregate goes to ``out/results.json``; the Markdown
 report and plots are :mod:`saferad.replay_report`.
 
-Sharing across configurations [decided, exact]: without treatment, the filter and DBSCAN do
-not depend on the metric or ``crit_thresh``, so one pipeline pass per RCS threshold serves
-every (metric, crit_thresh) of that threshold; ``A`` is then ``crit >= crit_thresh`` with
-the drive-tube ``crit`` of that pass or the velocity metric of SPEC 5, exactly what each
-pipeline would compute. With the posteriori treatment every configuration gets its own
-pass (its regions depend on its ``A``). ``share=False`` runs one pass per configuration;
-the tests hold both to the same counts.
+Sharing across configurations [decided, exact]: the paper's grid runs in one compiled call
+per sequence (:mod:`saferad.openloop.grid`): criticality once per frame, one region history
+per (metric, crit_thresh), one filter + DBSCAN pass per (history, RCS threshold), set A per
+configuration — exactly what each configuration's own pipeline computes. ``share=False``
+runs one :class:`saferad.Pipeline` pass per configuration; the tests hold both to the same
+counts.
+
+Extensions (SPEC 14.1-14.3: ``accumulate``, ``min_pts_critical``, ``a_priori``) are extra
+configurations: a grid cell with ``extensions`` set (see :func:`with_extensions`); each runs
+its own pipeline pass. 14.4's prior discs need a map, which RadarScenes data do not carry,
+and 14.5 acts at the sensor, so neither applies to replay.
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ import numpy as np
 
 from saferad import Pipeline, PointCloud, SaferadParams, SetCounts, velocity_criticality
 from saferad.evaluation import COUNT_KEYS
+from saferad.openloop.grid import grid_counts
 from saferad.parallel import local_executor
 from saferad.pipeline import METRICS, TREATMENTS
 from saferad.radarscenes import (
@@ -51,14 +56,20 @@ CURVE_THRESHOLDS: tuple[float, ...] = tuple(round(0.01 * k, 2) for k in range(1,
 CACHE_VERSION = 2
 
 
+#: SaferadParams fields a replay configuration may set as extensions (SPEC 14.1-14.3).
+EXTENSION_FIELDS: tuple[str, ...] = ("accumulate", "min_pts_critical", "a_priori")
+
+
 @dataclass(frozen=True)
 class ReplayConfig:
-    """One cell of the evaluation grid."""
+    """One cell of the evaluation grid; ``extensions``: sorted ``(field, value)`` pairs of
+    :data:`EXTENSION_FIELDS` (empty: the paper's pipeline)."""
 
     metric: str
     treatment: str
     rcs_thresh: float
     crit_thresh: float
+    extensions: tuple[tuple[str, int], ...] = ()
 
     def __post_init__(self) -> None:
         if self.metric not in METRICS:
@@ -68,22 +79,65 @@ class ReplayConfig:
                              f"got {self.treatment!r}")
         object.__setattr__(self, "rcs_thresh", float(self.rcs_thresh))
         object.__setattr__(self, "crit_thresh", float(self.crit_thresh))
-        SaferadParams(rcs_thresh=self.rcs_thresh, crit_thresh=self.crit_thresh)  # validates
+        ext = dict(self.extensions)
+        unknown = sorted(set(ext) - set(EXTENSION_FIELDS))
+        if unknown or len(ext) != len(self.extensions):
+            raise ValueError(f"extensions must be distinct fields of {list(EXTENSION_FIELDS)}, "
+                             f"got {list(self.extensions)}")
+        object.__setattr__(self, "extensions", tuple(sorted(ext.items())))
+        SaferadParams(rcs_thresh=self.rcs_thresh, crit_thresh=self.crit_thresh,
+                      **ext)  # validates
 
     @property
     def key(self) -> str:
-        return f"{self.metric}/{self.treatment}/rcs{self.rcs_thresh!r}/crit{self.crit_thresh!r}"
+        key = f"{self.metric}/{self.treatment}/rcs{self.rcs_thresh!r}/crit{self.crit_thresh!r}"
+        if self.extensions:
+            key += "/" + ",".join(f"{k}={v}" for k, v in self.extensions)
+        return key
 
     @property
     def order(self) -> tuple:
-        """Canonical position in a grid: metric (drive tube first), treatment (none first),
+        """Canonical position in a grid: the paper's configurations first, then each
+        extension set; within them metric (drive tube first), treatment (none first),
         RCS threshold falling (0, -5, ...), criticality threshold rising."""
-        return (("drive_tube", "velocity").index(self.metric),
+        return (self.extensions, ("drive_tube", "velocity").index(self.metric),
                 ("none", "posteriori").index(self.treatment), -self.rcs_thresh,
                 self.crit_thresh)
 
     def params(self, base: SaferadParams) -> SaferadParams:
-        return base.replace(rcs_thresh=self.rcs_thresh, crit_thresh=self.crit_thresh)
+        return base.replace(rcs_thresh=self.rcs_thresh, crit_thresh=self.crit_thresh,
+                            **dict(self.extensions))
+
+
+def parse_extensions(text: str) -> tuple[tuple[str, int], ...]:
+    """``"accumulate=3,min_pts_critical=2"`` -> sorted ``(field, value)`` pairs."""
+    out: dict[str, int] = {}
+    for item in filter(None, (i.strip() for i in str(text).split(","))):
+        key, sep, value = (v.strip() for v in item.partition("="))
+        if not sep or key not in EXTENSION_FIELDS or key in out:
+            raise ValueError(f"extension {item!r} must be FIELD=INTEGER with FIELD one of "
+                             f"{', '.join(EXTENSION_FIELDS)}, each once")
+        try:
+            out[key] = int(value)
+        except ValueError:
+            raise ValueError(f"extension {item!r}: {key} needs an integer") from None
+    if not out:
+        raise ValueError(f"an extension set needs at least one FIELD=INTEGER, got {text!r}")
+    ReplayConfig("drive_tube", "posteriori", -10.0, 0.1, tuple(out.items()))  # validates
+    return tuple(sorted(out.items()))
+
+
+def with_extensions(configs: Iterable[ReplayConfig],
+                    extension_sets: Iterable[tuple[tuple[str, int], ...]]
+                    ) -> tuple[ReplayConfig, ...]:
+    """The grid ``configs`` followed by every configuration again with each extension set."""
+    base = tuple(configs)
+    extra = tuple(ReplayConfig(c.metric, c.treatment, c.rcs_thresh, c.crit_thresh, e)
+                  for e in extension_sets for c in base)
+    grid = base + extra
+    if len({c.key for c in grid}) != len(grid):
+        raise ValueError("the configuration grid has duplicate entries")
+    return tuple(sorted(grid, key=lambda c: c.order))
 
 
 def config_grid(rcs: Iterable[float] = DEFAULT_RCS, crit: Iterable[float] = DEFAULT_CRIT,
@@ -159,22 +213,25 @@ def evaluate_sequence(folder: str | os.PathLike[str], configs: Sequence[ReplayCo
             ev & np.isin(frames.label, (reach_params or ReachabilityParams()).candidate_labels))))
 
     off = frames.offsets.tolist()
-    clouds = [PointCloud(frames.x[a:b], frames.y[a:b], frames.vr[a:b], frames.vr_comp[a:b],
-                         frames.rcs[a:b]) for a, b in zip(off[:-1], off[1:], strict=True)]
-    poses = list(zip(frames.pose_x.tolist(), frames.pose_y.tolist(), frames.pose_yaw.tolist(),
-                     strict=True))
-    paths = [rc.path(i) for i in range(n)]
     B_ev = rc.B[ev]
     cycles = out.frames_evaluated
+    inputs: list[tuple[PointCloud, tuple[float, float, float], Any]] = []
 
     def run(pipe: Pipeline, want_crit: bool) -> tuple[np.ndarray, ...]:
+        if not inputs:  # per-frame pipeline inputs, built only when a pass needs them
+            poses = zip(frames.pose_x.tolist(), frames.pose_y.tolist(),
+                        frames.pose_yaw.tolist(), strict=True)
+            inputs.extend(
+                (PointCloud(frames.x[a:b], frames.y[a:b], frames.vr[a:b], frames.vr_comp[a:b],
+                            frames.rcs[a:b]), pose, rc.path(i))
+                for i, (a, b, pose) in enumerate(zip(off[:-1], off[1:], poses, strict=True)))
         A = np.empty(npts, dtype=bool)
         F = np.empty(npts, dtype=bool)
         C = np.empty(npts, dtype=bool)
         crit = np.empty(npts) if want_crit else None
         step = pipe.step
         for i in range(n):  # per frame: the pipeline's state carries across frames
-            res = step(clouds[i], poses[i], paths[i])
+            res = step(*inputs[i])
             a, b = off[i], off[i + 1]
             A[a:b] = res.critical
             F[a:b] = res.kept
@@ -190,24 +247,18 @@ def evaluate_sequence(folder: str | os.PathLike[str], configs: Sequence[ReplayCo
         return sc
 
     crits: dict[str, np.ndarray] = {}
-    if "velocity" in {c.metric for c in configs}:
-        crits["velocity"] = velocity_criticality(frames.vr_comp, base) if npts else np.empty(0)
-    todo = list(configs)
-    if share:
-        none_by_rcs: dict[float, list[ReplayConfig]] = {}
-        for c in configs:
-            if c.treatment == "none":
-                none_by_rcs.setdefault(c.rcs_thresh, []).append(c)
-        # the pass's metric only decides which crit it returns; F and C do not depend on it
-        metric = "drive_tube" if any(c.metric == "drive_tube" for c in configs) else "velocity"
-        for rcs, group in none_by_rcs.items():
-            _, F, C, crit = run(Pipeline(base.replace(rcs_thresh=rcs), "none", metric),
-                                metric == "drive_tube")
-            if metric == "drive_tube":
-                crits.setdefault("drive_tube", crit)
-            for c in group:
-                out.counts[c.key] = count(crits[c.metric] >= c.crit_thresh, F, C)
-        todo = [c for c in configs if c.treatment != "none"]
+    metrics = {c.metric for c in configs}
+    plain = [c for c in configs if not c.extensions]
+    todo = [c for c in configs if c.extensions]
+    if share and plain:  # the whole paper grid in one compiled call (saferad.openloop.grid)
+        counts, grid_crits = grid_counts(frames, rc.states, ev_frame, rc.B, plain, base)
+        out.counts.update(counts)
+        crits.update({m: v for m, v in grid_crits.items() if m in metrics})
+    else:
+        todo = list(configs)
+        if "velocity" in metrics:
+            crits["velocity"] = velocity_criticality(frames.vr_comp, base) if npts else \
+                np.empty(0)
     for c in todo:
         want = c.metric == "drive_tube" and "drive_tube" not in crits
         A, F, C, crit = run(Pipeline(c.params(base), c.treatment, c.metric), want)
@@ -265,6 +316,8 @@ class ReplayRun:
             d = totals[c.key].as_dict()
             entry: dict[str, Any] = {"metric": c.metric, "treatment": c.treatment,
                                      "rcs_thresh": c.rcs_thresh, "crit_thresh": c.crit_thresh}
+            if c.extensions:
+                entry["extensions"] = dict(c.extensions)
             entry.update({k: int(d[k]) for k in COUNT_KEYS})
             entry.update({k: _finite_or_none(d[k])
                           for k in ("recall", "precision", "f1", "filter_rate")})

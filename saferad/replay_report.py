@@ -42,7 +42,7 @@ def _change(new: float, old: float) -> str:
 class _Grid:
     def __init__(self, doc: Mapping[str, Any]) -> None:
         self.cfg = {(c["metric"], c["treatment"], c["rcs_thresh"], c["crit_thresh"]): c
-                    for c in doc["configs"]}
+                    for c in doc["configs"] if not c.get("extensions")}
         self.rcs = sorted({k[2] for k in self.cfg}, reverse=True)
         self.crit = sorted({k[3] for k in self.cfg})
 
@@ -136,6 +136,20 @@ def tables(doc: Mapping[str, Any]) -> str:
 
     out.append("## Paper (RadarScenes, SPEC 12) vs this data")
     out.append(_table(["what", "paper", "this data"], _paper_rows(doc, g, crit0, rcs_main)))
+    ext = [c for c in doc["configs"] if c.get("extensions")]
+    if ext:
+        out.append("## Extensions (SPEC 14) against the same cell without them")
+        rows = []
+        for c in ext:
+            b = g.get(c["metric"], c["treatment"], c["rcs_thresh"], c["crit_thresh"])
+            name = ", ".join(f"{k}={v}" for k, v in sorted(c["extensions"].items()))
+            rows.append([name, f"{c['metric']} / {c['treatment']} / {c['rcs_thresh']:g} dBsm / "
+                         f"{c['crit_thresh']:g}", _pct(c["F"], c["R"]),
+                         f"{_pct(c['BC'], c['B'])}" + (f" ({_pct(b['BC'], b['B'])})" if b
+                                                        else ""),
+                         f"{c['C']:,}" + (f" ({b['C']:,})" if b else "")])
+        out.append(_table(["extensions", "cell", "Filter rate", "B ∩ C / B (without)",
+                           "Σ C (without)"], rows))
     return "\n\n".join(out) + "\n"
 
 

@@ -45,15 +45,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="drive_tube,velocity (default both)")
     parser.add_argument("--treatment", type=_words, default=("none", "posteriori"),
                         help="none,posteriori (default both)")
+    parser.add_argument("--extensions", action="append", default=[], metavar="FIELD=N,...",
+                        help="SPEC 14 extensions as extra configurations: every grid cell "
+                             "again with these SaferadParams fields (accumulate, "
+                             "min_pts_critical, a_priori), e.g. accumulate=3,min_pts_critical=2; "
+                             "repeat the option for several sets")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def run(args: argparse.Namespace) -> int:
     from saferad.parallel import open_executor
-    from saferad.replay import config_grid, run_replay
+    from saferad.replay import config_grid, parse_extensions, run_replay, with_extensions
     from saferad.replay_report import write_report
 
-    configs = config_grid(args.rcs, args.crit, args.metric, args.treatment)
+    ext = [parse_extensions(e) for e in args.extensions]
+    configs = with_extensions(config_grid(args.rcs, args.crit, args.metric, args.treatment),
+                              ext)
     kwargs = dict(sequences=args.sequences, configs=configs, frames_mode=args.frames,
                   progress=not args.no_progress)
     if args.executor == "local" and args.workers == 1 and not args.scheduler:
