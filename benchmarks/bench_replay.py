@@ -6,13 +6,17 @@ Generates a RadarScenes-format data set (default 2.2 M detections: 4 radars in t
 
 1. one configuration (drive tube, posteriori, -10 dBsm, crit 0.1), merged frames;
 2. the same with per-scan frames;
-3. the whole default grid (32 configurations, 20 pipeline passes) on merged frames;
+3. the whole default grid (32 configurations) on merged frames: shared (one compiled call
+   per sequence, :mod:`saferad.openloop.grid`) and, as the same-run baseline, one pipeline
+   pass per configuration (``share=False``), checked to give identical counts;
 4. a baseline, one configuration end to end on the same frames: the same cycle with
    vectorised numpy criticality (``point_criticality(backend="numpy")``), numpy region
    membership and sklearn DBSCAN, checked to give the same A, F, C counts;
 5. the default grid through ``run_replay`` with 2 worker processes (wall time);
 
-all on one core (this process, BLAS pinned to one thread), and reports the extrapolation
+all on one core (this process, BLAS pinned to one thread; times are this process's CPU time,
+``time.process_time``, so other users' load on a shared machine does not count), and
+reports the extrapolation
 to the full RadarScenes scale (about 100 M detections). Run:
 ``.venv/bin/python benchmarks/bench_replay.py [--detections 2200000] [--keep DIR]``.
 """
@@ -144,7 +148,7 @@ def baseline_counts(frames, rc, params: SaferadParams, frame_limit: int) -> tupl
     birth = np.empty(0, dtype=np.int64)
     counts = dict(A=0, F=0, C=0)
     db = DBSCAN(eps=params.eps, min_samples=params.min_pts)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for i in range(min(frame_limit, len(frames))):
         a, b = off[i], off[i + 1]
         x, y = frames.x[a:b], frames.y[a:b]
@@ -174,7 +178,7 @@ def baseline_counts(frames, rc, params: SaferadParams, frame_limit: int) -> tupl
         counts["A"] += int(critical.sum())
         counts["F"] += int(kept.sum())
         counts["C"] += int((labels >= 0).sum())
-    return counts, time.perf_counter() - t0
+    return counts, time.process_time() - t0
 
 
 def ours_counts(frames, rc, params: SaferadParams, frame_limit: int) -> tuple[dict, float]:
@@ -183,7 +187,7 @@ def ours_counts(frames, rc, params: SaferadParams, frame_limit: int) -> tuple[di
     off = frames.offsets
     pipe = Pipeline(params, "posteriori", "drive_tube")
     counts = dict(A=0, F=0, C=0)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for i in range(min(frame_limit, len(frames))):
         a, b = off[i], off[i + 1]
         cloud = PointCloud(frames.x[a:b], frames.y[a:b], frames.vr[a:b], frames.vr_comp[a:b],
@@ -193,21 +197,25 @@ def ours_counts(frames, rc, params: SaferadParams, frame_limit: int) -> tuple[di
         counts["A"] += int(res.critical.sum())
         counts["F"] += int(res.kept.sum())
         counts["C"] += int((res.labels >= 0).sum())
-    return counts, time.perf_counter() - t0
+    return counts, time.process_time() - t0
 
 
 # ---------------------------------------------------------------------------------- main
 def timed(label: str, folders: list[Path], configs, mode: str, detections: int,
-          passes: int, repeats: int = 1) -> float:
-    """Median over ``repeats`` of the serial end-to-end time (the machine is shared)."""
+          passes: int | str, repeats: int = 1, share: bool = True, counts: list | None = None
+          ) -> float:
+    """Median over ``repeats`` of the serial end-to-end CPU time of this process (the
+    machine is shared: wall time counts other users' load)."""
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         frames = 0
         for f in folders:
-            res = evaluate_sequence(f, configs, mode)
+            res = evaluate_sequence(f, configs, mode, share=share)
             frames += res.frames_total
-        times.append(time.perf_counter() - t0)
+            if counts is not None:
+                counts.append(res.counts)
+        times.append(time.process_time() - t0)
     dt = float(np.median(times))
     rate = detections / dt
     print(f"{label:<44} {dt:7.2f} s  {frames:>7} frames  {1e6 * dt / frames:7.1f} us/frame  "
@@ -227,31 +235,34 @@ def main() -> None:
     root = args.keep or Path(tempfile.mkdtemp(prefix="bench_replay_"))
     try:
         if not (root / "sequence_1").is_dir():
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             generate(root, args.detections)
-            print(f"generated in {time.perf_counter() - t0:.1f} s -> {root}")
+            print(f"generated in {time.process_time() - t0:.1f} s -> {root}")
         folders = [root / n for n in list_sequences(root)]
         total = sum(read_sequence(f).n_rows for f in folders)
         print(f"data set: {len(folders)} sequences, {total:,} detections")
         one = (ReplayConfig("drive_tube", "posteriori", -10.0, 0.1),)
         evaluate_sequence(folders[0], config_grid(), "merged")  # JIT caches, imports, page cache
 
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         frames_n = 0
         for f in folders:
             seq = read_sequence(f)
             fr = build_frames(seq, "merged")
             reachability(fr)
             frames_n += len(fr)
-        dt = time.perf_counter() - t0
+        dt = time.process_time() - t0
         print(f"{'read + frame + reachability only (merged)':<44} {dt:7.2f} s  {frames_n:>7} "
               f"frames  {1e6 * dt / frames_n:7.1f} us/frame  {total / dt / 1e6:6.3f} M det/s")
         r1 = timed("one config, merged frames (median of 3)", folders, one, "merged", total, 1, 3)
         timed("one config, per-scan frames (median of 3)", folders, one, "per-scan", total, 1, 3)
-        rg = timed("default grid (32 configs), merged frames", folders, config_grid(), "merged",
-                   total, 20)
-        print(f"grid of 32 configs: {r1 / rg:.1f}x the time of one config "
-              f"(shared read/frame/reachability; 20 passes)")
+        shared, naive = [], []
+        rg = timed("default grid (32 configs), merged, shared", folders, config_grid(),
+                   "merged", total, "1 call/seq", counts=shared)
+        rn = timed("default grid, one pipeline per config", folders, config_grid(), "merged",
+                   total, 32, share=False, counts=naive)
+        print(f"grid of 32 configs: {r1 / rg:.2f}x the time of one config (target <= 2.5x); "
+              f"one pipeline per config: {r1 / rn:.2f}x; counts identical: {shared == naive}")
 
         # baseline, same run: end to end for one config over every merged frame, with the
         # same reading, framing and reachability; the counts must agree with ours
@@ -260,10 +271,10 @@ def main() -> None:
         same = True
         nf_all = 0
         for f in folders:
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             fr = build_frames(read_sequence(f), "merged")
             rc = reachability(fr)
-            t_read += time.perf_counter() - t0
+            t_read += time.process_time() - t0
             nf = min(args.baseline_frames, len(fr))
             nf_all += nf
             ours, t1 = ours_counts(fr, rc, params, nf)
@@ -289,8 +300,8 @@ def main() -> None:
             dt = time.perf_counter() - t0
         print(f"{'default grid, run_replay with 2 workers':<44} {dt:7.2f} s  (wall, incl. spawn)"
               f"  {total / dt / 1e6:6.3f} M det/s on 2 cores")
-        print(f"target 0.8 M det/s/core end to end (one config, merged): "
-              f"{'met' if r1 >= 0.8e6 else 'NOT met'} ({r1 / 1e6:.3f}); 100 M detections "
+        print(f"target 2 M det/s/core end to end (one config, merged): "
+              f"{'met' if r1 >= 2e6 else 'NOT met'} ({r1 / 1e6:.3f}); 100 M detections "
               f"-> {FULL_SCALE / r1:.0f} s on one core")
     finally:
         if args.keep is None:

@@ -59,16 +59,63 @@ class RegionMemory:
 
 @numba.njit(cache=True, nogil=True)
 def inside_any(px, py, cx, cy, r):
-    """Points within ``r`` (inclusive) of any centre ``(cx, cy)``; all world frame, m."""
+    """Points within ``r`` (inclusive) of any centre ``(cx, cy)``; all world frame, m.
+
+    Centres are binned in square cells of the largest radius, so a point tests only the
+    centres of its 3x3 cells; a very sparse set (cell table too large) is searched in a
+    strip sorted by x instead. Both apply the same test, ``dx^2 + dy^2 <= r^2``.
+    """
     n = px.shape[0]
+    m = cx.shape[0]
     out = np.zeros(n, dtype=np.bool_)
-    if cx.shape[0] == 0 or n == 0:
+    if m == 0 or n == 0:
         return out
-    order = np.argsort(cx, kind="mergesort")  # sorted by x: search [x - r_max, x + r_max]
+    r_max = r.max()
+    cell = max(r_max, 1e-3) * (1.0 + 1e-6)  # a margin over rounding: neighbours stay adjacent
+    x0, y0 = cx.min(), cy.min()
+    nx = int((cx.max() - x0) / cell) + 1
+    ny = int((cy.max() - y0) / cell) + 1
+    if nx * ny <= max(1 << 16, 16 * m):  # dense cell table, counting sort of the centres
+        start = np.zeros(nx * ny + 1, dtype=np.int64)
+        key = np.empty(m, dtype=np.int64)
+        for j in range(m):
+            key[j] = int((cx[j] - x0) / cell) * ny + int((cy[j] - y0) / cell)
+            start[key[j] + 1] += 1
+        for k in range(nx * ny):
+            start[k + 1] += start[k]
+        fill = start.copy()
+        members = np.empty(m, dtype=np.int64)
+        for j in range(m):
+            members[fill[key[j]]] = j
+            fill[key[j]] += 1
+        for i in range(n):
+            fx = (px[i] - x0) / cell
+            fy = (py[i] - y0) / cell
+            if fx < -1.0 or fy < -1.0 or fx >= nx + 1.0 or fy >= ny + 1.0:
+                continue  # farther than one cell from every centre
+            gx = int(np.floor(fx))
+            gy = int(np.floor(fy))
+            hit = False
+            for ix in range(max(gx - 1, 0), min(gx + 2, nx)):
+                for iy in range(max(gy - 1, 0), min(gy + 2, ny)):
+                    k = ix * ny + iy
+                    for q in range(start[k], start[k + 1]):
+                        j = members[q]
+                        ex = px[i] - cx[j]
+                        ey = py[i] - cy[j]
+                        if ex * ex + ey * ey <= r[j] * r[j]:
+                            hit = True
+                            break
+                    if hit:
+                        break
+                if hit:
+                    break
+            out[i] = hit
+        return out
+    order = np.argsort(cx, kind="mergesort")  # sparse: sorted by x, search [x - r, x + r]
     cx = cx[order]
     cy = cy[order]
     r = r[order]
-    r_max = r.max()
     for i in range(n):
         lo = np.searchsorted(cx, px[i] - r_max)
         hi = np.searchsorted(cx, px[i] + r_max, side="right")

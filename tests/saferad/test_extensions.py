@@ -278,3 +278,19 @@ def test_weighted_core_by_hand():
     assert list(dbscan(x, y, 0.6, 4, critical=crit, min_pts_critical=2)) == [0, 0, 0]
     with pytest.raises(ValueError, match="both or neither"):
         dbscan(x, y, 0.6, 4, critical=crit)
+
+
+@pytest.mark.parametrize("scale", [5.0, 100.0, 1e6])  # dense cell table ... sparse strip
+def test_region_membership_equals_brute_force(scale):
+    from saferad.regions import inside_any
+
+    rng = np.random.default_rng(int(scale))
+    for _ in range(20):
+        m, n = int(rng.integers(1, 300)), int(rng.integers(1, 300))
+        cx, cy = rng.uniform(-scale, scale, m), rng.uniform(-scale, scale, m)
+        r = rng.uniform(0.0, 1.5, m)
+        px, py = rng.uniform(-scale, scale, n), rng.uniform(-scale, scale, n)
+        k = min(m, n)
+        px[:k], py[:k] = cx[:k] + r[:k], cy[:k]  # exactly on a circle: inclusive
+        ref = ((px[:, None] - cx) ** 2 + (py[:, None] - cy) ** 2 <= r ** 2).any(axis=1)
+        np.testing.assert_array_equal(inside_any(px, py, cx, cy, r), ref)
