@@ -89,7 +89,8 @@ class Reference:
         n_acc = sum(1 for s, i in extra if s >= t - p.accumulate + 1 and
                     self.history[s]["kept"][i])
         return dict(crit=crit, in_region=in_region, kept=kept, labels=labels, ex=ex, ey=ey,
-                    extra_labels=joint[kept.sum():], jx=jx, jy=jy, joint=joint, n_acc=n_acc)
+                    extra_labels=joint[kept.sum():], jx=jx, jy=jy, jcrit=jcrit, joint=joint,
+                    n_acc=n_acc)
 
 
 def world_scene(rng, t, pose, n_background=120):
