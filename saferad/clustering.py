@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from saferad import _validation as check
+from saferad import validation as check
 
 #: Largest extent of a cloud in cells of eps: beyond it grid keys could overflow int64.
 MAX_SPAN_CELLS = 1e8

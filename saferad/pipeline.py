@@ -15,7 +15,6 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from saferad._validation import float_array, one_of, require_finite
 from saferad.clustering import (
     MAX_SPAN_CELLS,
     ClusterSummaries,
@@ -30,6 +29,7 @@ from saferad.params import SaferadParams
 from saferad.path import Path
 from saferad.pointcloud import PointCloud
 from saferad.regions import RegionMemory, active_regions, inside_any, next_regions
+from saferad.validation import float_array, one_of, require_finite
 
 TREATMENTS = ("posteriori", "none")
 METRICS = ("drive_tube", "velocity")

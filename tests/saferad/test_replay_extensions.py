@@ -8,15 +8,15 @@ import pytest
 from test_replay import random_sequence
 
 from saferad import Pipeline, PointCloud, SaferadParams, SetCounts
-from saferad.radarscenes import build_frames, read_sequence
-from saferad.reachability import reachability
-from saferad.replay import (
+from saferad.openloop.reachability import reachability
+from saferad.openloop.replay import (
     ReplayConfig,
     config_grid,
     evaluate_sequence,
     parse_extensions,
     with_extensions,
 )
+from saferad.radarscenes import build_frames, read_sequence
 
 
 def test_parse_extensions():

@@ -24,14 +24,19 @@ from pathlib import Path as FsPath
 from typing import Any
 
 import numpy as np
+from scipy.stats import wasserstein_distance
 
-from saferad.radarscenes import build_frames, list_sequences, read_sequence, resolve_data_dir
+from saferad.radarscenes import (
+    LABEL_GROUPS,
+    build_frames,
+    list_sequences,
+    read_sequence,
+    resolve_data_dir,
+)
 
-#: ClassificationLabel groups of the raw label ids.
-CLASSES: dict[str, tuple[int, ...]] = {
-    "car": (0,), "large_vehicle": (1, 2, 3, 4), "two_wheeler": (5, 6), "pedestrian": (7,),
-    "pedestrian_group": (8,), "other": (9, 10), "static": (11,),
-}
+#: ClassificationLabel groups of the raw label ids (plain ints, as the histograms key them).
+CLASSES: dict[str, tuple[int, ...]] = {k: tuple(int(v) for v in ids)
+                                       for k, ids in LABEL_GROUPS.items()}
 RANGE_EDGES: tuple[float, ...] = (0.0, 5.0, 10.0, 20.0, 40.0, np.inf)
 #: name -> (low, high, bin width); values outside are clipped into the end bins
 BINS: dict[str, tuple[float, float, float]] = {
@@ -159,10 +164,9 @@ def wasserstein(kind: str, ha: np.ndarray | None, hb: np.ndarray | None) -> floa
     """W1 between two histograms on the same bins (NaN when one is empty), in the unit."""
     if ha is None or hb is None or ha.sum() == 0 or hb.sum() == 0:
         return float("nan")
-    w = BINS[kind][2]
-    ca = np.cumsum(ha) / ha.sum()
-    cb = np.cumsum(hb) / hb.sum()
-    return float(np.abs(ca - cb).sum() * w)
+    lo, _, w = BINS[kind]
+    centres = lo + w * np.arange(ha.shape[0])  # any common offset leaves W1 unchanged
+    return float(wasserstein_distance(centres, centres, ha, hb))
 
 
 def hist_mean(kind: str, h: np.ndarray | None) -> float:
@@ -269,8 +273,6 @@ def write_comparison(a: DatasetStats, b: DatasetStats, out_dir: str | os.PathLik
 
 
 def _plots(a: DatasetStats, b: DatasetStats, out: FsPath) -> list[str]:
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     def overlay(ax, key: str, title: str, log: bool = False) -> None:
