@@ -1,6 +1,7 @@
 """The README's extension table from a results store of ``examples/extensions.toml``.
 
-Per stack, over the critical scenarios (all but ``benign``): contact rate with its 95 %
+Only episodes every stack ran (the paired design) count. Per stack, over the critical
+scenarios (all but ``benign``): contact rate with its 95 %
 Wilson interval, mean impact speed of the contacts, and the paired exact McNemar test against
 ``saferad@-10`` (two-sided ``scipy.stats.binomtest`` on the discordant seed pairs; ``+a/-b``
 = a pairs only the baseline hit, b only this stack). Over every episode (``benign``
@@ -32,6 +33,8 @@ def load(path: str) -> dict[str, dict[tuple, dict]]:
 
 
 def table(runs: dict[str, dict[tuple, dict]], baseline: str) -> list[str]:
+    common = set.intersection(*(set(r) for r in runs.values())) if runs else set()
+    runs = {s: {k: v for k, v in r.items() if k in common} for s, r in runs.items()}
     base = runs.get(baseline, {})
     lines = ["| stack | episodes | contact rate (95 % CI) | mean impact km/h | McNemar p vs "
              f"{baseline} (+/-) | false brakes/km | filter rate | B∩C/B |",
