@@ -15,7 +15,9 @@ Each perception cycle lasts one world step of ``cycle_time`` s (the radar cycle,
    (footprints overlapping the planned ego footprint, inflated by 0.3 m, at a common time)
    give set B per detection.
 5. **Act.** The planner turns the clusters into a command; the world steps. The metrics
-   are collected beside the loop by :class:`scenarios.metrics.EpisodeMetrics`.
+   are collected beside the loop by :class:`scenarios.metrics.EpisodeMetrics`. A stack
+   with ``cfar_lift_db > 0`` (SPEC 14.5) first hands the radar its regions active in the
+   next cycle and its prior discs: the next scans lower their threshold there.
 
 The scenario's ego geometry (``setup.world.ego.geometry``) is handed to the perception
 (SAFERad's drive tube), the planner (its obstacle tube), the follower (wheelbase) and the
@@ -159,6 +161,7 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
     perception = Perception(spec, saferad_params, vehicle=geometry,
                             prior_regions=world_priors(world) if spec.prior == "lot" else None)
     counts = SetCounts() if perception.pipeline is not None else None
+    lift_db = perception.cfar_lift_db
     metrics = EpisodeMetrics(geometry)
 
     time_to_goal = math.nan
@@ -197,6 +200,8 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
                 or not math.isnan(time_to_goal))
         if done:
             break
+        if lift_db > 0:  # SPEC 14.5: the radar lowers its threshold in the stack's regions
+            world.set_threshold_lift(perception.sensor_regions(), lift_db)
         step = world.step(cmd.accel, cmd.steer)
         scans = step.scans
         metrics.moved((ego.x, ego.y), step.odometry, ego.v, world.ego.accel)

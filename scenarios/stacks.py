@@ -279,6 +279,21 @@ class Perception:
         that ``needs_truth``)."""
         return self._stack.step(cloud, pose, plan, vru_footprints)
 
+    @property
+    def cfar_lift_db(self) -> float:
+        """SPEC 14.5's lift (dB) this stack asks the radar for; 0 without a pipeline."""
+        return self.pipeline.params.cfar_lift_db if self.pipeline is not None else 0.0
+
+    def sensor_regions(self) -> np.ndarray:
+        """SPEC 14.5: the world discs ``(M, 3)`` the radar lowers its threshold in for the
+        next cycle: the pipeline's regions active then and the prior discs in use."""
+        if self.pipeline is None:
+            return np.zeros((0, 3))
+        parts = [self.pipeline.active_regions()]
+        if self._stack.prior_regions is not None:
+            parts.append(np.asarray(self._stack.prior_regions, dtype=float).reshape(-1, 3))
+        return np.concatenate(parts)
+
 
 def footprint_clusters(footprints: np.ndarray, pose: tuple[float, float, float]
                        ) -> ClusterSummaries:

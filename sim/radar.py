@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sim.cfar_lift import ThresholdLift
 from sim.detection import detection_probability, draw_received_power, monte_carlo_pd
 from sim.geometry import box_corners, segment_hits_box, wrap_angle
 from sim.scan import RadarScan
@@ -252,9 +253,12 @@ _EMPTY_ID = np.array([b""], dtype="S36")
 
 
 def simulate_scans(params: RadarParams, targets: Targets, req: ScanRequests,
-                   rng: np.random.Generator, uuid_start: int = 0) -> tuple[RadarScan, np.ndarray]:
+                   rng: np.random.Generator, uuid_start: int = 0,
+                   lift: ThresholdLift | None = None) -> tuple[RadarScan, np.ndarray]:
     """Simulate ``S`` scans at once; returns all detections (grouped by scan, in request
-    order) and the detection count per scan, shape ``(S,)``."""
+    order) and the detection count per scan, shape ``(S,)``. ``lift``: threshold lowering
+    inside world discs (SPEC 14.5, :mod:`sim.cfar_lift`); inactive, it draws nothing."""
+    lifted = lift is not None and lift.active
     p = params
     n_scans = req.t.shape[0]
     fov = math.radians(p.fov_deg)
@@ -406,7 +410,7 @@ def simulate_scans(params: RadarParams, targets: Targets, req: ScanRequests,
               - 40.0 * np.log10(r_k / p.range_ref) - p.interference_db)
     power = draw_received_power(10.0 ** (snr_db / 10.0), sw[idx], rng)
     thresh = -math.log(p.pfa)
-    det = power > thresh
+    det = power > (lift.thresholds(thresh, pt_x[idx], pt_y[idx]) if lifted else thresh)
     idx, power = idx[det], power[det]
 
     # true radial velocity of each detection (negative = approaching)
@@ -478,6 +482,14 @@ def simulate_scans(params: RadarParams, targets: Targets, req: ScanRequests,
     f_az = rng.uniform(-fov, fov, nf)
     f_vr = rng.uniform(-p.clutter_vr_max, p.clutter_vr_max, nf)
     f_pow = thresh + rng.exponential(1.0, nf)
+    if lifted:  # SPEC 14.5: the extra false alarms of the lowered threshold, in the discs
+        es, er, eaz, evr, epow = lift.false_alarms(rng, n_scans, p.n_cells, thresh,
+                                                   (p.min_range, p.max_range), fov,
+                                                   p.clutter_vr_max, sx, sy, syaw)
+        fs, f_r, f_az = np.concatenate([fs, es]), np.concatenate([f_r, er]), \
+            np.concatenate([f_az, eaz])
+        f_vr, f_pow = np.concatenate([f_vr, evr]), np.concatenate([f_pow, epow])
+        nf = fs.shape[0]
     f_rcs = (p.rcs_ref + 10.0 * np.log10(f_pow) - p.snr_ref_db + p.interference_db
              + 40.0 * np.log10(f_r / p.range_ref))
 

@@ -28,6 +28,7 @@ import numpy as np
 
 from saferad.kinematics import advance
 from sim.actors import PARKED_CAR, PILLAR, WALL, ActorSet, ActorStates, TargetClass
+from sim.cfar_lift import ThresholdLift
 from sim.geometry import box_corners, box_distance, boxes_overlap
 from sim.radar import RadarParams, ScanRequests, Targets, simulate_scans
 from sim.scan import RadarScan, merge_cycle
@@ -130,6 +131,7 @@ class World:
         self._uuid = 0
         self.last_scans: list[RadarScan] = []  # the scans completed in the last step
         self.contact: Contact | None = None
+        self.threshold_lift: ThresholdLift | None = None  # SPEC 14.5, set by the stack
         self.obstacle_contact = False
 
     # -- construction ----------------------------------------------------------------------
@@ -375,7 +377,8 @@ class World:
         vel = (np.concatenate([vel[0], zeros], axis=1), np.concatenate([vel[1], zeros], axis=1))
         req = ScanRequests(mount=scan_m, t=scan_t, timestamp=us, ex=ego[:, 0], ey=ego[:, 1],
                            eyaw=ego[:, 2], ev=ego[:, 3], ew=ego[:, 4], box=box, vel=vel)
-        det, counts = simulate_scans(self.radar_params, self.targets, req, self.rng, self._uuid)
+        det, counts = simulate_scans(self.radar_params, self.targets, req, self.rng, self._uuid,
+                                     self.threshold_lift)
         self._uuid += len(det)
         bounds = np.concatenate(([0], np.cumsum(counts)))
         out = []
@@ -386,6 +389,12 @@ class World:
                 sensor=int(self.radar_params.sensor_ids[scan_m[i]]), timestamp_us=int(us[i]),
                 time_s=float(scan_t[i]), **{f: arr[sl] for f, arr in det.fields().items()}))
         return out
+
+    def set_threshold_lift(self, discs: np.ndarray, lift_db: float) -> None:
+        """SPEC 14.5: the radar lowers its detection threshold by ``lift_db`` dB inside the
+        world discs ``(M, 3)`` ``(x, y, r)`` in the scans of the following steps (until set
+        again). ``lift_db = 0`` or no discs: the default radar, bit for bit."""
+        self.threshold_lift = ThresholdLift(discs, lift_db)
 
     # -- merged clouds ---------------------------------------------------------------------
     def merged_scan(self) -> RadarScan:

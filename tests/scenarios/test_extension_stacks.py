@@ -59,3 +59,16 @@ def test_episode_with_lot_priors_keeps_more_points():
     prior = run_episode("cpnco", "saferad@-10[prior=lot]", seed=1)
     assert prior.stack == "saferad@-10[prior=lot]"
     assert prior.set_counts["F"] > plain.set_counts["F"]
+
+
+def test_cfar_lift_zero_is_todays_episode_and_a_lift_reaches_the_radar():
+    def summary(stack):
+        d = run_episode("cpna", stack, seed=2).summary()
+        d.pop("wall_time_s")
+        d.pop("stack")
+        return d
+
+    plain = summary("saferad@-10")
+    assert summary("saferad@-10[cfar_lift_db=0]") == plain
+    lifted = summary("saferad@-10[cfar_lift_db=1]")
+    assert lifted["set_counts"]["R"] > plain["set_counts"]["R"]  # more points in regions
