@@ -71,4 +71,4 @@ def test_cfar_lift_zero_is_todays_episode_and_a_lift_reaches_the_radar():
     plain = summary("saferad@-10")
     assert summary("saferad@-10[cfar_lift_db=0]") == plain
     lifted = summary("saferad@-10[cfar_lift_db=1]")
-    assert lifted["set_counts"]["R"] > plain["set_counts"]["R"]  # more points in regions
+    assert lifted["set_counts"]["F"] > plain["set_counts"]["F"]  # weak points in regions
