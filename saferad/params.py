@@ -74,7 +74,9 @@ class SaferadParams:
     min_pts_critical : int or None, default None
         ``m``, criticality-adaptive clustering (14.2): points with ``crit >= crit_thresh``
         weigh ``min_pts / m`` in DBSCAN's core test (scikit-learn's ``sample_weight``), so
-        ``m`` critical points make a core point. Points; ``2 <= m <= min_pts``.
+        ``m`` critical points make a core point. Points; ``2 <= m <= min_pts``. Points of
+        earlier cycles (14.1, and [decided] 14.3's too) weigh by the ``crit`` of their own
+        cycle.
     a_priori : int, default 0
         ``N``, cycles of the a-priori ring buffer (14.3): buffered raw points of cycles
         ``t-N .. t-1`` that passed their own cycle's box, static and doppler criteria and lie
