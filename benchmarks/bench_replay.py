@@ -258,7 +258,7 @@ def main() -> None:
         timed("one config, per-scan frames (median of 3)", folders, one, "per-scan", total, 1, 3)
         shared, naive = [], []
         rg = timed("default grid (32 configs), merged, shared", folders, config_grid(),
-                   "merged", total, "1 call/seq", counts=shared)
+                   "merged", total, "one call per sequence, not 32", counts=shared)
         rn = timed("default grid, one pipeline per config", folders, config_grid(), "merged",
                    total, 32, share=False, counts=naive)
         print(f"grid of 32 configs: {r1 / rg:.2f}x the time of one config (target <= 2.5x); "
