@@ -52,7 +52,7 @@ def dbscan(x: np.ndarray, y: np.ndarray, eps: float = 1.0, min_pts: int = 4, *,
     min_pts = check.positive_int("min_pts", min_pts)
     if (critical is None) != (min_pts_critical is None):
         raise ValueError("critical and min_pts_critical go together (both or neither)")
-    if x.shape[0] and max(np.ptp(x), np.ptp(y)) / eps > MAX_SPAN_CELLS:
+    if x.shape[0] and max(x.max() - x.min(), y.max() - y.min()) / eps > MAX_SPAN_CELLS:
         raise ValueError(f"points span more than {MAX_SPAN_CELLS:.0e} eps; use a larger eps "
                          "or split the cloud")
     if critical is None:
