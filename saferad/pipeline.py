@@ -74,6 +74,10 @@ class CycleResult:
         The active regions' centres in this cycle's VF and their radii, m.
     criticality : Criticality or None
         The drive-tube components (None for the velocity metric).
+    static_removed : ndarray of bool, (n,)
+        Removed by the static criterion alone: the point passes every other criterion
+        (with the region lifts) but fails the static one -- what a static world model
+        (an occupancy grid) receives from this cascade.
     extra_x, extra_y, extra_labels : ndarray
         Points of earlier cycles in this cycle's DBSCAN (14.1 accumulated, then 14.3
         a-priori; each once), re-projected into this cycle's VF (m), and their labels.
@@ -93,6 +97,7 @@ class CycleResult:
     region_y: np.ndarray
     region_radius: np.ndarray
     criticality: Criticality | None
+    static_removed: np.ndarray
     extra_x: np.ndarray = field(default_factory=lambda: _EMPTY_F)
     extra_y: np.ndarray = field(default_factory=lambda: _EMPTY_F)
     extra_labels: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.int64))
@@ -201,10 +206,14 @@ class Pipeline:
         if posteriori:
             self._regions.set_state(*new_state)
         self._cycle = t + 1
+        # the same cascade with the static criterion always passed: what it removed alone
+        passes_static = np.full(len(cloud), np.inf)
+        static_removed = filter_kernel(cloud.x, cloud.y, cloud.vr, passes_static, cloud.rcs,
+                                       in_region, self._filter_cfg) & ~kept
         return CycleResult(t, crit_parts[0], critical, in_region, kept, labels,
                            ClusterSummaries(*summaries), int(region_r.shape[0]), region_x,
                            region_y, region_r,
-                           Criticality(*crit_parts) if drive_tube else None,
+                           Criticality(*crit_parts) if drive_tube else None, static_removed,
                            ex_x, ex_y, ex_labels, int(n_acc))
 
 

@@ -32,6 +32,7 @@ from saferad import SetCounts
 from saferad.evaluation import COUNT_KEYS
 from saferad.plotting import new_figure
 from saferad.units import KMH_PER_MPS
+from scenarios.attribution import CAUSES
 
 NEAR_MISS_TTC = 1.0  # s
 NEAR_MISS_GAP = 0.5  # m
@@ -91,6 +92,9 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "near_miss_rate": len(near) / n if n else math.nan,
         "false_brakes_per_km": (sum(r["false_brakes"] for r in ok) / km) if km > 0
         else math.nan,
+        "false_brakes_by_cause_per_km": {
+            c: (sum((r.get("false_brakes_by_cause") or {}).get(c, 0) for r in ok) / km)
+            if km > 0 else math.nan for c in CAUSES},
         "time_to_goal": float(np.mean(reached)) if reached else math.nan,
         "goal_share": len(reached) / n if n else math.nan,
     }
@@ -114,12 +118,16 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
     return out + [""]
 
 
-def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = "") -> FsPath:
-    """Write ``report.md`` and its PNG plots into ``out``; returns the Markdown path."""
+def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = "",
+                 extra: list[str] | None = None) -> FsPath:
+    """Write ``report.md`` and its PNG plots into ``out``; returns the Markdown path.
+    ``extra``: Markdown lines appended (the store's provenance)."""
     out = FsPath(out)
-    out.mkdir(parents=True, exist_ok=True)
     if not rows:
         raise ValueError("the results store holds no episodes")
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"report folder {out} is a file")
+    out.mkdir(parents=True, exist_ok=True)
     # one column per perception stack, or per stack and planner when planners vary
     several_planners = len({r["planner"] for r in rows}) > 1
 
@@ -152,6 +160,17 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
                      _num(m["false_brakes_per_km"]),
                      f"{_num(m['time_to_goal'], '.1f')} ({_pct(m['goal_share'])})"])
     lines += _table(hdr, body)
+
+    lines += ["## False brakes per km by cause", "",
+              "A false brake is triggered by anything but a VRU in conflict with the nominal "
+              "plan (or followed in the lane); causes from the ground truth at the trigger "
+              "(`scenarios.attribution`).", ""]
+    causes = [c for c in CAUSES if any(summaries[s]["false_brakes_by_cause_per_km"][c]
+                                       for s in stacks)]
+    body = [[f"`{s}`", _num(summaries[s]["false_brakes_per_km"]),
+             *(_num(summaries[s]["false_brakes_by_cause_per_km"][c]) for c in causes)]
+            for s in stacks]
+    lines += _table(["stack", "all", *causes], body)
 
     lines += ["## Per scenario and stack", ""]
     hdr = ["scenario", "stack", "episodes", "contact rate [95 % CI]", "impact km/h",
@@ -212,7 +231,10 @@ def write_report(rows: list[dict[str, Any]], out: str | FsPath, source: str = ""
         for line in (__doc__ or "").split("Metric definitions (written into every report):")[1]
         .strip().splitlines()] + [""]
     md = out / "report.md"
-    md.write_text("\n".join(lines))
+    lines += extra or []
+    tmp = md.with_name(f".{md.name}.tmp")
+    tmp.write_text("\n".join(lines))
+    tmp.replace(md)
     return md
 
 

@@ -3,6 +3,9 @@
 A VRU is *in conflict* with a plan when its true footprint at some plan time overlaps the
 ego's planned footprint at the same time, inflated by a margin (0.3 m, issue #3). Plan
 times are the current pose (k = 0) and the plan's states k = 1..N at ``t + k dt``.
+
+The VRU states of a cycle are evaluated once (:class:`ActorStatesCache`) and the box tests
+run compiled (:mod:`sim.boxkernels`), with the values of the numpy definitions bit for bit.
 """
 
 from __future__ import annotations
@@ -15,10 +18,10 @@ import numpy as np
 from saferad import Path, PointCloud
 from saferad.frames import vehicle_to_world
 from saferad.vehicle import VehicleGeometry
-from sim.geometry import box_corners, box_distance, boxes_overlap
+from sim import boxkernels
 
 if TYPE_CHECKING:
-    from sim.actors import ActorSet
+    from sim.actors import ActorSet, ActorStates
     from sim.scan import RadarScan
 
 
@@ -95,30 +98,102 @@ class Conflicts:
         return np.isin(tid, ids) & (tid != b"")
 
 
+def states_rows(st: ActorStates, rows, copy: bool = False) -> ActorStates:
+    """The states ``st`` (times first) at the time rows ``rows`` (a slice or index)."""
+    if copy:
+        return type(st)(**{k: a[rows].copy() for k, a in vars(st).items()})
+    return type(st)(**{k: a[rows] for k, a in vars(st).items()})
+
+
+class ActorStatesCache:
+    """Actor states evaluated once per time and shared by a cycle's ground truth, plan
+    conflicts and brake judge (issue 15: ``ActorSet.states`` was evaluated 4x per cycle).
+
+    It holds the states at the plan times ``t0 + dt * k``, ``k = 0..K-1`` of one cycle
+    start ``t0`` (s) and plan step ``dt`` (s); a request for the same ``(t0, dt)`` and at
+    most ``K`` states is a slice. ``K`` and ``dt`` follow the largest and the latest
+    request, so the next cycle's plan times can be computed ahead, in one
+    ``ActorSet.states`` call with the world step's own times (:meth:`with_next`). The
+    values are those of ``actors.states(t0 + dt * np.arange(n))`` bit for bit (numpy
+    evaluates each time independently of the others).
+    """
+
+    def __init__(self, actors: ActorSet, dt: float = 0.2, n: int = 16) -> None:
+        self.actors = actors
+        self.dt, self.n = float(dt), int(n)
+        self._key: tuple[float, float] | None = None
+        self._states: ActorStates | None = None
+        self._step: tuple | None = None  # the last step: sorted times, their order, states
+
+    def _times(self, t0: float) -> np.ndarray:
+        return t0 + self.dt * np.arange(self.n)
+
+    def plan_times(self, t0: float, dt: float, n: int) -> ActorStates:
+        """States at ``t0 + dt * k``, ``k = 0..n-1`` (arrays of shape (n, A))."""
+        t0, dt = float(t0), float(dt)
+        if self._key != (t0, dt) or n > self._states.x.shape[0]:
+            self.dt, self.n = dt, max(self.n, int(n))
+            self._key, self._states = (t0, dt), self.actors.states(self._times(t0))
+        return states_rows(self._states, slice(0, n))
+
+    def at(self, t0: float) -> ActorStates:
+        """States at ``t0`` (arrays of shape (A,)), from the cached plan times if any."""
+        t0 = float(t0)
+        if self._key is None or self._key[0] != t0:
+            self.plan_times(t0, self.dt, self.n)
+        return states_rows(self._states, 0, copy=True)  # no view keeping the cycle's rows alive
+
+    def with_next(self, times: np.ndarray, t_next: float) -> ActorStates:
+        """States at ``times`` (shape (T,)), computed together with (and caching) the plan
+        times of the next cycle start ``t_next``."""
+        t_next = float(t_next)
+        ahead = self._times(t_next)
+        st = self.actors.states(np.concatenate([times, ahead]))
+        k = times.shape[0]
+        self._key, self._states = (t_next, self.dt), states_rows(st, slice(k, None))
+        order = np.argsort(times, kind="stable")
+        self._step = (times[order], order, states_rows(st, slice(0, k)))
+        return self._step[2]
+
+    def at_times(self, times: np.ndarray) -> ActorStates:
+        """States at ``times`` (shape (T,)): rows of the last :meth:`with_next` when it
+        held every one of them, else evaluated."""
+        if self._step is not None and self._step[0].size:
+            known, order, st = self._step
+            i = np.minimum(np.searchsorted(known, times), known.size - 1)
+            if np.array_equal(known[i], times):
+                return states_rows(st, order[i])
+        return self.actors.states(times)
+
+
 def ground_truth(t: float, ego, geometry: VehicleGeometry, actors: ActorSet,
                  track_ids: tuple[str, ...], labels: np.ndarray,
-                 static_footprints: np.ndarray) -> GroundTruth:
+                 static_footprints: np.ndarray, states: ActorStates | None = None
+                 ) -> GroundTruth:
     """The :class:`GroundTruth` at time ``t`` for an ego state ``ego`` (rear-axle ``pose``,
-    ``v``, ``yaw_rate``) of footprint ``geometry`` among ``actors`` (the VRUs)."""
-    st = actors.states(t)
+    ``v``, ``yaw_rate``) of footprint ``geometry`` among ``actors`` (the VRUs); ``states``
+    are the actors' states at ``t`` if already evaluated."""
+    st = actors.states(t) if states is None else states
     la, wa = actors.length / 2, actors.width / 2
-    corners = box_corners(st.x, st.y, st.heading, la, wa)
-    ebox = geometry.box(ego.x, ego.y, ego.yaw)
-    dist = box_distance(ebox, (st.x, st.y, st.heading, la, wa)) if len(actors) else \
-        np.empty(0)
+    ebox = tuple(float(v) for v in geometry.box(ego.x, ego.y, ego.yaw))
+    # footprints and distances as sim.geometry's box_corners and box_distance, compiled
+    corners, ego_corners, rx, ry, hit = boxkernels.ego_among(*ebox, st.x, st.y, st.heading,
+                                                              la, wa)
+    dist = np.where(hit, 0.0, np.hypot(rx, ry).min(axis=1)) if len(actors) else np.empty(0)
     return GroundTruth(
         t=t, ego_pose=ego.pose, ego_speed=ego.v, ego_yaw_rate=ego.yaw_rate,
-        ego_footprint=box_corners(*ebox), x=st.x, y=st.y, heading=st.heading, vx=st.vx,
+        ego_footprint=ego_corners, x=st.x, y=st.y, heading=st.heading, vx=st.vx,
         vy=st.vy, footprints=corners, track_ids=track_ids, labels=labels, distance=dist,
         static_footprints=static_footprints, half_length=la, half_width=wa)
 
 
 def conflicts_for_path(actors: ActorSet, track_ids: tuple[str, ...], geometry: VehicleGeometry,
                        path: Path, t: float, pose: tuple[float, float, float],
-                       margin: float) -> Conflicts:
+                       margin: float, cache: ActorStatesCache | None = None) -> Conflicts:
     """VRUs of ``actors`` whose true footprint overlaps the footprint ``geometry`` of the ego
     driving ``path`` (vehicle frame of ``pose`` at ``t``), inflated by ``margin`` m, at a
-    common plan time (see :meth:`sim.world.World.conflicts`)."""
+    common plan time (see :meth:`sim.world.World.conflicts`); ``cache`` shares the actor
+    states between calls."""
     if not isinstance(path, Path):
         raise TypeError(f"path must be a saferad.Path, got {type(path).__name__}")
     if not margin >= 0:
@@ -131,10 +206,10 @@ def conflicts_for_path(actors: ActorSet, track_ids: tuple[str, ...], geometry: V
     times = t + path.dt * np.arange(len(path) + 1)
     if len(actors) == 0:
         return Conflicts(np.zeros(0, bool), np.zeros(0), ())
-    ebox = geometry.box(xw[:, None], yw[:, None], yaw[:, None], margin)
-    st = actors.states(times)
-    hit = boxes_overlap(ebox, (st.x, st.y, st.heading, actors.length / 2,
-                               actors.width / 2))  # (N+1, A)
+    ex, ey, eh, ea, eb = geometry.box(xw, yw, yaw, margin)
+    st = actors.states(times) if cache is None else cache.plan_times(t, path.dt, times.size)
+    hit = boxkernels.overlap_matrix(ex, ey, eh, ea, eb, st.x, st.y, st.heading,
+                                    actors.length / 2, actors.width / 2)  # (N+1, A)
     any_hit = hit.any(axis=0)
     first = np.where(any_hit, times[np.argmax(hit, axis=0)], np.nan)
     return Conflicts(any_hit, first, track_ids)
