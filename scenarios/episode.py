@@ -83,6 +83,8 @@ class CycleRecord:
     static_footprints: np.ndarray
     truth: np.ndarray
     vru_in_conflict: np.ndarray
+    gap_m: float = math.inf  # ego footprint to the nearest VRU footprint, m
+    ttc_s: float = math.inf  # time to collision at constant velocities, s (inf: none)
 
 
 @dataclass
@@ -171,7 +173,6 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
     spec = parse_stack(stack)
     planner_name = canonical_planner(planner)
     geometry = setup.world.ego.geometry
-    world = World(setup.world, seed=np.random.default_rng([seed, WORLD_STREAM]), dt=cycle_time)
     follower = PathFollower(setup.route, setup.target_speed,
                             FollowerParams(wheelbase=geometry.wheelbase))
     agent = make_planner(planner_name, follower, geometry=geometry)
@@ -179,8 +180,13 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
     # slower VRU ahead counts as justified once the ego would have reached it
     judge = PathFollower(setup.route, setup.target_speed,
                          replace(follower.params, n_states=JUDGE_STATES))
-    perception = Perception(spec, saferad_params, vehicle=geometry,
-                            prior_regions=world_priors(world) if spec.prior == "lot" else None)
+    perception = Perception(spec, saferad_params, vehicle=geometry)
+    # stacks without a pipeline (oracle, blind) never read the radar: skip it (the radar has
+    # its own random stream, so the world runs identically without it)
+    world = World(setup.world, seed=np.random.default_rng([seed, WORLD_STREAM]), dt=cycle_time,
+                  radar=perception.pipeline is not None)
+    if spec.prior == "lot":  # SPEC 14.4: the map's prior discs, from the realised lot
+        perception.set_prior_regions(world_priors(world))
     counts = SetCounts() if perception.pipeline is not None else None
     lift_db = perception.cfar_lift_db
     metrics = EpisodeMetrics(geometry)
@@ -226,14 +232,14 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
                                             judge.plan(e))
 
         metrics.braking(agent.events > events_before, agent.braking, justified)
-        metrics.observe(world.t, ego, truth)
+        gap, ttc = metrics.observe(world.t, ego, truth)
         if math.isnan(time_to_goal) and follower.goal_reached(ego):
             time_to_goal = world.t
         if records is not None:
             records.append(CycleRecord(world.t, ego.pose, ego.v, ego.accel, agent.braking,
                                        cloud, result, clusters, plan, truth.footprints,
                                        truth.static_footprints, b_mask,
-                                       conflicts.in_conflict))
+                                       conflicts.in_conflict, float(gap), float(ttc)))
         cycles += 1
         done = (world.contact is not None or world.t >= setup.duration - 1e-9
                 or not math.isnan(time_to_goal))

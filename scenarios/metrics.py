@@ -81,18 +81,22 @@ class EpisodeMetrics:
         self._vru: list[tuple[np.ndarray, ...]] = []
         self._vru_half: tuple[np.ndarray, np.ndarray] | None = None
 
-    def observe(self, t: float, ego, truth) -> None:
-        """The ego state and the ground truth (:class:`sim.GroundTruth`) at cycle time ``t``."""
+    def observe(self, t: float, ego, truth) -> tuple[float, float]:
+        """The ego state and the ground truth (:class:`sim.GroundTruth`) at cycle time ``t``;
+        returns this cycle's gap (m) and TTC (s), inf without a VRU."""
+        gap = ttc = math.inf
         if truth.distance.size:
-            self.min_gap = min(self.min_gap, truth.min_distance)
+            gap = float(truth.min_distance)
+            self.min_gap = min(self.min_gap, gap)
             eb = self.geometry.box(ego.x, ego.y, ego.yaw)
             vb = truth.vru_boxes
-            self.min_ttc = min(self.min_ttc, time_to_collision(eb, ego.v, vb, truth.vx,
-                                                               truth.vy))
+            ttc = time_to_collision(eb, ego.v, vb, truth.vx, truth.vy)
+            self.min_ttc = min(self.min_ttc, ttc)
             self._vru.append(vb[:3])
             self._vru_half = vb[3:]
         self._times.append(t)
         self._poses.append(ego.pose)
+        return gap, ttc
 
     def braking(self, started: bool, braking: bool, justified: Callable[[], bool]) -> None:
         """A brake event ``started`` this cycle; while ``braking`` and the event is not yet

@@ -275,8 +275,12 @@ class Perception:
         self._stack = STACKS[spec.kind].factory(spec, base)
         self.pipeline: Pipeline | None = self._stack.pipeline
         self.needs_truth: bool = STACKS[spec.kind].needs_truth
-        if spec.prior is not None and self.pipeline is not None:
-            self._stack.prior_regions = prior_regions
+        self.set_prior_regions(prior_regions)
+
+    def set_prior_regions(self, discs: np.ndarray | None) -> None:
+        """The map's ``(M, 3)`` world discs (SPEC 14.4) for a stack that asks for them."""
+        if self.spec.prior is not None and self.pipeline is not None:
+            self._stack.prior_regions = discs
 
     def step(self, cloud: PointCloud, pose: tuple[float, float, float], plan: Path,
              vru_footprints: np.ndarray | None = None

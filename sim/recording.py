@@ -11,10 +11,11 @@ sections 1-4 and 7's exporter rules)::
 
 Beyond RadarScenes, ``radar_data.h5`` also holds ``sim_actors`` (the VRUs' true states per
 step: timestamp, track_id, label_id, x_seq, y_seq, yaw_seq, vx, vy, length, width), which
-the official reader ignores. Departures from the real data, on purpose: by default VRUs
-keep their label and one track id for the whole episode even while standing (RadarScenes
-marks standing people STATIC and restarts ids after 500 ms; ``labels="radarscenes"``
-applies those rules), and the camera images are the simulator's own bird's-eye frames,
+the official reader ignores. Departures from the real data, on purpose: by default every
+object keeps its true class and one track id for the whole episode — parked cars CAR,
+vans TRUCK, VRUs even while standing (RadarScenes marks parked cars and standing people
+STATIC and restarts ids after 500 ms; ``labels="radarscenes"`` applies those rules), and
+the camera images are the simulator's own bird's-eye frames,
 written only when recorded with ``camera=True`` (otherwise ``image_name`` names a missing
 file; only the viewer opens it).
 """
@@ -49,15 +50,16 @@ _TRACK_NS = uuidlib.UUID("6d1f3a52-9b7e-4c1a-8e55-3f0c2a9d7b10")
 
 def radarscenes_labels(rec: Recording) -> tuple[np.ndarray, np.ndarray]:
     """Labels and track ids of all detections of ``rec`` with RadarScenes semantics: only
-    moving objects are annotated (standing VRUs become STATIC, 11, with no track id), and
-    a track id restarts after more than 500 ms standing or unseen."""
+    moving objects are annotated (standing VRUs and parked vehicles become STATIC, 11, with
+    no track id), and a track id restarts after more than 500 ms standing or unseen."""
     merged = RadarScan.concatenate(rec.scans)
     label = merged.label_id.copy()
     track = merged.track_id.copy()
     moving = np.concatenate(rec.moving) if rec.moving else np.zeros(len(merged), dtype=bool)
     vru = merged.actor >= 0
-    label[vru & ~moving] = Label.STATIC
-    track[vru & ~moving] = b""
+    parked = ~vru & (label != Label.STATIC)  # vehicles that are not actors never move
+    label[(vru & ~moving) | parked] = Label.STATIC
+    track[(vru & ~moving) | parked] = b""
     for tid in np.unique(track[vru & moving]):
         idx = np.flatnonzero((track == tid) & vru & moving)
         seg = np.concatenate(([0], np.cumsum(np.diff(merged.timestamp[idx]) > TRACK_GAP_US)))
@@ -193,8 +195,8 @@ def write_sequence(rec: Recording, folder: str | os.PathLike, number: int,
                    labels: str = "sim") -> dict:
     """Write one recording as ``folder/sequence_<number>``; returns its sequences.json entry.
 
-    ``labels``: ``"sim"`` (every VRU detection labelled, one track id per VRU) or
-    ``"radarscenes"`` (:func:`radarscenes_labels`)."""
+    ``labels``: ``"sim"`` (every object its true class and own track id, parked vehicles
+    too) or ``"radarscenes"`` (:func:`radarscenes_labels`)."""
     if labels not in ("sim", "radarscenes"):
         raise ValueError(f"labels must be 'sim' or 'radarscenes', got {labels!r}")
     folder = FsPath(folder) / f"sequence_{number}"

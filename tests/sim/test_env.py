@@ -66,7 +66,9 @@ def test_observation_layout_matches_the_world():
     assert n == min(len(merged), env.config.max_points)
     x, y = merged.in_frame_of(w.ego.pose)
     pts = obs["points"][:n]
-    np.testing.assert_allclose(np.sort(pts[:, 0]), np.sort(x.astype(np.float32)), rtol=1e-6)
+    near = np.argsort(np.hypot(x, y), kind="stable")[:n]  # the nearest max_points kept
+    np.testing.assert_allclose(np.sort(pts[:, 0]), np.sort(x[near].astype(np.float32)),
+                               rtol=1e-6, atol=1e-5)
     assert np.all(np.diff(np.hypot(pts[:, 0], pts[:, 1])) >= -1e-4)  # nearest first
     assert np.all(obs["points"][n:] == 0)
     assert np.all((pts[:, 5] >= 0) & (pts[:, 5] < 0.2))  # scans at most one cycle old (+dt)
@@ -99,13 +101,13 @@ def test_contact_terminates_with_penalty_and_ground_truth():
     env = ParkingVRUEnv({"scenario": _ped_ahead})
     _, info = env.reset(seed=0)
     assert info["in_conflict"]  # driving on at 3 m/s reaches it within 3 s
-    assert info["min_distance"] == pytest.approx(9.0 - 0.25 - 3.8)
+    assert info["min_distance_m"] == pytest.approx(9.0 - 0.25 - 3.8)
     for _ in range(40):
         _, r, te, tr, info = env.step(np.array([0.0, 0.0], dtype=np.float32))
         if te:
             break
     assert te and not tr and info["contact"]
-    assert info["impact_speed"] == pytest.approx(3.0)
+    assert info["impact_speed_mps"] == pytest.approx(3.0)
     assert info["contact_track_id"] == env.world.track_ids[0]
     assert r < -10.0
 
