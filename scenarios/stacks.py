@@ -2,8 +2,11 @@
 
 A stack is written ``name`` or ``name@rcs_thresh`` (``rcs@-10``, ``saferad@-15``; the
 default threshold is -10 dBsm), optionally followed by overrides of ``SaferadParams`` fields
-in brackets, to measure the extensions of SPEC 7 and 13: ``saferad@-10[min_pts=3]``,
-``saferad@-10[region_lifts=rcs+static]``.
+in brackets, to measure the extensions of SPEC 7, 13 and 14: ``saferad@-10[min_pts=3]``,
+``saferad@-10[region_lifts=rcs+static]``, ``saferad@-10[accumulate=3]``,
+``saferad@-10[min_pts_critical=2]``, ``saferad@-10[a_priori=3]``,
+``saferad@-10[cfar_lift_db=3]``; ``prior=lot`` adds the map's prior discs (SPEC 14.4, from
+:mod:`sim.priors`): ``saferad@-10[prior=lot]``.
 
 * ``none`` — no filter but the box; DBSCAN on every point in the box.
 * ``rcs`` — the conventional cascade (SPEC 6) at the given RCS threshold.
@@ -72,15 +75,22 @@ class StackSpec:
         exactly, no rounding)."""
         text = self.kind if self.rcs_thresh is None else f"{self.kind}@{_number(self.rcs_thresh)}"
         if self.overrides:
-            items = [f"{k}={'+'.join(v)}" if k == "region_lifts" else f"{k}={_number(v)}"
+            items = [f"{k}={'+'.join(v)}" if k == "region_lifts" else
+                     f"{k}={v}" if k == "prior" else f"{k}={_number(v)}"
                      for k, v in self.overrides]
             text += "[" + ",".join(items) + "]"
         return text
+
+    @property
+    def prior(self) -> str | None:
+        """Source of the prior discs (SPEC 14.4): ``"lot"`` or None."""
+        return dict(self.overrides).get("prior")
 
     def params(self, base: SaferadParams | None = None) -> SaferadParams:
         """``base`` (SPEC defaults) with the threshold and the overrides applied."""
         base = base or SaferadParams()
         changes: dict[str, Any] = dict(self.overrides)
+        changes.pop("prior", None)
         if "region_lifts" in changes:
             changes["region_lifts"] = frozenset(changes["region_lifts"])
         if self.rcs_thresh is not None:
@@ -89,10 +99,14 @@ class StackSpec:
 
 
 OVERRIDE_RE = re.compile(r"^(?P<head>[^\[]+)(?:\[(?P<body>[^\]]*)\])?$")
-#: SaferadParams fields a stack name may override (numbers, and region_lifts as a+b).
+#: SaferadParams fields a stack name may override (numbers, and region_lifts as a+b), and
+#: ``prior`` (the prior discs' source, :data:`PRIORS`).
 OVERRIDABLE = ("crit_thresh", "eps", "min_pts", "static_vr_min", "doppler_vr_max",
                "tube_safety_margin", "insecurity_zone", "t_react", "a_brake", "v_max",
-               "region_lifts")
+               "region_lifts", "accumulate", "min_pts_critical", "a_priori", "cfar_lift_db",
+               "prior")
+INTEGER_FIELDS = ("min_pts", "accumulate", "min_pts_critical", "a_priori")
+PRIORS = ("lot",)
 
 
 def _parse_overrides(text: str, body: str) -> tuple[tuple[str, Any], ...]:
@@ -107,12 +121,17 @@ def _parse_overrides(text: str, body: str) -> tuple[tuple[str, Any], ...]:
             raise ValueError(f"stack {text!r}: {key} is given twice")
         if key == "region_lifts":
             out[key] = tuple(sorted({c.strip() for c in value.split("+") if c.strip()}))
+        elif key == "prior":
+            if value.strip() not in PRIORS:
+                raise ValueError(f"stack {text!r}: prior must be one of {', '.join(PRIORS)}, "
+                                 f"got {value!r}")
+            out[key] = value.strip()
         else:
             try:
-                out[key] = int(value) if key == "min_pts" else float(value)
+                out[key] = int(value) if key in INTEGER_FIELDS else float(value)
             except ValueError:
-                what = "an integer" if key == "min_pts" else "a number"
-                raise ValueError(f"stack {text!r}: {key} needs {what}, got {value.strip()!r}") \
+                kind = "an integer" if key in INTEGER_FIELDS else "a number"
+                raise ValueError(f"stack {text!r}: {key} needs {kind}, got {value.strip()!r}") \
                     from None
     spec = tuple(sorted(out.items()))
     try:  # validate now, with SaferadParams' own messages
@@ -161,11 +180,12 @@ class _PipelineStack:
 
     def __init__(self, pipeline: Pipeline) -> None:
         self.pipeline = pipeline
+        self.prior_regions: np.ndarray | None = None  # the map's discs (SPEC 14.4)
 
     def step(self, cloud: PointCloud, pose: tuple[float, float, float], plan: Path,
              vru_footprints: np.ndarray | None = None
              ) -> tuple[CycleResult | None, ClusterSummaries]:
-        result = self.pipeline.step(cloud, pose, plan)
+        result = self.pipeline.step(cloud, pose, plan, self.prior_regions)
         return result, result.clusters
 
 
@@ -240,10 +260,13 @@ STACKS: dict[str, StackDef] = {
 class Perception:
     """One stack running over an episode: ``step`` gives its cycle result (None for the
     ground-truth adapters) and the clusters the planner sees. ``vehicle`` (default: that of
-    ``params``) is the ego's footprint the stack's drive tube follows."""
+    ``params``) is the ego's footprint the stack's drive tube follows; ``prior_regions``
+    the map's ``(M, 3)`` world discs (SPEC 14.4), used when the stack asks for them
+    (``[prior=lot]``)."""
 
     def __init__(self, spec: StackSpec, params: SaferadParams | None = None, *,
-                 vehicle: VehicleGeometry | None = None) -> None:
+                 vehicle: VehicleGeometry | None = None,
+                 prior_regions: np.ndarray | None = None) -> None:
         self.spec = spec
         base = params or SaferadParams()
         if vehicle is not None:
@@ -252,6 +275,12 @@ class Perception:
         self._stack = STACKS[spec.kind].factory(spec, base)
         self.pipeline: Pipeline | None = self._stack.pipeline
         self.needs_truth: bool = STACKS[spec.kind].needs_truth
+        self.set_prior_regions(prior_regions)
+
+    def set_prior_regions(self, discs: np.ndarray | None) -> None:
+        """The map's ``(M, 3)`` world discs (SPEC 14.4) for a stack that asks for them."""
+        if self.spec.prior is not None and self.pipeline is not None:
+            self._stack.prior_regions = discs
 
     def step(self, cloud: PointCloud, pose: tuple[float, float, float], plan: Path,
              vru_footprints: np.ndarray | None = None
@@ -259,6 +288,21 @@ class Perception:
         """``vru_footprints`` (A, 4, 2): true VRU corners, world frame (only for a stack
         that ``needs_truth``)."""
         return self._stack.step(cloud, pose, plan, vru_footprints)
+
+    @property
+    def cfar_lift_db(self) -> float:
+        """SPEC 14.5's lift (dB) this stack asks the radar for; 0 without a pipeline."""
+        return self.pipeline.params.cfar_lift_db if self.pipeline is not None else 0.0
+
+    def sensor_regions(self) -> np.ndarray:
+        """SPEC 14.5: the world discs ``(M, 3)`` the radar lowers its threshold in for the
+        next cycle: the pipeline's regions active then and the prior discs in use."""
+        if self.pipeline is None:
+            return np.zeros((0, 3))
+        parts = [self.pipeline.active_regions()]
+        if self._stack.prior_regions is not None:
+            parts.append(np.asarray(self._stack.prior_regions, dtype=float).reshape(-1, 3))
+        return np.concatenate(parts)
 
 
 def footprint_clusters(footprints: np.ndarray, pose: tuple[float, float, float]

@@ -31,6 +31,7 @@ from saferad.radarscenes import Label
 from sim import boxkernels
 from sim.actors import WALL, ActorSet, ActorStates
 from sim.actuation import DelayedActuator
+from sim.cfar_lift import ThresholdLift
 from sim.geometry import box_corners, box_distance
 from sim.lot import build_statics
 from sim.radar import RadarParams, ScanRequests, Targets, simulate_scans
@@ -141,6 +142,7 @@ class World:
         self._uuid = 0
         self.last_scans: list[RadarScan] = []  # the scans completed in the last step
         self.contact: Contact | None = None
+        self.threshold_lift: ThresholdLift | None = None  # SPEC 14.5, set by the stack
         self.obstacle_contact = False
 
     # -- construction ----------------------------------------------------------------------
@@ -358,7 +360,8 @@ class World:
                            eyaw=ego[:, 2], ev=ego[:, 3], ew=ego[:, 4], box=box, vel=vel,
                            arc=np.concatenate([arc, zeros], axis=1))
         det, counts = simulate_scans(self.radar_params, self.targets, req, self.radar_rng,
-                                     self._uuid, self._target_constants)
+                                     self._uuid, self._target_constants,
+                                     self.threshold_lift)
         self._uuid += len(det)
         bounds = np.concatenate(([0], np.cumsum(counts)))
         out = []
@@ -369,6 +372,12 @@ class World:
                 sensor=int(self.radar_params.sensor_ids[scan_m[i]]), timestamp_us=int(us[i]),
                 time_s=float(scan_t[i]), **{f: arr[sl] for f, arr in det.fields().items()}))
         return out
+
+    def set_threshold_lift(self, discs: np.ndarray, lift_db: float) -> None:
+        """SPEC 14.5: the radar lowers its detection threshold by ``lift_db`` dB inside the
+        world discs ``(M, 3)`` ``(x, y, r)`` in the scans of the following steps (until set
+        again). ``lift_db = 0`` or no discs: the default radar, bit for bit."""
+        self.threshold_lift = ThresholdLift(discs, lift_db)
 
     # -- merged clouds ---------------------------------------------------------------------
     def merged_scan(self) -> RadarScan:

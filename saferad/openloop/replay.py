@@ -28,10 +28,13 @@ from saferad.openloop.sequence import (  # noqa: F401  (re-exported: the replay'
     CURVE_THRESHOLDS,
     DEFAULT_CRIT,
     DEFAULT_RCS,
+    EXTENSION_FIELDS,
     ReplayConfig,
     SequenceResult,
     config_grid,
     evaluate_sequence,
+    parse_extensions,
+    with_extensions,
 )
 from saferad.parallel import local_executor
 from saferad.radarscenes import (
@@ -81,6 +84,8 @@ class ReplayRun:
             d = totals[c.key].as_dict()
             entry: dict[str, Any] = {"metric": c.metric, "treatment": c.treatment,
                                      "rcs_thresh": c.rcs_thresh, "crit_thresh": c.crit_thresh}
+            if c.extensions:
+                entry["extensions"] = dict(c.extensions)
             entry.update({k: int(d[k]) for k in COUNT_KEYS})
             entry.update({k: _finite_or_none(d[k])
                           for k in ("recall", "precision", "f1", "filter_rate")})

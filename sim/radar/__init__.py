@@ -22,6 +22,7 @@ Parameters: :mod:`~sim.radar.params`. The kernel draws from the generator it is 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +33,7 @@ from sim.radar import _cache
 
 _cache.refresh()  # before the kernels are imported (numba misses cross-module edits)
 
+from sim.cfar_lift import ThresholdLift  # noqa: E402
 from sim.radar.kernel import scan_kernel  # noqa: E402
 from sim.radar.params import (  # noqa: E402
     RADARSCENES_MOUNTINGS,
@@ -117,10 +119,12 @@ class ScanRequests:
 
 def simulate_scans(params: RadarParams, targets: Targets, req: ScanRequests,
                    rng: np.random.Generator, uuid_start: int = 0,
-                   constants: np.ndarray | None = None) -> tuple[RadarScan, np.ndarray]:
+                   constants: np.ndarray | None = None, lift: ThresholdLift | None = None
+                   ) -> tuple[RadarScan, np.ndarray]:
     """Simulate ``S`` scans at once; returns all detections (grouped by scan, in request
     order) and the detection count per scan, shape ``(S,)``. ``constants`` may pass
-    ``targets.constants()`` precomputed."""
+    ``targets.constants()`` precomputed. ``lift``: the threshold lowering of SPEC 14.5
+    inside world discs (:mod:`sim.cfar_lift`); inactive or None, nothing changes."""
     n_scans = req.t.shape[0]
     m = len(targets)
     boxes = np.ascontiguousarray(np.stack(req.box, axis=-1), dtype=float).reshape(n_scans, m, 5)
@@ -134,9 +138,15 @@ def simulate_scans(params: RadarParams, targets: Targets, req: ScanRequests,
     ground = params.ground_rate + 8.0 * np.sqrt(params.ground_rate) + 20
     cap_b = targets.max_scatterers(a_max, b_max) + int(ground) + 16
     cap_d = n_scans * (2 * cap_b + 64)
+    discs, factor = np.zeros((0, 3)), 1.0
+    if lift is not None and lift.active:
+        discs, factor = lift.discs, lift.factor()
+        thr = -math.log(params.pfa)
+        extra = params.n_cells * (math.exp(-factor * thr) - math.exp(-thr))
+        cap_d += n_scans * int(extra + 8.0 * math.sqrt(extra) + 20)
     D, M = scan_kernel(params._packed, params._mount, np.asarray(req.mount, dtype=np.int64),
                        ego, boxes, vel, arc, tc, np.asarray(targets.mirror, dtype=np.bool_),
-                       cap_b, cap_d, rng)
+                       cap_b, cap_d, rng, discs, factor)
     return _to_scan(params, targets, req, D, M, uuid_start), np.bincount(
         D[:, D_SCAN].astype(np.int64), minlength=n_scans)
 

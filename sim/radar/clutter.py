@@ -6,6 +6,7 @@ import math
 
 import numba as nb
 
+from sim.radar.lift import in_discs
 from sim.radar.params import (
     I_CLUTTER_VR,
     I_FOV,
@@ -109,6 +110,40 @@ def false_alarms(D, nd, scan, P, rng):
         D[nd, D_AZ] = P[I_FOV] * (2.0 * rng.random() - 1.0)
         D[nd, D_VR] = P[I_CLUTTER_VR] * (2.0 * rng.random() - 1.0)
         D[nd, D_POW] = P[I_THRESH] + rng.exponential(1.0)
+        D[nd, D_TGT] = -1.0
+        D[nd, D_SCAN] = scan
+        D[nd, D_GHOST] = 2.0  # noise
+        nd += 1
+    return nd
+
+
+@nb.njit(cache=True)
+def lifted_false_alarms(D, nd, scan, sx, sy, syaw, discs, factor, P, rng):
+    """SPEC 14.5: the extra noise detections of the threshold lowered to ``factor * T``
+    inside the world ``discs``: Poisson ``n_cells (exp(-factor T) - exp(-T))`` draws,
+    uniform in range, azimuth and Doppler as :func:`false_alarms`, kept where they fall in
+    a disc, power between ``factor T`` and ``T`` (the noise law truncated there; those
+    above ``T`` are :func:`false_alarms`' own). Draws nothing without discs or lift."""
+    if discs.shape[0] == 0 or factor >= 1.0:
+        return nd
+    thr = P[I_THRESH]
+    low = factor * thr
+    n_cells = P[I_NFA] * math.exp(thr)  # n_fa = n_cells * Pfa, Pfa = exp(-T)
+    k = rng.poisson(n_cells * (math.exp(-low) - math.exp(-thr)))
+    span = 1.0 - math.exp(-(thr - low))
+    for _ in range(k):
+        r = P[I_MIN_RANGE] + (P[I_MAX_RANGE] - P[I_MIN_RANGE]) * rng.random()
+        az = P[I_FOV] * (2.0 * rng.random() - 1.0)
+        vr = P[I_CLUTTER_VR] * (2.0 * rng.random() - 1.0)
+        u = rng.random()
+        th = syaw + az
+        if not in_discs(sx + r * math.cos(th), sy + r * math.sin(th), discs):
+            continue
+        if nd >= D.shape[0]:
+            break
+        D[nd, :] = 0.0
+        D[nd, D_R], D[nd, D_AZ], D[nd, D_VR] = r, az, vr
+        D[nd, D_POW] = low - math.log(1.0 - u * span)
         D[nd, D_TGT] = -1.0
         D[nd, D_SCAN] = scan
         D[nd, D_GHOST] = 2.0  # noise

@@ -7,7 +7,7 @@ import math
 import numba as nb
 import numpy as np
 
-from sim.radar.clutter import false_alarms, ghosts, ground_scatterers
+from sim.radar.clutter import false_alarms, ghosts, ground_scatterers, lifted_false_alarms
 from sim.radar.measurement import M_COLS, measure
 from sim.radar.params import I_CPI, I_FOV, I_MAX_RANGE, I_MICRO, I_SENSOR_H, I_SPREAD
 from sim.radar.receiver import D_COLS, cell_returns, detect
@@ -61,7 +61,8 @@ def _scatter(B, boxes, vel, arc, cand, sx, sy, tc, P, rng):
 
 
 @nb.njit(cache=True)
-def scan_kernel(P, mount, scan_mount, ego, boxes, vel, arc, tc, mirror, cap_b, cap_d, rng):
+def scan_kernel(P, mount, scan_mount, ego, boxes, vel, arc, tc, mirror, cap_b, cap_d, rng,
+                discs, factor):
     """Detections of ``S`` scans: returns ``D`` (rows of :mod:`sim.radar.receiver`'s
     columns) and ``M`` (measured fields), grouped by scan in request order."""
     n_scans = scan_mount.shape[0]
@@ -83,10 +84,11 @@ def scan_kernel(P, mount, scan_mount, ego, boxes, vel, arc, tc, mirror, cap_b, c
         n = occlude(B, 0, n, sx, sy, P[I_SENSOR_H], boxes[s], tc[:, 7], cand)
         nc = cell_returns(B, n, sx, sy, syaw, svx, svy, P, W)
         nd0 = nd
-        nd = detect(W, nc, float(s), P, D, nd, rng)
+        nd = detect(W, nc, float(s), P, D, nd, rng, discs, factor)
         walls = cand[mirror[cand]]
         if walls.shape[0]:
             nd = ghosts(D, nd0, nd, sx, sy, syaw, svx, svy, boxes[s], walls, P, rng)
         nd = false_alarms(D, nd, float(s), P, rng)
+        nd = lifted_false_alarms(D, nd, float(s), sx, sy, syaw, discs, factor, P, rng)
         measure(D, M, nd0, nd, mt, ego[s], P, rng)
     return D[:nd], M[:nd]

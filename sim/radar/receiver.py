@@ -21,6 +21,7 @@ import math
 import numba as nb
 import numpy as np
 
+from sim.radar.lift import in_discs
 from sim.radar.params import (
     I_DOA_DR,
     I_DU,
@@ -183,9 +184,11 @@ def local_peaks(cell, level, ok, w):
 
 
 @nb.njit(cache=True)
-def detect(W, nc, scan, P, D, nd, rng):
+def detect(W, nc, scan, P, D, nd, rng, discs, factor):
     """Receiver draw and threshold for the ``nc`` cell returns of ``W``, local maxima, then
-    the angle estimator's limit per range-Doppler cell; appends detections to ``D``."""
+    the angle estimator's limit per range-Doppler cell; appends detections to ``D``. A
+    return inside one of the world ``discs`` is detected above ``factor`` times the
+    threshold (SPEC 14.5; no discs: the plain threshold)."""
     thr = P[I_THRESH]
     peaks = int(P[I_PEAKS])
     floor = 10.0 ** (-P[I_DOA_DR] / 10.0)
@@ -215,7 +218,12 @@ def detect(W, nc, scan, P, D, nd, rng):
         for q in range(j, e):
             level[order[q]] = tot
         j = e
-    ok = local_peaks(cell, level, power > thr, int(P[I_PEAK_CELLS]))
+    above = power > thr
+    if discs.shape[0] and factor < 1.0:
+        for k in range(nc):
+            if not above[k] and power[k] > factor * thr and in_discs(W[k, 5], W[k, 6], discs):
+                above[k] = True
+    ok = local_peaks(cell, level, above, int(P[I_PEAK_CELLS]))
     j = 0
     while j < nc:
         e = j
