@@ -27,7 +27,7 @@ from matplotlib.figure import Figure
 
 from saferad.plotting import new_figure
 from saferad.units import KMH_PER_MPS
-from scenarios.catalogue import resolve_params
+from scenarios.catalogue import check_variation, resolve_params
 from scenarios.episode import EpisodeResult, run_episode
 from scenarios.stacks import canonical_planner, parse_stack
 from scenarios.store import EpisodeKey, ResultStore, canonical_params
@@ -39,10 +39,17 @@ UNSTABLE = ("wall_time_s",)
 def episode_key(scenario: str, stack: str, planner: str, seed: int,
                 params: dict[str, float] | None = None) -> EpisodeKey:
     """The store key of an episode, normalised as campaigns write it (parameters resolved
-    against the catalogue defaults, stack and planner names canonical)."""
+    against the catalogue defaults, stack and planner names canonical; a varied trial's
+    ``variation`` kept beside them, as :class:`scenarios.campaign.Campaign` keys it)."""
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    return EpisodeKey(scenario, canonical_params(resolve_params(scenario, params)),
+    params = dict(params or {})
+    variation = params.pop("variation", "none")
+    check_variation(variation)
+    resolved = resolve_params(scenario, params)
+    if variation != "none":
+        resolved["variation"] = variation
+    return EpisodeKey(scenario, canonical_params(resolved),
                       parse_stack(stack).name, canonical_planner(planner), seed)
 
 
@@ -94,8 +101,10 @@ def compare(stored: dict[str, Any], fresh: dict[str, Any]) -> list[str]:
 
 def rerun(key: EpisodeKey) -> EpisodeResult:
     """Run ``key`` again, keeping every cycle's trace."""
-    return run_episode(key.scenario, key.stack, key.planner, key.seed,
-                       params=key.params_dict(), trace=True)
+    params = key.params_dict()
+    variation = params.pop("variation", "none")
+    return run_episode(key.scenario, key.stack, key.planner, key.seed, params=params,
+                       variation=variation, trace=True)
 
 
 def time_series(result: EpisodeResult) -> dict[str, np.ndarray]:

@@ -122,3 +122,18 @@ def test_compare_reads_nulls_as_the_store_writes_non_finite_values():
     assert compare({**stored, "min_gap_m": None}, fresh) == ["min_gap_m"]
     assert compare({**stored, "set_counts": {"B": 4}}, fresh) == ["set_counts"]
     assert compare({**stored, "contact": 0.0, "pet_s": 1.0}, fresh) == ["pet_s"]
+
+
+def test_a_varied_trial_is_shown_from_its_key(tmp_path):
+    # a campaign with variation = "protocol" keys its episodes with the mode beside the
+    # parameters; the drill-down must re-run that same trial (not the nominal one)
+    path = tmp_path / "v.sqlite"
+    c = parse_campaign({"seeds": [1], "stacks": ["blind"], "variation": "protocol",
+                        "scenario": [{"name": "cpra_s"}]})
+    with ResultStore(path) as s, ThreadPoolExecutor(1) as ex:
+        run_campaign(c, s, ex, progress=False)
+    assert main(["episode", "show", str(path), "--scenario", "cpra_s", "--stack", "blind",
+                 "--seed", "1", "--param", "variation=protocol", "--every", "100",
+                 "--out", str(tmp_path / "d")]) == 0
+    rec = json.loads((tmp_path / "d" / "summary.json").read_text())
+    assert rec["identical"] and rec["key"]["params"]["variation"] == "protocol"
