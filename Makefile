@@ -4,8 +4,9 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 # numba's on-disk cache does not notice edits to a kernel's callees in other modules:
-# key the cache folder by the library's source so an edit always recompiles.
-export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache/$(shell find saferad -name '*.py' | LC_ALL=C sort | xargs cat | sha1sum | cut -c1-12)
+# key the cache folder by the source of every package with kernels (saferad, sim, agents)
+# so an edit always recompiles.
+export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache/$(shell find saferad sim agents -name '*.py' | LC_ALL=C sort | xargs cat | sha1sum | cut -c1-12)
 export MPLBACKEND := Agg
 
 .PHONY: venv test lint demo bench clean
