@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from agents.tracker import Tracks
+from agents.tracker import Tracks, velocity_along_kernel
 from saferad import Path, SaferadParams, point_criticality
 from saferad.validation import positive_float, positive_int
 from saferad.vehicle import DEFAULT_VEHICLE, VehicleGeometry
@@ -68,6 +68,19 @@ class AebParams:
         Tube inflation beyond the ego's half width against grid cells, m.
     min_age : int, default 3
         Only confirmed tracks at least this many cycles old can brake.
+    min_moving : float, default 0.2
+        Only tracks whose clusters' points moved by Doppler in at least this share
+        (:attr:`agents.tracker.Tracks.moving`) can brake or keep static points near them
+        out of the grid; a track below it is a static object, the grid's. A cascade with
+        the static criterion clusters moving points only (share 1). Measured
+        (``python -m scenarios.aeb_calibration``, README "Doppler-static objects are the
+        grid's"): 1.0-1.3 % of the points of parked cars, walls, ground and clutter move by
+        Doppler, 22-28 % of a walking pedestrian's (its limbs: a VRU crossing the line of
+        sight shows little radial motion), 11 % of a group's, 89-96 % of a cyclist's. On
+        the ``none`` stack 0.2 brakes for nothing on 10 benign seeds but leaves many
+        crossing walkers to the grid (their tracks, which hold ground returns too, dip
+        below it); 0.1 avoids more of them and brakes falsely on benign drives
+        (``examples/aeb_none.toml``).
     threat_cycles : int, default 2
         Consecutive staged cycles before braking (skipped when TTC <= T_FB - 0.2 s).
     release_factor, release_time : float, default 1.5, 0.5
@@ -102,6 +115,7 @@ class AebParams:
     track_margin: float = 0.3
     grid_margin: float = 0.2
     min_age: int = 3
+    min_moving: float = 0.2
     threat_cycles: int = 2
     release_factor: float = 1.5
     release_time: float = 0.5
@@ -119,6 +133,8 @@ class AebParams:
                      "track_exclusion", "moving_speed", "lateral_gate"):
             positive_float(name, getattr(self, name), allow_zero=True)
         positive_int("min_age", self.min_age)
+        if positive_float("min_moving", self.min_moving, allow_zero=True) > 1:
+            raise ValueError(f"min_moving must be <= 1, got {self.min_moving}")
         positive_int("threat_cycles", self.threat_cycles)
         if self.a_partial > self.a_full:
             raise ValueError(f"a_partial ({self.a_partial}) must be <= a_full ({self.a_full})")
@@ -259,36 +275,31 @@ def _first_overlap(t, ces, ses, cxs, cys, ehl, ehw, e_r, tx, ty, tvx, tvy, th, t
     return np.inf
 
 
-@numba.njit(cache=True, nogil=True)
-def track_ttc_kernel(t, ex, ey, eyaw, off, ehl, ehw, tx, ty, tvx, tvy, th, thl, thw):
-    """Per track, the first sample time at which its box (centre + velocity * t) overlaps
-    the ego's box at that sample (separating axes); inf when never."""
-    n = tx.shape[0]
-    out = np.full(n, np.inf)
-    e_r = math.sqrt(ehl * ehl + ehw * ehw)
-    # the ego's box centre and axes per sample, once for all tracks
-    ces, ses, cxs, cys = _ego_boxes(ex, ey, eyaw, off)
-    for j in range(n):
-        out[j] = _first_overlap(t, ces, ses, cxs, cys, ehl, ehw, e_r, tx[j], ty[j], tvx[j],
-                                tvy[j], th[j], thl[j], thw[j])
-    return out
+def eligible_tracks(tracks: Tracks, p: AebParams) -> np.ndarray:
+    """Which tracks the dynamic path brakes for (bool, (N,)): confirmed, at least
+    ``min_age`` cycles old and moving by Doppler (``Tracks.moving >= min_moving``)."""
+    return tracks.confirmed & (tracks.age >= p.min_age) & (tracks.moving >= p.min_moving)
 
 
 @numba.njit(cache=True, nogil=True)
 def eligible_ttc_kernel(t, ex, ey, eyaw, off, ehl, ehw, x, y, off_x, off_y, vx, vy, th, thl,
-                        thw, confirmed, age, min_age, v_lat, var_lat, lateral_gate, c, s):
-    """:func:`track_ttc_kernel` over all tracks at once, inf for those not eligible (not
-    confirmed or younger than ``min_age``), each predicted from its box centre ``x + off_x,
-    y + off_y`` with its velocity less an implausible sideways part: where ``v_lat^2 <
-    lateral_gate * var_lat`` (``v_lat`` along ``(-s, c)``; arrays of length 0: no gate),
-    ``(vx + s v_lat, vy - c v_lat)`` (:class:`AebParams` ``lateral_gate``)."""
+                        thw, eligible, v_lat, var_lat, lateral_gate, c, s):
+    """Per track, the first sample time at which its box (centre + velocity * t) overlaps
+    the ego's box at that sample (separating axes; the ego's box centre ``off`` ahead of
+    the rear-axle poses ``ex, ey, eyaw``, half sizes ``ehl, ehw``); inf when never and for
+    tracks not ``eligible`` (:func:`eligible_tracks`). Each track is predicted from its box
+    centre ``x + off_x, y + off_y`` with its velocity less an implausible sideways part:
+    where ``v_lat^2 < lateral_gate * var_lat`` (``v_lat`` along ``(-s, c)``; arrays of
+    length 0: no gate), ``(vx + s v_lat, vy - c v_lat)`` (:class:`AebParams`
+    ``lateral_gate``)."""
     n = x.shape[0]
     out = np.full(n, np.inf)
     gated = v_lat.shape[0] == n and n > 0
     e_r = math.sqrt(ehl * ehl + ehw * ehw)
+    # the ego's box centre and axes per sample, once for all tracks
     ces, ses, cxs, cys = _ego_boxes(ex, ey, eyaw, off)
     for j in range(n):
-        if not (confirmed[j] and age[j] >= min_age):
+        if not eligible[j]:
             continue
         tvx, tvy = vx[j], vy[j]
         if gated and v_lat[j] * v_lat[j] < lateral_gate * var_lat[j]:
@@ -316,14 +327,14 @@ def corner_bbox(ex, ey, eyaw, d_front, d_rear, half_w):
 
 @numba.njit(cache=True, nogil=True)
 def sweep_kernel(t, tk, states, px, py, pyaw, c, s, off, ehl, ehw, d_front, d_rear, half_w,
-                 x, y, off_x, off_y, vx, vy, th, thl, thw, confirmed, age, min_age, cov,
-                 lateral_gate):
+                 x, y, off_x, off_y, vx, vy, th, thl, thw, eligible, cov, lateral_gate):
     """One cycle's conflicts with tracks in one call: the footprint samples along the plan
     (``states`` every ``tk``, at ``t``; :func:`footprint_samples` with the pose ``px, py,
     pyaw``, ``c, s`` its cos and sin), the bounding box of their footprint corners
     (:func:`corner_bbox`, the unmargined footprint) and :func:`eligible_ttc_kernel` of the
     tracks with the sideways velocity and its variance from the covariances ``cov`` (N, 4,
-    4; shape (0, 4, 4): no lateral gate) along ``(-s, c)`` (``Tracker.velocity_along``).
+    4; shape (0, 4, 4): no lateral gate) along ``(-s, c)``
+    (:func:`agents.tracker.velocity_along_kernel`).
     Returns ``(x0, x1, y0, y1)``, ``ttc`` and the first track of the smallest finite TTC
     and that TTC (-1 and inf if none)."""
     ex, ey, eyaw = _samples_kernel(t, tk, states, px, py, pyaw, c, s)
@@ -331,15 +342,9 @@ def sweep_kernel(t, tk, states, px, py, pyaw, c, s, off, ehl, ehw, d_front, d_re
     n = x.shape[0]
     v_lat, var_lat = np.empty(0), np.empty(0)
     if cov.shape[0] == n and n > 0:
-        nx, ny = -s, c
-        v_lat, var_lat = np.empty(n), np.empty(n)
-        for i in range(n):
-            v_lat[i] = nx * vx[i] + ny * vy[i]
-            var_lat[i] = nx * nx * cov[i, 2, 2] + 2.0 * nx * ny * cov[i, 2, 3] + \
-                ny * ny * cov[i, 3, 3]
+        v_lat, var_lat = velocity_along_kernel(vx, vy, cov, -s, c)
     ttc = eligible_ttc_kernel(t, ex, ey, eyaw, off, ehl, ehw, x, y, off_x, off_y, vx, vy, th,
-                              thl, thw, confirmed, age, min_age, v_lat, var_lat, lateral_gate,
-                              c, s)
+                              thl, thw, eligible, v_lat, var_lat, lateral_gate, c, s)
     first, best = -1, np.inf
     for j in range(n):
         if ttc[j] < best:
@@ -349,16 +354,20 @@ def sweep_kernel(t, tk, states, px, py, pyaw, c, s, off, ehl, ehw, d_front, d_re
 
 def track_ttc(samples: tuple[np.ndarray, ...], tracks: Tracks, p: AebParams,
               vx: np.ndarray | None = None, vy: np.ndarray | None = None) -> np.ndarray:
-    """TTC (s) of each track along the swept footprint ``samples``; inf when no conflict.
-    ``vx, vy`` (world, m/s; default the tracks') are the velocities predicted."""
+    """TTC (s) of each track along the swept footprint ``samples`` (:func:`footprint_samples`),
+    every track eligible, without the lateral gate; inf when no conflict. ``vx, vy``
+    (world, m/s; default the tracks') are the velocities predicted. The planner's own call
+    is :func:`sweep_kernel`; this is :func:`eligible_ttc_kernel` for one set of samples."""
     if not len(tracks):
         return np.empty(0)
     g = p.geometry
     t, ex, ey, eyaw = samples
-    return track_ttc_kernel(t, ex, ey, eyaw, g.centre_offset, g.length / 2 + p.track_margin,
-                            g.width / 2 + p.track_margin, tracks.box_x, tracks.box_y,
-                            tracks.vx if vx is None else vx, tracks.vy if vy is None else vy,
-                            tracks.heading, tracks.half_length, tracks.half_width)
+    return eligible_ttc_kernel(
+        t, ex, ey, eyaw, g.centre_offset, g.length / 2 + p.track_margin,
+        g.width / 2 + p.track_margin, tracks.x, tracks.y, tracks.off_x, tracks.off_y,
+        tracks.vx if vx is None else vx, tracks.vy if vy is None else vy, tracks.heading,
+        tracks.half_length, tracks.half_width, np.ones(len(tracks), np.bool_), np.empty(0),
+        np.empty(0), 0.0, 1.0, 0.0)
 
 
 def cell_ttc(plan: Path, pose: tuple[float, float, float], cx: np.ndarray, cy: np.ndarray,

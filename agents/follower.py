@@ -17,7 +17,7 @@ import numpy as np
 
 from agents.route import Route
 from saferad import Path
-from saferad.frames import world_to_vehicle
+from saferad.frames import unwrap_angles, world_to_vehicle
 from saferad.kinematics import advance
 from saferad.validation import finite_float, positive_float, positive_int
 from saferad.vehicle import DEFAULT_VEHICLE
@@ -100,31 +100,42 @@ class PathFollower:
               ) -> float:
         """Pure-pursuit steering angle (rad) from the rear axle to the lookahead point;
         ``arc``: ``route.project(x, y)`` when already known."""
-        p = self.params
-        ld = max(p.lookahead_min, p.lookahead_time * abs(v))
-        s = (self.route.project(x, y) if arc is None else arc) + ld
-        gx, gy = self.route.point_at(s)
-        heading = yaw + (math.pi if self.route.reverse else 0.0)  # direction of motion
-        alpha = math.atan2(gy - y, gx - x) - heading
-        dist = max(math.hypot(gx - x, gy - y), 1e-6)
+        # (conditional expressions for the builtins max and min, with their results: a
+        # plan calls both controllers 15 times)
+        p, route = self.params, self.route
+        ld = p.lookahead_time * abs(v)
+        ld = ld if ld > p.lookahead_min else p.lookahead_min  # max(lookahead_min, ...)
+        s = (route.project(x, y) if arc is None else arc) + ld
+        gx, gy = route.point_at(s)
+        reverse = route.reverse
+        heading = yaw + (math.pi if reverse else 0.0)  # direction of motion
+        dx, dy = gx - x, gy - y
+        alpha = math.atan2(dy, dx) - heading
+        dist = math.hypot(dx, dy)
+        dist = 1e-6 if 1e-6 > dist else dist  # max(dist, 1e-6)
         delta = math.atan2(2.0 * p.wheelbase * math.sin(alpha), dist)
-        if self.route.reverse:  # curvature of the motion is minus the body's when reversing
+        if reverse:  # curvature of the motion is minus the body's when reversing
             delta = -delta
-        return min(max(delta, -p.max_steer), p.max_steer)
+        lo, hi = -p.max_steer, p.max_steer
+        delta = lo if lo > delta else delta
+        return hi if hi < delta else delta  # min(max(delta, lo), hi)
 
     def nominal_accel(self, x: float, y: float, v: float, *, arc: float | None = None
                       ) -> float:
         """Acceleration (m/s^2, signed like the speed) towards the target speed, limited so
         the ego can still stop at the route's end with the comfortable deceleration;
         ``arc``: ``route.project(x, y)`` when already known."""
-        p = self.params
-        direction = self.route.direction
-        remaining = max(0.0, self.route.length - (self.route.project(x, y) if arc is None
-                                                  else arc))
+        p, route = self.params, self.route
+        direction = -1.0 if route.reverse else 1.0  # route.direction
+        remaining = route.length - (route.project(x, y) if arc is None else arc)
+        remaining = remaining if remaining > 0.0 else 0.0  # max(0.0, remaining)
         u = v * direction  # speed along the direction of travel
-        u_des = min(self.target_speed, math.sqrt(2.0 * p.decel * remaining))
+        u_des = math.sqrt(2.0 * p.decel * remaining)
+        u_des = u_des if u_des < self.target_speed else self.target_speed  # min(target, ..)
         a_u = (u_des - u) / p.speed_time_constant
-        a_u = min(max(a_u, -2.0 * p.decel), p.accel)
+        lo, hi = -2.0 * p.decel, p.accel
+        a_u = lo if lo > a_u else a_u
+        a_u = hi if hi < a_u else a_u  # min(max(a_u, lo), hi)
         return a_u * direction
 
     def command(self, ego: EgoLike) -> Command:
@@ -158,23 +169,26 @@ class PathFollower:
         x, y, yaw, v = (finite_float("ego.x", ego.x), finite_float("ego.y", ego.y),
                         finite_float("ego.yaw", ego.yaw), finite_float("ego.v", ego.v))
         x0, y0, yaw0 = x, y, yaw
-        states = np.empty((p.n_states, 6))
+        project, steer, nominal_accel = self.route.project, self.steer, self.nominal_accel
+        dt, wheelbase = p.dt, p.wheelbase
+        rows = []  # (Python floats: numpy's per-call cost dominates on 15 states)
         for k in range(p.n_states):
-            arc = self.route.project(x, y)
-            delta = self.steer(x, y, yaw, v, arc=arc)
+            arc = project(x, y)
+            delta = steer(x, y, yaw, v, arc=arc)
             if decel is None:
-                a = self.nominal_accel(x, y, v, arc=arc)
+                a = nominal_accel(x, y, v, arc=arc)
             else:
                 rate = decel
                 if jerk is not None:  # mean deceleration over this step of the ramp
-                    t_mid = (k + 0.5) * p.dt
+                    t_mid = (k + 0.5) * dt
                     rate = min(decel, decel_now + jerk * t_mid) if decel_now < decel else \
                         max(decel, decel_now - jerk * t_mid)
                 a = -math.copysign(rate, v) if v != 0.0 else 0.0
             v_before = v
-            x, y, yaw, v = advance(x, y, yaw, v, a, math.tan(delta) / p.wheelbase, p.dt)
-            states[k] = (x, y, v, (v - v_before) / p.dt, delta, yaw)
+            x, y, yaw, v = advance(x, y, yaw, v, a, math.tan(delta) / wheelbase, dt)
+            rows.append((x, y, v, (v - v_before) / dt, delta, yaw - yaw0))
+        states = np.array(rows)
         # into the vehicle frame of the ego now
         states[:, 0], states[:, 1] = world_to_vehicle(states[:, 0], states[:, 1], (x0, y0, yaw0))
-        states[:, 5] = np.unwrap(states[:, 5] - yaw0)
-        return Path(states, dt=p.dt, reversing=self.route.reverse)
+        states[:, 5] = unwrap_angles(states[:, 5].tolist())
+        return Path(states, dt=dt, reversing=self.route.reverse)

@@ -2,9 +2,10 @@
 
 The perception's cascade drops static points by design (SPEC 6), so nothing of a standing
 pedestrian or a parked obstacle reaches the clusters. This grid accumulates exactly those
-points -- the in-box points the cascade removed *only* because they were static
-(``saferad.CycleResult.static_removed``) -- in the world frame, so ego motion is compensated
-by construction.
+points -- the in-box points static by Doppler that pass the stack's other criteria, which a
+cascade removed *only* because they were static (``saferad.CycleResult.static_points``; a
+stack without a static criterion, or whose regions lift it, keeps them in its clusters and
+hands them here too) -- in the world frame, so ego motion is compensated by construction.
 
 **Inverse sensor model.** Each cell is a binary Bayes filter in log-odds (OctoMap): a cycle
 with at least one static point in the cell adds ``hit`` (p 0.7: +0.85), a cycle without one

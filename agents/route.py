@@ -85,7 +85,9 @@ class Route:
     def point_at(self, s: float) -> tuple[float, float]:
         """The route point at arc length ``s`` (m), extended beyond either end."""
         ax, ay, dx, dy, seg, _, cum = self._scalar
-        j = min(max(bisect_right(cum, s) - 1, 0), len(dx) - 1)
+        j = bisect_right(cum, s) - 1
+        last = len(dx) - 1
+        j = 0 if j < 0 else last if j > last else j  # clipped to the segments
         u = (s - cum[j]) / seg[j]
         return ax[j] + u * dx[j], ay[j] + u * dy[j]
 

@@ -4,7 +4,9 @@ Each cycle :class:`TrackPlanner` (1) tracks the perception's clusters in the wor
 (:mod:`agents.tracker`) -- or takes perfect tracks from a ground-truth stack --, (2) adds the
 cycle's static points to its occupancy grid (:mod:`agents.grid`, unless ``static`` is off),
 (3) sweeps the ego's footprint along the follower's *nominal* plan and finds the first
-conflict with a confirmed track or an occupied cell (:mod:`agents.aeb`), (4) stages,
+conflict with an eligible track -- confirmed, old enough and moving by Doppler
+(:func:`agents.aeb.eligible_tracks`; a Doppler-static object is the grid's) -- or an
+occupied cell (:mod:`agents.aeb`), (4) stages,
 holds and releases braking by that TTC, and records every brake event with its trigger.
 While braking, it publishes the follower's braking plan and commands the stage's
 deceleration, ramped at the staging's jerk; the world adds the actuation dead time.
@@ -29,6 +31,7 @@ from agents.aeb import (
     Decision,
     cell_ttc,
     decide,
+    eligible_tracks,
     sample_times,
     sweep_kernel,
 )
@@ -142,6 +145,7 @@ class TrackPlanner:
         else:  # ground-truth tracks: every velocity is known
             cov = _NO_COV
         st.tracks = tracks
+        eligible = eligible_tracks(tracks, a)  # those the dynamic path brakes for
         c, s = math.cos(ego.yaw), math.sin(ego.yaw)
         g = a.geometry
         if p.static and static_points is not None:
@@ -150,23 +154,21 @@ class TrackPlanner:
             # into the world, without those next to an eligible moving track
             wx, wy, far = _static_world_kernel(
                 sx, sy, ego.x, ego.y, c, s, tracks.x, tracks.y, tracks.vx, tracks.vy,
-                tracks.confirmed, tracks.age, a.min_age, a.moving_speed,
-                a.track_exclusion ** 2)
+                eligible, a.moving_speed, a.track_exclusion ** 2)
             self.grid.update(wx, wy, (ego.x, ego.y), None if rcs is None else rcs[far],
                              (ego.x, ego.y, ego.yaw, -g.d_rear, g.d_front, -g.width / 2,
                               g.width / 2))
-        # the swept footprint and, per track (inf: not eligible, AebParams.min_age), the TTC
+        # the swept footprint and, per track (inf: not eligible, eligible_tracks), the TTC
         # of its prediction (footprint_samples, eligible_ttc_kernel): one compiled call
         t, tk = sample_times(len(nominal), nominal.dt, a.sample_dt)
         box, _, index, best = sweep_kernel(
             t, tk, nominal.states, ego.x, ego.y, ego.yaw, c, s, *self._footprint, tracks.x,
             tracks.y, tracks.off_x, tracks.off_y, tracks.vx, tracks.vy, tracks.heading,
-            tracks.half_length, tracks.half_width, tracks.confirmed, tracks.age, a.min_age,
-            cov, a.lateral_gate)
+            tracks.half_length, tracks.half_width, eligible, cov, a.lateral_gate)
         source = "track" if index >= 0 else ""
         cells = None
         if p.static:
-            cells = self._cells(box, tracks)
+            cells = self._cells(box, tracks, eligible)
             if cells[0].size:
                 t_cell = cell_ttc(nominal, pose, cells[0], cells[1], a)
                 if t_cell.min() < best:
@@ -192,26 +194,20 @@ class TrackPlanner:
             return Command(0.0, steer)
         return Command(-math.copysign(st.decel, ego.v), steer)
 
-    def _cells(self, box: tuple[float, float, float, float], tracks: Tracks):
+    def _cells(self, box: tuple[float, float, float, float], tracks: Tracks,
+               eligible: np.ndarray):
         """Occupied cells that can lie in the drive tube -- within the bounding box ``box``
         (x0, x1, y0, y1) of the swept footprint's corners, widened by the tube margin and
-        two cells --, without those next to eligible moving tracks."""
+        two cells --, without those next to ``eligible`` moving tracks."""
         a = self.params.aeb
         x0, x1, y0, y1 = box
         pad = a.grid_margin + 2 * self.params.grid.cell
         cx, cy, ij = self.grid.occupied_cells(x0 - pad, x1 + pad, y0 - pad, y1 + pad)
         if cx.size:
-            keep = ~self._near_moving(cx, cy, tracks)
+            keep = ~_near_kernel(cx, cy, tracks.x, tracks.y, tracks.vx, tracks.vy, eligible,
+                                 a.moving_speed, a.track_exclusion ** 2)
             cx, cy, ij = cx[keep], cy[keep], ij[keep]
         return cx, cy, ij
-
-    def _near_moving(self, x: np.ndarray, y: np.ndarray, tracks: Tracks) -> np.ndarray:
-        """Points (world) within ``track_exclusion`` of an eligible (confirmed, ``min_age``)
-        moving track: a walker's returns look static to the cascade when it moves across
-        the line of sight."""
-        a = self.params.aeb
-        return _near_kernel(x, y, tracks.x, tracks.y, tracks.vx, tracks.vy, tracks.confirmed,
-                            tracks.age, a.min_age, a.moving_speed, a.track_exclusion ** 2)
 
     def _event(self, source: str, index: int, tracks: Tracks, cells, ttc: float
                ) -> BrakeEvent:
@@ -227,13 +223,14 @@ class TrackPlanner:
 
 
 @numba.njit(cache=True, nogil=True)
-def _near_kernel(x, y, tx, ty, tvx, tvy, confirmed, age, min_age, moving_speed, radius2):
-    """Per point, whether a track that is eligible (``confirmed`` and ``age >= min_age``)
-    and moving (``hypot(tvx, tvy) >= moving_speed``) lies within ``sqrt(radius2)`` of it."""
+def _near_kernel(x, y, tx, ty, tvx, tvy, eligible, moving_speed, radius2):
+    """Per point, whether a track that is ``eligible`` (:func:`agents.aeb.eligible_tracks`)
+    and moving (``hypot(tvx, tvy) >= moving_speed``) lies within ``sqrt(radius2)`` of it:
+    a walker's returns look static to the cascade when it moves across the line of
+    sight."""
     out = np.zeros(x.shape[0], np.bool_)
     for j in range(tx.shape[0]):
-        if not (confirmed[j] and age[j] >= min_age) or \
-                not math.hypot(tvx[j], tvy[j]) >= moving_speed:
+        if not eligible[j] or not math.hypot(tvx[j], tvy[j]) >= moving_speed:
             continue
         for i in range(x.shape[0]):
             if not out[i]:
@@ -243,8 +240,8 @@ def _near_kernel(x, y, tx, ty, tvx, tvy, confirmed, age, min_age, moving_speed, 
 
 
 @numba.njit(cache=True, nogil=True)
-def _static_world_kernel(sx, sy, ex, ey, c, s, tx, ty, tvx, tvy, confirmed, age, min_age,
-                         moving_speed, radius2):
+def _static_world_kernel(sx, sy, ex, ey, c, s, tx, ty, tvx, tvy, eligible, moving_speed,
+                         radius2):
     """Static points from the vehicle frame of ``(ex, ey)``, heading ``(c, s)``, into the
     world, without those :func:`_near_kernel` finds: their world ``x, y`` and which of the
     input points they are (mask)."""
@@ -253,8 +250,7 @@ def _static_world_kernel(sx, sy, ex, ey, c, s, tx, ty, tvx, tvy, confirmed, age,
     for i in range(n):
         wx[i] = ex + c * sx[i] - s * sy[i]
         wy[i] = ey + s * sx[i] + c * sy[i]
-    far = ~_near_kernel(wx, wy, tx, ty, tvx, tvy, confirmed, age, min_age, moving_speed,
-                        radius2)
+    far = ~_near_kernel(wx, wy, tx, ty, tvx, tvy, eligible, moving_speed, radius2)
     return wx[far], wy[far], far
 
 

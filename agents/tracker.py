@@ -17,6 +17,13 @@ parked cars merged into one cluster) then cannot build up a velocity along the l
 and as the ego drives past, the line of sight turns and pins the other component too; a
 walker crossing the line of sight keeps its speed (its Doppler is its small radial
 component, which the measurement agrees with).
+What is tracked are the clusters' *moving parts* (``ClusterSummaries.moving_parts``): their
+points that move by Doppler, linked within DBSCAN's eps -- for a cascade with the static
+criterion every cluster as it is; for a stack without one (``none``) a walker merged with a
+parked car is tracked on its own moving points, and a cluster without a moving point feeds
+no track (it is the static grid's). Each track keeps the share of its clusters' points that
+moved (``Tracks.moving``), which decides whether it is a moving object
+(``agents.aeb.eligible_tracks``).
 A track is confirmed once it was updated in M of the last N cycles and stays so; it survives
 missed cycles (coasting on its prediction) until it has gone ``coast_time`` s without an
 update (``tentative_misses`` cycles for a track never confirmed). Its extent is the smoothed
@@ -90,6 +97,17 @@ class TrackerParams:
     doppler_min_range : float, default 1.5
         Clusters nearer the reference point than this (m) give no Doppler measurement: their
         line of sight differs too much between sensors.
+    moving_memory : float, default 5.0
+        Memory (in updates) of a track's moving share (:attr:`Tracks.moving`): each update
+        weighs the counts so far by ``1 - 1 / moving_memory`` before adding its cluster's
+        moving points and its size (1: the last cluster alone).
+    moving_prior : float, default 4.0
+        A new track starts as a static object: its counts start with this many static
+        points besides its first cluster's, weighted down like any earlier update, so the
+        moving share of a track seen in a few small clusters is not a few points' chance
+        (default: one DBSCAN cluster's worth, SPEC ``min_pts`` 4). A cluster of a cascade
+        with the static criterion, all moving and at least ``min_pts`` points, starts at a
+        share of at least 0.5.
     """
 
     q: float = 1.5
@@ -110,6 +128,8 @@ class TrackerParams:
     los_x: float = 3.8
     los_y: float = 0.0
     doppler_min_range: float = 1.5
+    moving_memory: float = 5.0
+    moving_prior: float = 4.0
 
     def __post_init__(self) -> None:
         for name in ("q", "sigma_meas", "sigma_v0", "gate", "gate_distance", "coast_time",
@@ -129,6 +149,9 @@ class TrackerParams:
             raise ValueError(f"need confirm_m <= confirm_n <= 30, got {m} of {n}")
         if self.extent_alpha > 1:
             raise ValueError(f"extent_alpha must be <= 1, got {self.extent_alpha}")
+        positive_float("moving_prior", self.moving_prior, allow_zero=True)
+        if positive_float("moving_memory", self.moving_memory) < 1:
+            raise ValueError(f"moving_memory must be >= 1, got {self.moving_memory}")
 
 
 @dataclass(frozen=True)
@@ -137,8 +160,11 @@ class Tracks:
     tracked point ``x, y`` (the clusters' centroid) and velocity ``vx, vy`` (world frame, m,
     m/s), ``heading`` (rad, world) with ``half_length`` along and ``half_width`` across it
     (m), ``confirmed``, ``age`` (cycles since birth, 1 on the first), ``misses`` (consecutive
-    cycles without an update) and ``off_x, off_y``: the box centre minus ``x, y`` (world, m;
-    default 0). The track's box is centred at :attr:`box_x`, :attr:`box_y`."""
+    cycles without an update), ``off_x, off_y``: the box centre minus ``x, y`` (world, m;
+    default 0) and ``moving``: the share of its clusters' points that moved by Doppler
+    (``ClusterSummaries.n_moving`` over ``size``, weighted towards the recent ones,
+    ``TrackerParams.moving_memory``; default 1). The track's box is centred at
+    :attr:`box_x`, :attr:`box_y`."""
 
     ids: np.ndarray
     x: np.ndarray
@@ -153,11 +179,14 @@ class Tracks:
     misses: np.ndarray
     off_x: np.ndarray | None = None
     off_y: np.ndarray | None = None
+    moving: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         for name in ("off_x", "off_y"):
             if getattr(self, name) is None:
                 object.__setattr__(self, name, np.zeros(self.ids.shape[0]))
+        if self.moving is None:
+            object.__setattr__(self, "moving", np.ones(self.ids.shape[0]))
 
     @property
     def box_x(self) -> np.ndarray:
@@ -171,9 +200,6 @@ class Tracks:
 
     def __len__(self) -> int:
         return self.ids.shape[0]
-
-    def select(self, mask: np.ndarray) -> Tracks:
-        return Tracks(*(getattr(self, f)[mask] for f in self.__dataclass_fields__))
 
     @classmethod
     def empty(cls) -> Tracks:
@@ -313,14 +339,15 @@ def line_of_sight_kernel(gcx, gcy, ox, oy, c, s, min_range):
     return ux, uy
 
 
-@numba.njit(cache=True, nogil=True)
-def velocity_along_kernel(x, P, nx, ny):
-    """Velocity component along ``(nx, ny)`` and its variance per track of states ``x``
-    (N, 4) and covariances ``P`` (N, 4, 4)."""
-    n = x.shape[0]
+@numba.njit(cache=True, nogil=True, inline="always")
+def velocity_along_kernel(vx, vy, P, nx, ny):
+    """Per track, the velocity component along the unit vector ``(nx, ny)`` (m/s) of
+    velocities ``vx, vy`` (N,) and its variance ``n^T P_v n`` (m^2/s^2) from the state
+    covariances ``P`` (N, 4, 4; order ``[x, y, vx, vy]``)."""
+    n = vx.shape[0]
     v, var = np.empty(n), np.empty(n)
     for i in range(n):
-        v[i] = nx * x[i, 2] + ny * x[i, 3]
+        v[i] = nx * vx[i] + ny * vy[i]
         var[i] = nx * nx * P[i, 2, 2] + 2.0 * nx * ny * P[i, 2, 3] + ny * ny * P[i, 3, 3]
     return v, var
 
@@ -375,6 +402,7 @@ class Tracker:
         self._confirmed = np.empty(0, bool)
         self._ext = np.empty((0, 3))  # heading, half length, half width
         self._off = np.empty((0, 2))  # box centre minus centroid, world frame
+        self._mov = np.empty((0, 2))  # weighted moving points and points of the clusters
         self._next_id = 0
 
     def __len__(self) -> int:
@@ -384,17 +412,12 @@ class Tracker:
         x, ext, off = self._x.T.copy(), self._ext.T.copy(), self._off.T.copy()
         return Tracks(self._ids, x[0], x[1], x[2], x[3], ext[0], ext[1], ext[2],
                       self._confirmed.copy(), self._age.copy(), self._misses.copy(),
-                      off[0], off[1])
+                      off[0], off[1], self._mov[:, 0] / self._mov[:, 1])
 
     def covariance(self, copy: bool = True) -> np.ndarray:
         """State covariances (N, 4, 4), order ``[x, y, vx, vy]``; ``copy=False``: the
         tracker's own array, valid until its next step (do not modify)."""
         return self._P.copy() if copy else self._P
-
-    def velocity_along(self, nx: float, ny: float) -> tuple[np.ndarray, np.ndarray]:
-        """Per track (order of :meth:`tracks`), the velocity component along the unit vector
-        ``(nx, ny)`` (world), m/s, and its variance ``n^T P_v n``, m^2/s^2."""
-        return velocity_along_kernel(self._x, self._P, nx, ny)
 
     def step(self, dt: float, clusters: ClusterSummaries, pose: tuple[float, float, float]
              ) -> Tracks:
@@ -402,6 +425,9 @@ class Tracker:
         dt = positive_float("dt", dt)
         px, py, yaw = pose
         c, s = math.cos(yaw), math.sin(yaw)
+        # what moves: the clusters' moving parts (every cluster of a cascade with the static
+        # criterion, as it is)
+        clusters = clusters.moving_parts()
         # predict, centroids into the world, their variances, gating: one compiled call
         # and the clusters' lines of sight for their Doppler
         zx, zy, r2, cost, n_ok, ux, uy = _associate_los_kernel(
@@ -424,7 +450,8 @@ class Tracker:
             clusters.x_max, clusters.y_min, clusters.y_max, clusters.centroid_x,
             clusters.centroid_y, c, s, dt,
             p.confirm_n, p.confirm_m, p.coast_time, p.tentative_misses, p.heading_speed,
-            p.extent_alpha, p.min_half, _GATED_OUT)
+            p.extent_alpha, p.min_half, _GATED_OUT, self._mov, clusters.n_moving,
+            clusters.size, 1.0 - 1.0 / p.moving_memory)
         if not all_alive:
             self._keep(alive)
         if new.size:
@@ -435,7 +462,7 @@ class Tracker:
     # -- management ----------------------------------------------------------------------
     def _keep(self, mask: np.ndarray) -> None:
         for name in ("_x", "_P", "_ids", "_hist", "_age", "_misses", "_since", "_confirmed",
-                     "_ext", "_off"):
+                     "_ext", "_off", "_mov"):
             setattr(self, name, getattr(self, name)[mask])
 
     def _birth(self, idx: np.ndarray, zx, zy, r2, clusters, c, s, ux, uy) -> None:
@@ -467,6 +494,9 @@ class Tracker:
                                           np.full(k, p.confirm_m <= 1, dtype=bool)])
         self._ext = np.concatenate([self._ext, ext])
         self._off = np.concatenate([self._off, np.stack(_box_offset(clusters, idx, c, s), 1)])
+        self._mov = np.concatenate([self._mov, np.stack(
+            [clusters.n_moving[idx].astype(float),
+             clusters.size[idx].astype(float) + p.moving_prior], 1)])
 
 
 @numba.njit(cache=True, nogil=True)
@@ -536,13 +566,14 @@ def _associate_los_kernel(x, P, dt, q, gcx, gcy, bx0, bx1, by0, by1, px, py, c, 
 def _update_step_kernel(x, P, r, k, cost, zx, zy, r2, ux, uy, vr, rv, hist, age, misses,
                         since, confirmed, ext, off, bx0, bx1, by0, by1, gcx, gcy, c, s, dt,
                         confirm_n, confirm_m, coast_time, tentative_misses, heading_speed,
-                        alpha, min_half, gated_out):
+                        alpha, min_half, gated_out, mov, n_moving, size, keep_share):
     """:func:`_update_manage_kernel`; returns which tracks stay alive, whether all do, and
     the indices of the unassigned clusters."""
     alive, free = _update_manage_kernel(
         x, P, r, k, cost, zx, zy, r2, ux, uy, vr, rv, hist, age, misses, since, confirmed,
         ext, off, bx0, bx1, by0, by1, gcx, gcy, c, s, dt, confirm_n, confirm_m, coast_time,
-        tentative_misses, heading_speed, alpha, min_half, gated_out)
+        tentative_misses, heading_speed, alpha, min_half, gated_out, mov, n_moving, size,
+        keep_share)
     return alive, alive.all(), np.flatnonzero(free)
 
 
@@ -550,13 +581,14 @@ def _update_step_kernel(x, P, r, k, cost, zx, zy, r2, ux, uy, vr, rv, hist, age,
 def _update_manage_kernel(x, P, r, k, cost, zx, zy, r2, ux, uy, vr, rv, hist, age, misses,
                           since, confirmed, ext, off, bx0, bx1, by0, by1, gcx, gcy, c, s,
                           dt, confirm_n, confirm_m, coast_time, tentative_misses, heading_speed,
-                          alpha, min_half, gated_out):
+                          alpha, min_half, gated_out, mov, n_moving, size, keep_share):
     """The rest of a cycle after the assignment ``(r, k)``: drops the gated-out pairs,
     updates the assigned tracks with their centroids (:func:`update_kernel`), then with their
     clusters' mean Doppler ``vr`` along ``(ux, uy)`` (:func:`doppler_update_kernel`), keeps
-    the books (:func:`_manage_kernel`) and smooths the extents (:func:`_extent_kernel`; the
-    heading of a track slower than ``heading_speed`` is kept). Returns which tracks stay alive and
-    which clusters are unassigned."""
+    the books (:func:`_manage_kernel`), smooths the extents (:func:`_extent_kernel`; the
+    heading of a track slower than ``heading_speed`` is kept) and adds the clusters' moving
+    points and sizes to ``mov`` (N, 2), the counts so far weighted by ``keep_share``.
+    Returns which tracks stay alive and which clusters are unassigned."""
     n, m = x.shape[0], zx.shape[0]
     keep = np.zeros(r.shape[0], np.bool_)
     for a in range(r.shape[0]):
@@ -579,6 +611,10 @@ def _update_manage_kernel(x, P, r, k, cost, zx, zy, r2, ux, uy, vr, rv, hist, ag
             ext[rows[a], 0]
     _extent_kernel(ext, off, rows, cols, heading, bx0, bx1, by0, by1, gcx, gcy, c, s, alpha,
                    min_half)
+    for a in range(rows.shape[0]):
+        i, j = rows[a], cols[a]
+        mov[i, 0] = keep_share * mov[i, 0] + n_moving[j]
+        mov[i, 1] = keep_share * mov[i, 1] + size[j]
     return alive, free
 
 

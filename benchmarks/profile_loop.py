@@ -28,6 +28,7 @@ PARTS = (
     ("sim.world", "simulate_scans", "    radar simulate_scans"),
     ("sim.radar", "scan_kernel", "      radar scan_kernel"),
     ("sim.radar", "_to_scan", "      radar _to_scan"),
+    ("sim.radar", "_to_scans", "      radar _to_scans"),
     ("sim.radar", "Targets.max_scatterers", "      radar max_scatterers"),
     ("sim.actors", "ActorSet.states", "ActorSet.states (every caller)"),
     ("sim.world", "World.ground_truth", "ground truth"),

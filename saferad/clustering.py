@@ -7,7 +7,10 @@ the three uses: core counts, union-find over core-core edges, and border assignm
 reproduces ``sklearn.cluster.DBSCAN(eps, min_samples).fit(xy, sample_weight=w).labels_``
 exactly: the point itself counts, clusters are numbered in the order of their lowest-index
 core point, and a border point takes the smallest label among the clusters of its core
-neighbours (what scikit-learn's index-order expansion gives).
+neighbours (what scikit-learn's index-order expansion gives). The neighbour loop keeps its
+pairs without a branch (a pair is written always and kept when within ``eps``), and the
+union-find links every tree to its lowest index (Rem's splicing), so the labels follow in
+one pass over the points.
 
 Weights (SPEC 14.2) are integers: with ``min_pts_critical = m``, a critical point weighs
 ``min_pts`` and any other point ``m``, and a point is core when its neighbours' weights sum
@@ -79,6 +82,26 @@ def critical_weights(critical, min_pts, m):
 
 
 @numba.njit(cache=True, nogil=True)
+def counting_sort(keys, n_keys):
+    """Stable counting sort of integer ``keys`` in ``0 .. n_keys - 1``: ``order``, the
+    indices by key with ascending index within a key (``np.argsort(keys, kind="stable")``),
+    and ``start`` (n_keys + 1,), where key ``k``'s indices are ``order[start[k]:start[k + 1]]``.
+    The one counting sort of the project (DBSCAN's cell table, the radar's range bins)."""
+    n = keys.shape[0]
+    start = np.zeros(n_keys + 1, dtype=np.int64)
+    for i in range(n):
+        start[keys[i] + 1] += 1
+    for c in range(n_keys):
+        start[c + 1] += start[c]
+    order = np.empty(n, dtype=np.int64)
+    fill = start.copy()
+    for i in range(n):  # ascending index within a key
+        order[fill[keys[i]]] = i
+        fill[keys[i]] += 1
+    return order, start
+
+
+@numba.njit(cache=True, nogil=True)
 def _cell_ranges(x, y, eps):
     """Bin points into cells of side ``eps`` and sort them by cell key (column-major, so
     the cells of rows ``gy-1 .. gy+1`` of one column are consecutive keys). Per sorted
@@ -86,29 +109,28 @@ def _cell_ranges(x, y, eps):
     column's forward neighbours), and ``next_lo[a] .. next_hi[a]``, the cells ``gy-1 .. gy+1``
     of the next column: with them every neighbouring pair of cells is visited once."""
     n = x.shape[0]
-    x0, y0 = x.min(), y.min()
+    x0, y0 = x[0], y[0]
+    for i in range(1, n):
+        x0 = min(x0, x[i])
+        y0 = min(y0, y[i])
     gx = np.empty(n, dtype=np.int64)
     gy = np.empty(n, dtype=np.int64)
+    gx_max = gy_max = 0
+    for i in range(n):  # (offsets >= 0: truncation is the floor)
+        gx[i] = np.int64((x[i] - x0) / eps)
+        gy[i] = np.int64((y[i] - y0) / eps)
+        gx_max = max(gx_max, gx[i])
+        gy_max = max(gy_max, gy[i])
+    stride = gy_max + 3  # one empty row of padding above and below
+    keys = np.empty(n, dtype=np.int64)
     for i in range(n):
-        gx[i] = np.int64(np.floor((x[i] - x0) / eps))
-        gy[i] = np.int64(np.floor((y[i] - y0) / eps))
-    stride = gy.max() + 3  # one empty row of padding above and below
-    keys = (gx + 1) * stride + (gy + 1)
-    size = (gx.max() + 3) * stride
+        keys[i] = (gx[i] + 1) * stride + (gy[i] + 1)
+    size = (gx_max + 3) * stride
     own_hi = np.empty(n, dtype=np.int64)
     next_lo = np.empty(n, dtype=np.int64)
     next_hi = np.empty(n, dtype=np.int64)
     if size <= max(_DENSE_CELLS, 16 * n):  # dense table: counting sort, O(1) look-ups
-        start = np.zeros(size + 1, dtype=np.int64)
-        for i in range(n):
-            start[keys[i] + 1] += 1
-        for c in range(size):
-            start[c + 1] += start[c]
-        order = np.empty(n, dtype=np.int64)
-        fill = start.copy()
-        for i in range(n):  # ascending index within a cell
-            order[fill[keys[i]]] = i
-            fill[keys[i]] += 1
+        order, start = counting_sort(keys, size)
         for a in range(n):
             key = keys[order[a]]
             own_hi[a] = start[key + 2]
@@ -145,26 +167,31 @@ def neighbour_pairs(x, y, eps):
     for a in range(n):
         for part in range(2):
             lo, hi = (a + 1, own_hi[a]) if part == 0 else (next_lo[a], next_hi[a])
-            for b in range(lo, hi):
-                ex = xs[a] - xs[b]
-                ey = ys[a] - ys[b]
-                if ex * ex + ey * ey <= eps2:
-                    pi[m] = order[a]
-                    pj[m] = order[b]
-                    m += 1
+            oa = order[a]
+            xa, ya = xs[a], ys[a]
+            for b in range(lo, hi):  # written always, kept when within eps (no branch)
+                ex = xa - xs[b]
+                ey = ya - ys[b]
+                pi[m] = oa
+                pj[m] = order[b]
+                m += ex * ex + ey * ey <= eps2
     return pi[:m], pj[:m]
 
 
 @numba.njit(cache=True, nogil=True)
-def _find(parent, i):
-    root = i
-    while parent[root] != root:
-        root = parent[root]
-    while parent[i] != root:  # path compression
+def _link(parent, i, j):
+    """Join the sets of ``i`` and ``j`` in the union-find ``parent`` so that every tree's
+    root is its lowest index (Rem's splicing: ``parent[k] <= k`` throughout, so in index
+    order a member's parent is visited before it), the one union-find of the module."""
+    while parent[i] != parent[j]:
+        if parent[i] < parent[j]:
+            i, j = j, i
+        if parent[i] == i:
+            parent[i] = parent[j]
+            return
         nxt = parent[i]
-        parent[i] = root
+        parent[i] = parent[j]
         i = nxt
-    return root
 
 
 @numba.njit(cache=True, nogil=True)
@@ -181,29 +208,28 @@ def dbscan_kernel(x, y, eps, weights, need):
         mass[pi[e]] += weights[pj[e]]
         mass[pj[e]] += weights[pi[e]]
     core = mass >= need
-    parent = np.arange(n)
-    for e in range(pi.shape[0]):  # union-find over core-core edges
-        i, j = pi[e], pj[e]
-        if core[i] and core[j]:
-            ri, rj = _find(parent, i), _find(parent, j)
-            if ri < rj:
-                parent[rj] = ri
-            elif rj < ri:
-                parent[ri] = rj
-    next_label = 0  # number clusters by their lowest-index core point
+    parent = np.arange(n)  # union-find over core-core edges (see _link)
+    for e in range(pi.shape[0]):
+        if core[pi[e]] and core[pj[e]]:
+            _link(parent, pi[e], pj[e])
+    # number clusters by their lowest-index core point: in index order a core point's
+    # parent (lower, same cluster) is labelled already
+    next_label = 0
     for i in range(n):
         if core[i]:
-            r = _find(parent, i)
-            if labels[r] < 0:
-                labels[r] = next_label
+            p = parent[i]
+            if p == i:
+                labels[i] = next_label
                 next_label += 1
-            labels[i] = labels[r]
+            else:
+                labels[i] = labels[p]
     for e in range(pi.shape[0]):  # border points: the smallest label of a core neighbour
         i, j = pi[e], pj[e]
-        if core[i] and not core[j] and (labels[j] < 0 or labels[i] < labels[j]):
-            labels[j] = labels[i]
-        elif core[j] and not core[i] and (labels[i] < 0 or labels[j] < labels[i]):
-            labels[i] = labels[j]
+        if core[i] != core[j]:
+            if core[j]:
+                i, j = j, i
+            if labels[j] < 0 or labels[i] < labels[j]:
+                labels[j] = labels[i]
     return labels
 
 
@@ -213,7 +239,12 @@ class ClusterSummaries:
 
     ``x_min .. y_max`` is the axis-aligned extent of the cluster's points, ``size`` its
     point count, ``max_crit`` the largest point criticality, ``mean_vr_comp`` (m/s) the mean
-    compensated radial velocity.
+    compensated radial velocity, ``n_moving`` how many of its points move by Doppler
+    (``|vr_comp| >= v_static`` of the pipeline, SPEC 6's static criterion) and ``moving``
+    the moving parts of the clusters (:func:`moving_parts_kernel`, (M, 8): cluster, points,
+    centroid x, y, x_min, x_max, y_min, y_max). When not given, all points move: a cluster
+    of unknown Doppler counts as moving; without ``moving``, each cluster with a moving
+    point is its own one moving part.
     """
 
     centroid_x: np.ndarray
@@ -225,6 +256,32 @@ class ClusterSummaries:
     size: np.ndarray
     max_crit: np.ndarray
     mean_vr_comp: np.ndarray
+    n_moving: np.ndarray | None = None
+    moving: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.n_moving is None:
+            object.__setattr__(self, "n_moving", self.size)
+
+    def moving_parts(self) -> ClusterSummaries:
+        """What moves: one row per moving part (``moving``), its centroid and extent, with
+        its cluster's ``size``, ``n_moving``, ``max_crit`` and ``mean_vr_comp`` (so
+        ``n_moving / size`` stays the cluster's moving share); ``self`` when every point of
+        every cluster moves (each cluster is its one part)."""
+        if self.n_moving is self.size or np.array_equal(self.n_moving, self.size):
+            return self
+        if self.moving is None:  # each cluster with a moving point is its one part
+            k = np.flatnonzero(self.n_moving > 0)
+            m = np.stack([k.astype(float), self.n_moving[k].astype(float),
+                          self.centroid_x[k], self.centroid_y[k], self.x_min[k],
+                          self.x_max[k], self.y_min[k], self.y_max[k]], axis=1)
+        else:
+            m = self.moving
+            k = m[:, 0].astype(np.int64)
+        return ClusterSummaries(m[:, 2].copy(), m[:, 3].copy(), m[:, 4].copy(),
+                                m[:, 5].copy(), m[:, 6].copy(), m[:, 7].copy(), self.size[k],
+                                self.max_crit[k], self.mean_vr_comp[k], self.n_moving[k],
+                                m.copy())
 
     def __len__(self) -> int:
         return self.size.shape[0]
@@ -236,20 +293,23 @@ class ClusterSummaries:
 
 
 def summarize_clusters(labels: np.ndarray, x: np.ndarray, y: np.ndarray, crit: np.ndarray,
-                       vr_comp: np.ndarray) -> ClusterSummaries:
-    """Per-cluster summaries of points labelled ``0..k-1`` (``-1`` ignored)."""
-    return ClusterSummaries(*summaries_kernel(labels, x, y, crit, vr_comp))
+                       vr_comp: np.ndarray, v_static: float = 0.0) -> ClusterSummaries:
+    """Per-cluster summaries of points labelled ``0..k-1`` (``-1`` ignored); a point with
+    ``|vr_comp| >= v_static`` (m/s) counts as moving."""
+    return ClusterSummaries(*summaries_kernel(labels, x, y, crit, vr_comp, v_static))
 
 
 @numba.njit(cache=True, nogil=True)
-def summaries_kernel(labels, x, y, crit, vr_comp):
-    """Compiled per-cluster summaries; the fields of :class:`ClusterSummaries` in order."""
+def summaries_kernel(labels, x, y, crit, vr_comp, v_static):
+    """Compiled per-cluster summaries; the fields of :class:`ClusterSummaries` in order
+    (``n_moving``: points with ``|vr_comp| >= v_static``)."""
     k = labels.max() + 1 if labels.shape[0] else 0
     k = max(k, 0)
     sx = np.zeros(k)
     sy = np.zeros(k)
     svr = np.zeros(k)
     size = np.zeros(k, dtype=np.int64)
+    moving = np.zeros(k, dtype=np.int64)
     x_min = np.full(k, np.inf)
     x_max = np.full(k, -np.inf)
     y_min = np.full(k, np.inf)
@@ -260,6 +320,8 @@ def summaries_kernel(labels, x, y, crit, vr_comp):
         if c < 0:
             continue
         size[c] += 1
+        if abs(vr_comp[i]) >= v_static:
+            moving[c] += 1
         sx[c] += x[i]
         sy[c] += y[i]
         svr[c] += vr_comp[i]
@@ -268,4 +330,50 @@ def summaries_kernel(labels, x, y, crit, vr_comp):
         y_min[c] = min(y_min[c], y[i])
         y_max[c] = max(y_max[c], y[i])
         max_crit[c] = max(max_crit[c], crit[i])
-    return sx / size, sy / size, x_min, x_max, y_min, y_max, size, max_crit, svr / size
+    return (sx / size, sy / size, x_min, x_max, y_min, y_max, size, max_crit, svr / size,
+            moving)
+
+
+@numba.njit(cache=True, nogil=True)
+def moving_parts_kernel(labels, x, y, vr_comp, v_static, eps):
+    """The moving parts of clusters: within each cluster, its moving points (``|vr_comp| >=
+    v_static``) linked when closer than ``eps`` (inclusive, as DBSCAN's neighbourhood),
+    one row per connected part, (M, 8): the cluster's label, the part's point count, its
+    centroid x, y and extent x_min, x_max, y_min, y_max; in the order of each part's first
+    point. A cluster of a cascade with the static criterion is one part: DBSCAN's cluster
+    is connected at ``eps``."""
+    idx = np.flatnonzero((labels >= 0) & (np.abs(vr_comp) >= v_static))
+    m = idx.shape[0]
+    parent = np.arange(m)
+    pa, pb = neighbour_pairs(x[idx], y[idx], eps)
+    for e in range(pa.shape[0]):
+        if labels[idx[pa[e]]] == labels[idx[pb[e]]]:
+            _link(parent, pa[e], pb[e])
+    row = np.full(m, -1)
+    out = np.empty((m, 8))
+    n = 0
+    for a in range(m):  # a part's lowest index is its root, labelled before its members
+        if parent[a] != a:
+            row[a] = row[parent[a]]
+        else:
+            row[a] = n
+            out[n, 0] = labels[idx[a]]
+            out[n, 1] = 0.0
+            out[n, 2] = out[n, 3] = 0.0
+            out[n, 4] = out[n, 6] = np.inf
+            out[n, 5] = out[n, 7] = -np.inf
+            n += 1
+        q = row[a]
+        i = idx[a]
+        out[q, 1] += 1.0
+        out[q, 2] += x[i]
+        out[q, 3] += y[i]
+        out[q, 4] = min(out[q, 4], x[i])
+        out[q, 5] = max(out[q, 5], x[i])
+        out[q, 6] = min(out[q, 6], y[i])
+        out[q, 7] = max(out[q, 7], y[i])
+    out = out[:n]
+    for q in range(n):
+        out[q, 2] /= out[q, 1]
+        out[q, 3] /= out[q, 1]
+    return out

@@ -25,7 +25,8 @@ def advance(x: float, y: float, yaw: float, v: float, a: float, kappa: float, h:
         ds = -v * v / (2 * a)
         v1 = 0.0
     else:
-        v1c = min(max(v1, v_lo), v_hi)
+        v1c = v_lo if v_lo > v1 else v1
+        v1c = v_hi if v_hi < v1c else v1c  # min(max(v1, v_lo), v_hi), without the calls
         if v1c == v1 or a == 0.0:
             v1c = v1
             ds = 0.5 * (v + v1) * h

@@ -20,6 +20,7 @@ from saferad.clustering import (
     ClusterSummaries,
     critical_weights,
     dbscan_kernel,
+    moving_parts_kernel,
     summaries_kernel,
 )
 from saferad.criticality import Criticality, _check_params, criticality_kernel, velocity_kernel
@@ -29,7 +30,7 @@ from saferad.params import SaferadParams
 from saferad.path import Path
 from saferad.pointcloud import PointCloud
 from saferad.regions import RegionMemory, active_regions, inside_any, next_regions
-from saferad.validation import float_array, one_of, require_finite
+from saferad.validation import float_array, one_of, positive_float, require_finite
 
 TREATMENTS = ("posteriori", "none")
 METRICS = ("drive_tube", "velocity")
@@ -74,10 +75,17 @@ class CycleResult:
         The active regions' centres in this cycle's VF and their radii, m.
     criticality : Criticality or None
         The drive-tube components (None for the velocity metric).
-    static_removed : ndarray of bool, (n,)
-        Removed by the static criterion alone: the point passes every other criterion
-        (with the region lifts) but fails the static one -- what a static world model
-        (an occupancy grid) receives from this cascade.
+    static_points : ndarray of bool, (n,)
+        Static by Doppler, the static world model's input (an occupancy grid): the point
+        passes every criterion of the cascade but the static one (with the region lifts)
+        and has ``|vr_comp| < v_static``. For a cascade whose static criterion is
+        ``v_static`` and is never lifted these are exactly the points it removed by the
+        static criterion alone; points a region lift of the static criterion keeps
+        (``region_lifts`` with ``"static"``) are static points too, and so are, for a
+        cascade without a static criterion (``static_vr_min = 0``, the ``none`` stack),
+        the points its own criteria pass and SPEC 6's criterion would call static: kept
+        for DBSCAN and handed to the static world model, as a Doppler-static object's
+        track does not brake (``agents.aeb.eligible_tracks``).
     extra_x, extra_y, extra_labels : ndarray
         Points of earlier cycles in this cycle's DBSCAN (14.1 accumulated, then 14.3
         a-priori; each once), re-projected into this cycle's VF (m), and their labels.
@@ -97,7 +105,7 @@ class CycleResult:
     region_y: np.ndarray
     region_radius: np.ndarray
     criticality: Criticality | None
-    static_removed: np.ndarray
+    static_points: np.ndarray
     extra_x: np.ndarray = field(default_factory=lambda: _EMPTY_F)
     extra_y: np.ndarray = field(default_factory=lambda: _EMPTY_F)
     extra_labels: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.int64))
@@ -128,13 +136,20 @@ class Pipeline:
         act with either treatment (a-priori uses the critical points ``A_t``, not regions).
     metric : {"drive_tube", "velocity"}
         Criticality from the planned path (SPEC 4) or from ``|vr_comp|`` (SPEC 5).
+    v_static : float, optional
+        Below this ``|vr_comp|`` (m/s) a point is static by Doppler: what
+        :attr:`CycleResult.static_points` holds and :attr:`ClusterSummaries.n_moving` does
+        not count. Default: ``params.static_vr_min``, the cascade's own static criterion; a
+        cascade that does not apply one (``static_vr_min = 0``) passes SPEC 6's value.
     """
 
     def __init__(self, params: SaferadParams | None = None, treatment: str = "posteriori",
-                 metric: str = "drive_tube") -> None:
+                 metric: str = "drive_tube", v_static: float | None = None) -> None:
         self.params = _check_params(params)
         self.treatment = one_of("treatment", treatment, TREATMENTS)
         self.metric = one_of("metric", metric, METRICS)
+        self.v_static = self.params.static_vr_min if v_static is None else \
+            positive_float("v_static", v_static, allow_zero=True)
         self._regions = RegionMemory(self.params.region_radii)
         self._store = _empty_store()
         self._cycle = 0
@@ -200,20 +215,19 @@ class Pipeline:
         out = cycle_kernel(cloud.x, cloud.y, cloud.vr, cloud.vr_comp, cloud.rcs, states,
                            reversing, drive_tube, posteriori, px, py, yaw, cx, cy, birth,
                            self._regions.radii, prior, t, self._crit_cfg, self._filter_cfg,
-                           self._base_cfg, p.eps, p.min_pts, self._ext, self._store)
+                           self._base_cfg, p.eps, p.min_pts, self._ext, self._store,
+                           self.v_static)
         (crit_parts, critical, in_region, kept, labels, summaries, region_x, region_y,
          region_r, new_state, self._store, ex_x, ex_y, ex_labels, n_acc) = out
         if posteriori:
             self._regions.set_state(*new_state)
         self._cycle = t + 1
-        # the same cascade with the static criterion always passed: what it removed alone
-        passes_static = np.full(len(cloud), np.inf)
-        static_removed = filter_kernel(cloud.x, cloud.y, cloud.vr, passes_static, cloud.rcs,
-                                       in_region, self._filter_cfg) & ~kept
+        static_points = static_kernel(cloud.x, cloud.y, cloud.vr, cloud.vr_comp, cloud.rcs,
+                                      in_region, self._filter_cfg, self.v_static)
         return CycleResult(t, crit_parts[0], critical, in_region, kept, labels,
                            ClusterSummaries(*summaries), int(region_r.shape[0]), region_x,
                            region_y, region_r,
-                           Criticality(*crit_parts) if drive_tube else None, static_removed,
+                           Criticality(*crit_parts) if drive_tube else None, static_points,
                            ex_x, ex_y, ex_labels, int(n_acc))
 
 
@@ -229,12 +243,25 @@ def check_discs(discs: object, name: str = "prior_regions") -> np.ndarray:
 
 
 @numba.njit(cache=True, nogil=True)
+def static_kernel(x, y, vr, vr_comp, rcs, in_region, cfg, v_static):
+    """:attr:`CycleResult.static_points`: the cascade ``cfg`` (:func:`filter_kernel`) with
+    the static criterion always passed, of the points static by Doppler (not ``|vr_comp|
+    >= v_static``), whether or not a region lift of the static criterion kept them."""
+    passes = filter_kernel(x, y, vr, np.full(x.shape[0], np.inf), rcs, in_region, cfg)
+    for i in range(x.shape[0]):
+        if passes[i]:
+            passes[i] = not abs(vr_comp[i]) >= v_static
+    return passes
+
+
+@numba.njit(cache=True, nogil=True)
 def cycle_kernel(x, y, vr, vr_comp, rcs, states, reversing, drive_tube, posteriori, px, py, yaw,
                  reg_cx, reg_cy, reg_birth, radii, prior, cycle, crit_cfg, filter_cfg,
-                 base_cfg, eps, min_pts, ext, store):
+                 base_cfg, eps, min_pts, ext, store, v_static):
     """SPEC 9 steps 1-6 (and 14.1-14.4) on one raw cloud; the next region and store states
     are returned, not kept. ``ext = (K, m or 0, N)``; ``store`` = the earlier cycles' points
-    (:data:`STORE_FIELDS`)."""
+    (:data:`STORE_FIELDS`); ``v_static`` the Doppler threshold of the clusters' moving
+    points (:attr:`ClusterSummaries.n_moving`)."""
     n = x.shape[0]
     accumulate, m_crit, a_priori = ext[0], ext[1], ext[2]
     # 1. criticality of every raw point
@@ -289,7 +316,8 @@ def cycle_kernel(x, y, vr, vr_comp, rcs, states, reversing, drive_tube, posterio
         weights, need = critical_weights(jcrit >= crit_cfg[7], min_pts, m_crit)
         joint = dbscan_kernel(jx, jy, eps, weights, need)
         labels[idx] = joint[:idx.shape[0]]
-    summaries = summaries_kernel(joint, jx, jy, jcrit, jvrc)
+    summaries = summaries_kernel(joint, jx, jy, jcrit, jvrc, v_static)
+    parts = moving_parts_kernel(joint, jx, jy, jvrc, v_static, eps)
     # 5. regions born from this cycle's critical points, 6. the expired dropped
     if posteriori:
         new_state = next_regions(reg_cx, reg_cy, reg_birth, wx[critical], wy[critical], cycle,
@@ -312,6 +340,7 @@ def cycle_kernel(x, y, vr, vr_comp, rcs, states, reversing, drive_tube, posterio
     else:
         new_store = store
     extra_labels = joint[idx.shape[0]:]
-    return (crit_parts, critical, in_region, kept, labels, summaries, region_x, region_y, ar,
+    return (crit_parts, critical, in_region, kept, labels, (*summaries, parts), region_x,
+            region_y, ar,
             new_state, new_store, jx[idx.shape[0]:], jy[idx.shape[0]:], extra_labels,
             n_acc)

@@ -17,7 +17,10 @@ figure measured on the model itself:
   probability ``p`` (it must stay ~0 below the break-even ``miss / (hit + miss)``), the
   cycles to occupancy and occupied fraction of a persistent target of detection probability
   ``Pd``; and, in closed loop, the per-cycle probability that a standing pedestrian returns a
-  static point above the grid's RCS floor, by gap (what ``blind_range`` rests on).
+  static point above the grid's RCS floor, by gap (what ``blind_range`` rests on);
+- **Doppler-moving share** (``AebParams.min_moving``): in closed loop, the share of the
+  points of each VRU class and of everything else (parked cars, walls, ground, clutter) in
+  front of the ego whose ``|vr_comp|`` reaches SPEC 6's ``v_static``, by scenario.
 
 Run: ``python -m scenarios.aeb_calibration [--quick]``. It lives in ``scenarios`` because it
 drives the world (``sim``) with the planner's parts (``agents``).
@@ -193,12 +196,68 @@ def pedestrian_returns_by_gap(seeds: int, stack: str = "rcs@-10",
             c, s = math.cos(yaw), math.sin(yaw)
             fx, fy = rec.vru_footprints[0].mean(0)
             px, py = c * (fx - ex) + s * (fy - ey), -s * (fx - ex) + c * (fy - ey)
-            m = rec.result.static_removed & (rec.cloud.rcs >= floor)
+            m = rec.result.static_points & (rec.cloud.rcs >= floor)
             on = m & (np.hypot(rec.cloud.x - px, rec.cloud.y - py) < 0.6)
             tot[b] += 1
             hit[b] += bool(on.any())
     return {"edges": edges.tolist(), "p": (hit / np.maximum(tot, 1)).tolist(),
             "cycles": tot.astype(int).tolist()}
+
+
+#: Scenarios of the moving-share figure: (name, params) -- the benign walkers and cyclist,
+#: the crossings, a group and a cyclist ridden behind.
+SHARE_SCENARIOS = (("benign", None), ("cpna", {"ego_speed": 20}), ("cpnco", {"ego_speed": 20}),
+                   ("group_crossing", None), ("cbla", None))
+
+
+def doppler_moving_share(seeds: int, scenarios=SHARE_SCENARIOS) -> dict:
+    """Closed loop (``rcs@-10``, ``track[static=off]``: the ego drives on into the VRU; the
+    raw cloud is the same for every stack): per (scenario, class), the share of points in
+    front of the ego (vehicle frame x 0-20 m, |y| < 4 m) with ``|vr_comp| >= v_static``
+    (SPEC 6, 0.5 m/s), and the cycles with points. A point is a VRU's when it lies within
+    0.3 m of the VRU's true footprint (its box grown by 0.3 m); ``static`` is every point
+    further than 1.5 m from all VRU footprints."""
+    from saferad import SaferadParams
+    from scenarios.catalogue import build_scenario
+    from scenarios.episode import run_episode
+    from sim.geometry import box_distance
+
+    v_static = SaferadParams().static_vr_min
+    out: dict = {}
+    for name, params in scenarios:
+        for seed in range(seeds):
+            setup = build_scenario(name, params, seed)
+            kinds = [v.kind.name for v in setup.world.vrus]
+            r = run_episode(setup, "rcs@-10", "track[static=off]", seed=seed, trace=True)
+            for rec in r.trace:
+                cl = rec.cloud
+                front = (cl.x >= 0) & (cl.x <= 20) & (np.abs(cl.y) < 4)
+                ex, ey, yaw = rec.ego_pose
+                c, s = math.cos(yaw), math.sin(yaw)
+                wx, wy = ex + c * cl.x - s * cl.y, ey + s * cl.x + c * cl.y
+                fp = rec.vru_footprints
+                near_any = np.zeros(len(cl), bool)
+                for a in range(fp.shape[0]):
+                    cx, cy = fp[a].mean(0)
+                    hx = np.hypot(*(fp[a, 1] - fp[a, 0])) / 2
+                    hy = np.hypot(*(fp[a, 2] - fp[a, 1])) / 2
+                    h = math.atan2(*(fp[a, 1] - fp[a, 0])[::-1])
+                    d = box_distance((wx, wy, np.zeros(len(cl)), np.zeros(len(cl)),
+                                      np.zeros(len(cl))), (cx, cy, h, hx, hy))
+                    near_any |= d <= 1.5
+                    own = front & (d <= 0.3)
+                    if own.any():
+                        acc = out.setdefault((name, kinds[a]), [0, 0, 0])
+                        acc[0] += int((np.abs(cl.vr_comp[own]) >= v_static).sum())
+                        acc[1] += int(own.sum())
+                        acc[2] += 1
+                static = front & ~near_any
+                acc = out.setdefault((name, "static"), [0, 0, 0])
+                acc[0] += int((np.abs(cl.vr_comp[static]) >= v_static).sum())
+                acc[1] += int(static.sum())
+                acc[2] += 1
+    return {k: {"share": m / max(n, 1), "points": n, "cycles": cy}
+            for k, (m, n, cy) in out.items()}
 
 
 # -- the table --------------------------------------------------------------------------------
@@ -259,6 +318,16 @@ def calibrate(quick: bool = False) -> list[Figure]:
                       "standing pedestrian, rcs@-10, P(static return >= min_rcs) by gap: "
                       + ", ".join(f"{e[i]:g}-{e[i + 1]:g} m {p_:.2f}"
                                   for i, p_ in enumerate(ped["p"])), ped))
+    share = doppler_moving_share(1 if quick else 4,
+                                 SHARE_SCENARIOS[:2] if quick else SHARE_SCENARIOS)
+    out.append(Figure("Doppler-moving share", f"min_moving {a.min_moving}, moving_memory "
+                      f"{tp.moving_memory} updates",
+                      "measured here; SPEC 6 v_static; sim.radar.gait (limbs move along "
+                      "the heading only)",
+                      "share of points with |vr_comp| >= v_static, in front of the ego: "
+                      + ", ".join(f"{k[0]} {k[1]} {v['share']:.3f} ({v['points']} pts)"
+                                  for k, v in sorted(share.items())),
+                      {"share": share}))
     return out
 
 

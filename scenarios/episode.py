@@ -233,7 +233,7 @@ def run_episode(scenario: str | EpisodeSetup, stack: str = "saferad", planner: s
         if isinstance(agent, TrackPlanner):  # the static points and, for the oracle, tracks
             static = None
             if result is not None:
-                m = result.static_removed
+                m = result.static_points
                 static = (cloud.x[m], cloud.y[m], cloud.rcs[m])
             cmd = agent.act(ego, clusters, plan, cycle_time, static_points=static,
                             tracks=oracle_tracks(truth) if perception.needs_truth else None)

@@ -27,7 +27,9 @@ A planner is written ``name``, ``name@args`` and/or ``name[options]`` (``track@2
 k of the last n cycles (``brake@1/1`` is ``brake``). ``track`` is the tracking AEB (tracker,
 static grid, TTC staging on the nominal plan: :mod:`agents.track_planner`), ``track@m/n``
 its M-of-N confirmation variant (``track@2/3`` is ``track``), ``track[static=off]`` without
-the grid. With ``oracle``, ``track`` is fed perfect tracks (:func:`oracle_tracks`).
+the grid, ``track[min_moving=0.1]`` with another Doppler-moving share for its dynamic path
+(``agents.AebParams.min_moving``). With ``oracle``, ``track`` is fed perfect tracks
+(:func:`oracle_tracks`).
 :func:`canonical_planner` gives the one spelling of a planner (what results are keyed by).
 """
 
@@ -230,7 +232,8 @@ class StackDef:
 
 def _none(spec: StackSpec, base: SaferadParams) -> _PipelineStack:
     only_box = base.replace(static_vr_min=0.0, doppler_vr_max=NO_LIMIT, rcs_thresh=-NO_LIMIT)
-    return _PipelineStack(Pipeline(only_box, treatment="none"))
+    # its cascade calls nothing static; what is static by Doppler is SPEC 6's criterion
+    return _PipelineStack(Pipeline(only_box, treatment="none", v_static=base.static_vr_min))
 
 
 def _saferad(metric: str) -> Callable[[StackSpec, SaferadParams], _PipelineStack]:
@@ -377,8 +380,10 @@ def _brake_factory(args: tuple[int, int], follower: PathFollower,
     return ClusterBrakePlanner(follower, replace(params, **changes))
 
 
-def _track_parse(text: str, args: str | None, options: str | None) -> tuple[int, int, bool]:
-    base = TrackPlannerParams().tracker
+def _track_parse(text: str, args: str | None, options: str | None
+                 ) -> tuple[int, int, bool, float]:
+    defaults = TrackPlannerParams()
+    base = defaults.tracker
     m, n = base.confirm_m, base.confirm_n
     if args is not None:
         c = _CONFIRM_RE.match(args.strip())
@@ -386,30 +391,44 @@ def _track_parse(text: str, args: str | None, options: str | None) -> tuple[int,
             raise ValueError(f"planner {text!r}: write 'track', 'track@m/n' (confirmation m "
                              "of n cycles) or 'track[static=off]'")
         m, n = int(c.group(1)), int(c.group(2))
-    static = True
+    static, min_moving = True, defaults.aeb.min_moving
     for item in filter(None, (i.strip() for i in (options or "").split(","))):
         key, _, value = (v.strip() for v in item.partition("="))
-        if key != "static" or value not in ("on", "off"):
-            raise ValueError(f"planner {text!r}: 'track' takes [static=on|off], got {item!r}")
-        static = value == "on"
+        if key == "static" and value in ("on", "off"):
+            static = value == "on"
+        elif key == "min_moving":
+            try:
+                min_moving = float(value)
+                replace(defaults.aeb, min_moving=min_moving)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"planner {text!r}: min_moving needs a share in [0, 1], got "
+                                 f"{value!r} ({exc})") from None
+        else:
+            raise ValueError(f"planner {text!r}: 'track' takes [static=on|off] and "
+                             f"[min_moving=SHARE], got {item!r}")
     try:
         replace(base, confirm_m=m, confirm_n=n)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"planner {text!r}: {exc}") from None
-    return (m, n, static)
+    return (m, n, static, min_moving)
 
 
-def _track_canonical(a: tuple[int, int, bool]) -> str:
-    base = TrackPlannerParams().tracker
+def _track_canonical(a: tuple[int, int, bool, float]) -> str:
+    defaults = TrackPlannerParams()
+    base = defaults.tracker
     text = "track" if a[:2] == (base.confirm_m, base.confirm_n) else f"track@{a[0]}/{a[1]}"
-    return text if a[2] else text + "[static=off]"
+    options = ([] if a[2] else ["static=off"]) + \
+        ([] if a[3] == defaults.aeb.min_moving else [f"min_moving={_number(a[3])}"])
+    return text + (f"[{','.join(options)}]" if options else "")
 
 
-def _track_factory(args: tuple[int, int, bool], follower: PathFollower,
+def _track_factory(args: tuple[int, int, bool, float], follower: PathFollower,
                    params: TrackPlannerParams | None, geometry: VehicleGeometry | None
                    ) -> TrackPlanner:
     params = params or TrackPlannerParams()
-    aeb = params.aeb if geometry is None else replace(params.aeb, geometry=geometry)
+    aeb = replace(params.aeb, min_moving=args[3])
+    if geometry is not None:
+        aeb = replace(aeb, geometry=geometry)
     return TrackPlanner(follower, replace(
         params, static=args[2], aeb=aeb,
         tracker=replace(params.tracker, confirm_m=args[0], confirm_n=args[1])))
@@ -423,7 +442,8 @@ PLANNERS: dict[str, PlannerDef] = {
         lambda a: "brake" if a == (1, 1) else f"brake@{a[0]}/{a[1]}", _brake_factory),
     "track": PlannerDef(
         "tracks clusters, keeps a static grid, brakes by TTC on the nominal plan; "
-        "track@m/n: M-of-N confirmation; track[static=off]: no grid", _track_parse,
+        "track@m/n: M-of-N confirmation; track[static=off]: no grid; "
+        "track[min_moving=0.1]: the Doppler-moving share a track needs to brake", _track_parse,
         _track_canonical, _track_factory),
 }
 

@@ -78,17 +78,20 @@ class TargetClass:
 
 
 #: Adult pedestrian: Euro NCAP EPTa box 0.60 (along the heading) x 0.50 x 1.80 m (Vector
-#: catalogue `NCAP_Adult`, ncap-scenarios notes section 2); whole-body RCS -1.4 +- 4 dBsm (3GPP TR
-#: 38.901 human model: mean -1.37, sigma 3.94), segments Swerling I (Nakagami m = 1, Lee 2016).
-PEDESTRIAN = TargetClass("pedestrian", Label.PEDESTRIAN, 0.60, 0.50, 1.80, -1.4, 4.0,
-                         (-12.0, 6.0), 1, model="pedestrian")
+#: catalogue `NCAP_Adult`, ncap-scenarios notes section 2); whole-body RCS +2.4 +- 4 dBsm:
+#: RadarScenes' own per-detection RCS summed at 10 m (2.2 detections x the log-normal mean
+#: of -4.5 +- 5.5 dBsm), the rule the car's +21 follows; 3GPP TR 38.901's human model
+#: (mean -1.37, sigma 3.94) is within 1 sigma. Segments Swerling I (Nakagami m = 1, Lee 2016).
+PEDESTRIAN = TargetClass("pedestrian", Label.PEDESTRIAN, 0.60, 0.50, 1.80, 2.4, 4.0,
+                         (-8.0, 10.0), 1, model="pedestrian")
 #: Child: Euro NCAP EPTc box 0.711 x 0.298 x 1.154 m (`NCAP_Child`, same notes); 3 dB below
 #: an adult (radar-model notes).
 CHILD = TargetClass("child", Label.PEDESTRIAN, 0.711, 0.298, 1.154, -4.4, 4.0, (-15.0, 3.0), 1,
                     model="pedestrian")
-#: Pedestrian group (members not separable): 1.2 x 1.6 m, three adults [K].
-GROUP = TargetClass("pedestrian_group", Label.PEDESTRIAN_GROUP, 1.2, 1.6, 1.75, 3.4, 3.0,
-                    (-6.0, 10.0), 1, model="group")
+#: Pedestrian group (members not separable): 1.2 x 1.6 m, three adults [K]; +7.2 +- 3 dBsm,
+#: RadarScenes' group detections summed at 10 m as for the adult (5.0 x the mean).
+GROUP = TargetClass("pedestrian_group", Label.PEDESTRIAN_GROUP, 1.2, 1.6, 1.75, 7.2, 3.0,
+                    (-2.0, 14.0), 1, model="group")
 #: Cyclist: Euro NCAP EBTa bicycle box 1.89 x 0.50 m (`NCAP_Bicycle`), 1.7 m with the rider;
 #: RCS +2 +- 5 dBsm [K] (-7..+5 from behind, ACEA 2018,
 #: larger side-on), frame Swerling III, segments with wheel and pedal micro-Doppler.
@@ -120,6 +123,23 @@ KERB = TargetClass("kerb", Label.STATIC, 5.0, 0.15, 0.15, -2.0, 3.0, (-10.0, 6.0
 #: Lamp / sign pole 0.12 m, 3 m tall [K]: +3 +- 3 dBsm.
 POLE = TargetClass("pole", Label.STATIC, 0.12, 0.12, 3.0, 3.0, 3.0, (-5.0, 10.0), 3,
                    spacing=0.1, z_range=(0.1, 2.0))
+#: Tree trunk in a planted strip, 0.3 m thick, 5 m with the crown (which occludes) [K]:
+#: +2 +- 3 dBsm, scatterers 0.1-2.5 m. Estimate: a cylinder of radius a much longer than
+#: the first Fresnel zone sqrt(λR) returns about 2 pi a R |Γ|² (the cylinder formula
+#: 2 pi a L² / λ with L² = λR; Knott, Shaeffer & Tuley, *Radar Cross Section*, ch. 5);
+#: a = 0.15 m at R = 10 m gives 9.4 m² for a conductor, and wet wood (ε_r ≈ 6, |Γ|² ≈ 0.18)
+#: 1.7 m² ≈ +2.3 dBsm.
+TREE = TargetClass("tree", Label.STATIC, 0.3, 0.3, 5.0, 2.0, 3.0, (-6.0, 10.0), 3,
+                   spacing=0.15, z_range=(0.1, 2.5))
+#: Steel bollard at a row end, 0.15 m x 1.0 m [K]: +5 +- 3 dBsm (the trunk's estimate for
+#: a conductor, a = 0.075 m at 10 m: 4.7 m² ≈ +6.7 dBsm, less the part under the beam).
+BOLLARD = TargetClass("bollard", Label.STATIC, 0.15, 0.15, 1.0, 5.0, 3.0, (-4.0, 12.0), 3,
+                      spacing=0.1, z_range=(0.1, 1.0))
+#: Window or door reveal in a façade, 0.1 m x 0.1 m, its frame corners at 0.8-2.2 m [K]:
+#: +2 +- 4 dBsm, the trihedral corner of a frame with 5 cm edges, 4 pi a^4 / (3 λ²) =
+#: 1.7 m² ≈ +2.3 dBsm at 76.5 GHz (Knott, Shaeffer & Tuley, ch. 5), weaker off its axis.
+REVEAL = TargetClass("reveal", Label.STATIC, 0.1, 0.1, 2.5, 2.0, 4.0, (-10.0, 10.0), 3,
+                     spacing=0.1, z_range=(0.8, 2.2), aspect_db=10.0)
 #: Hedge / planted strip [K]: diffuse scatterers, -4 +- 3 dBsm per 5 m x 1 m, Swerling I.
 VEGETATION = TargetClass("vegetation", Label.STATIC, 5.0, 1.0, 1.2, -4.0, 3.0, (-12.0, 4.0),
                          1, model="diffuse", spacing=0.3, z_range=(0.1, 1.2))

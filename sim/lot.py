@@ -12,8 +12,10 @@ at random, lateral and heading jitter ``Scenario.parked_jitter``.
 Structure (``LotLayout.walls``): a wall 1 m outside the lot on all four sides (façade
 segments of 10 m or less); ``LotLayout.furniture`` (walled lots only): a kerb 0.15 m
 inside the long walls with a 0.6 m planted strip behind it, lamp poles between bays on the
-back-to-back line every 10 m, and poles at the aisle ends [K]; ``LotLayout.pillars``: pillars on
-the back-to-back line every ``pillar_every`` bays.
+back-to-back line every 10 m, and poles at the aisle ends [K]; trees in the planted strips
+every 8 m, a steel bollard at each end of every parking row, and a metal downpipe on the long
+façades at every segment joint (the wall's own structure) [K]; ``LotLayout.pillars``: pillars
+on the back-to-back line every ``pillar_every`` bays.
 """
 
 from __future__ import annotations
@@ -24,11 +26,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sim.actors import (
+    BOLLARD,
     KERB,
     LARGE_VEHICLE,
     PARKED_CAR,
     PILLAR,
     POLE,
+    REVEAL,
+    TREE,
     VEGETATION,
     WALL,
     TargetClass,
@@ -37,6 +42,8 @@ from sim.scenario import Scenario
 
 VAN_SHARE = 0.1  # share of parked vehicles that are vans [K]
 VAN_SIZE = (4.9, 2.0)  # m, a short-wheelbase van that fits a 5 m bay [K]
+FACADE_PITCH = 2.5  # m between window / door reveals along a façade [K]
+TREE_PITCH = 8.0  # m between trees in a planted strip [K]
 
 
 @dataclass
@@ -55,6 +62,12 @@ def _segments(x0: float, x1: float, y: float, seg: float, along_x: bool):
     if along_x:
         return c, np.full(n, y), np.zeros(n), half
     return np.full(n, y), c, np.full(n, math.pi / 2), half
+
+
+def _pitch(half: float, pitch: float) -> np.ndarray:
+    """Positions every ``pitch`` m, centred on 0, within ``±half``."""
+    n = int(2 * half // pitch)
+    return pitch * (np.arange(n + 1) - n / 2)
 
 
 def parked_cars(sc: Scenario, rng: np.random.Generator):
@@ -84,7 +97,8 @@ def parked_cars(sc: Scenario, rng: np.random.Generator):
 
 
 def structure(sc: Scenario):
-    """Boxes and kinds of walls, kerbs, planted strips, poles and pillars."""
+    """Boxes and kinds of walls with their façade reveals, kerbs, planted strips, trees,
+    poles (lamps, aisle ends, downpipes), row-end bollards and pillars."""
     lay = sc.layout
     hl = lay.spots_per_row * lay.spot_width / 2 + 1.0
     hd = lay.half_depth + 1.0
@@ -94,6 +108,18 @@ def structure(sc: Scenario):
             parts.append((*_segments(-hl, hl, y, WALL.length, True), WALL.width / 2, WALL))
         for x in (-hl, hl):
             parts.append((*_segments(-hd, hd, x, WALL.length, False), WALL.width / 2, WALL))
+        # the façades' structure: a window or door reveal every FACADE_PITCH m, its frame
+        # corners just inside the wall's face
+        inset = WALL.width / 2 + REVEAL.width / 2 + 0.01
+        for y in (-hd, hd):
+            xs = _pitch(hl - 0.5, FACADE_PITCH)
+            parts.append((xs, np.full(xs.size, y - np.sign(y) * inset), np.zeros(xs.size),
+                          np.full(xs.size, REVEAL.length / 2), REVEAL.width / 2, REVEAL))
+        for x in (-hl, hl):
+            ys = _pitch(hd - 0.5, FACADE_PITCH)
+            parts.append((np.full(ys.size, x - np.sign(x) * inset), ys,
+                          np.full(ys.size, math.pi / 2), np.full(ys.size, REVEAL.length / 2),
+                          REVEAL.width / 2, REVEAL))
     if lay.furniture and lay.walls:  # an open lot (no walls) has no street furniture
         edge = lay.half_depth
         for side in (-1.0, 1.0):
@@ -108,6 +134,22 @@ def structure(sc: Scenario):
                 xs = -n * lay.spot_width / 2 + lay.spot_width * np.arange(2, n - 1, 4)
                 parts.append((xs, np.full(xs.size, y), np.zeros(xs.size),
                               np.full(xs.size, POLE.length / 2), POLE.width / 2, POLE))
+            xs = _pitch(hl - 1.5, TREE_PITCH)  # trees in the planted strip
+            parts.append((xs, np.full(xs.size, side * (edge + 0.5)), np.zeros(xs.size),
+                          np.full(xs.size, TREE.length / 2), TREE.width / 2, TREE))
+            n_seg = max(1, int(math.ceil(2 * hl / WALL.length)))
+            xs = -hl + 2 * hl / n_seg * np.arange(1, n_seg)  # the façade's segment joints
+            y = side * (hd - WALL.width / 2 - POLE.width / 2 - 0.02)
+            parts.append((xs, np.full(xs.size, y), np.zeros(xs.size),
+                          np.full(xs.size, POLE.length / 2), POLE.width / 2, POLE))
+            # a bollard beyond each end of every parking row
+            ys = side * (lay.aisle_width / 2 + lay.spot_depth * (np.arange(lay.rows_per_side)
+                                                                 + 0.5))
+            xe = lay.spots_per_row * lay.spot_width / 2 + 0.35
+            for x in (-xe, xe):
+                parts.append((np.full(ys.size, x), ys, np.zeros(ys.size),
+                              np.full(ys.size, BOLLARD.length / 2), BOLLARD.width / 2,
+                              BOLLARD))
         ends = np.array([-hl + 0.6, hl - 0.6])
         for y in (-lay.aisle_width / 2 + 0.3, lay.aisle_width / 2 - 0.3):
             parts.append((ends, np.full(2, y), np.zeros(2), np.full(2, POLE.length / 2),

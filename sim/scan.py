@@ -10,6 +10,7 @@ ground truth for the simulator and is never exported. ``to_pointcloud()`` gives 
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 
@@ -36,6 +37,8 @@ FIELDS: tuple[tuple[str, str], ...] = (
 FIELD_NAMES: tuple[str, ...] = tuple(n for n, _ in FIELDS) + ("actor",)
 _DTYPES: tuple[tuple[str, np.dtype], ...] = tuple(
     (n, np.dtype(d)) for n, d in (*FIELDS, ("actor", "int32")))
+_FIELD_SET = frozenset(FIELD_NAMES)
+_set = object.__setattr__
 
 
 class RadarScan:
@@ -47,7 +50,14 @@ class RadarScan:
     """
 
     __slots__ = (*FIELD_NAMES, "ego_pose", "ego_speed", "ego_yaw_rate", "sensor",
-                 "timestamp_us", "time_s")
+                 "timestamp_us", "time_s", "_span")
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        # a field rebound is no longer its radar block's rows (merge_cycle then takes the
+        # field itself); the trusted constructors set their slots directly
+        if name in _FIELD_SET:
+            _set(self, "_span", None)
+        _set(self, name, value)
 
     def __init__(self, ego_pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
                  ego_speed: float = 0.0, ego_yaw_rate: float = 0.0, *,
@@ -73,18 +83,42 @@ class RadarScan:
         self.sensor = sensor
         self.timestamp_us = timestamp_us
         self.time_s = time_s
+        self._span = None
 
     @classmethod
     def _trusted(cls, like: RadarScan, sensor: int | None, timestamp_us: int | None,
                  arrays: Iterable[np.ndarray]) -> RadarScan:
         """A scan of ``arrays`` (in :data:`FIELD_NAMES` order, of the right dtypes and one
         length, as made from valid scans) with the ego scalars of ``like``: no checks."""
+        return cls._of(arrays, like.ego_pose, like.ego_speed, like.ego_yaw_rate, sensor,
+                       timestamp_us, like.time_s)
+
+    @classmethod
+    def _of(cls, arrays: Iterable[np.ndarray], ego_pose: tuple[float, float, float],
+            ego_speed: float, ego_yaw_rate: float, sensor: int | None,
+            timestamp_us: int | None, time_s: float | None) -> RadarScan:
+        """A scan of ``arrays`` (in :data:`FIELD_NAMES` order, of the right dtypes and one
+        length) and the given scalars (Python floats and ints): no checks."""
         out = object.__new__(cls)
         for name, arr in zip(FIELD_NAMES, arrays, strict=True):
-            setattr(out, name, arr)
-        out.ego_pose, out.ego_speed = like.ego_pose, like.ego_speed
-        out.ego_yaw_rate, out.time_s = like.ego_yaw_rate, like.time_s
-        out.sensor, out.timestamp_us = sensor, timestamp_us
+            _set(out, name, arr)
+        _set(out, "ego_pose", ego_pose)
+        _set(out, "ego_speed", ego_speed)
+        _set(out, "ego_yaw_rate", ego_yaw_rate)
+        _set(out, "sensor", sensor)
+        _set(out, "timestamp_us", timestamp_us)
+        _set(out, "time_s", time_s)
+        _set(out, "_span", None)
+        return out
+
+    @classmethod
+    def _in_block(cls, block: ScanBlock, lo: int, hi: int, ego_pose: tuple[float, float, float],
+                  ego_speed: float, ego_yaw_rate: float, sensor: int, timestamp_us: int,
+                  time_s: float) -> RadarScan:
+        """The rows ``lo:hi`` of ``block`` as one scan (views), with its scalars."""
+        out = cls._of(block.rows(lo, hi), ego_pose, ego_speed, ego_yaw_rate, sensor,
+                      timestamp_us, time_s)
+        _set(out, "_span", (block, lo, hi))
         return out
 
     timestamp: np.ndarray
@@ -155,6 +189,37 @@ class RadarScan:
                           label=self.label_id, track_id=self.track_id, uuid=self.uuid)
 
 
+class ScanBlock:
+    """The detections of several scans in one set of arrays, as the radar returns them:
+    ``floats`` (9, n), the float fields' rows in :data:`FIELDS` order (``range_sc`` ..
+    ``y_seq``), and the other fields, shape (n,) each. Its scans are slices
+    (:meth:`RadarScan._in_block`); :func:`merge_cycle` gathers from it in one indexing per
+    field instead of concatenating."""
+
+    __slots__ = ("floats", "timestamp", "sensor_id", "uuid", "track_id", "label_id", "actor")
+
+    def __init__(self, floats: np.ndarray, timestamp: np.ndarray, sensor_id: np.ndarray,
+                 uuid: np.ndarray, track_id: np.ndarray, label_id: np.ndarray,
+                 actor: np.ndarray) -> None:
+        self.floats, self.timestamp, self.sensor_id, self.uuid = floats, timestamp, sensor_id, uuid
+        self.track_id, self.label_id, self.actor = track_id, label_id, actor
+
+    def rows(self, lo: int, hi: int) -> list[np.ndarray]:
+        """Every field (in :data:`FIELD_NAMES` order) of the rows ``lo:hi`` (views)."""
+        return [self.timestamp[lo:hi], self.sensor_id[lo:hi], *self.floats[:, lo:hi],
+                self.uuid[lo:hi], self.track_id[lo:hi], self.label_id[lo:hi],
+                self.actor[lo:hi]]
+
+    def gather(self, spans: list[tuple[int, int]]) -> list[np.ndarray]:
+        """Every field of the row ranges ``spans`` one after the other (new arrays)."""
+        def cat(a: np.ndarray) -> np.ndarray:
+            return np.concatenate([a[lo:hi] for lo, hi in spans])
+
+        return [cat(self.timestamp), cat(self.sensor_id),
+                *np.concatenate([self.floats[:, lo:hi] for lo, hi in spans], axis=1),
+                cat(self.uuid), cat(self.track_id), cat(self.label_id), cat(self.actor)]
+
+
 def merge_cycle(scans: Iterable[RadarScan]) -> RadarScan:
     """The one rule for a perception cycle's cloud: of the scans completed in the last world
     step (time order), the latest of each sensor, sensors by ascending id (at most one scan
@@ -164,5 +229,16 @@ def merge_cycle(scans: Iterable[RadarScan]) -> RadarScan:
     latest: dict[int, RadarScan] = {}
     for s in scans:
         latest[s.sensor] = s
-    return RadarScan.concatenate(latest[k] for k in sorted(latest))
+    chosen = [latest[k] for k in sorted(latest)]
+    spans = [s._span for s in chosen]
+    if chosen and all(sp is not None and sp[0] is spans[0][0] for sp in spans):
+        # scans of one radar block: the float fields gathered in one go (the same arrays
+        # as concatenating field by field)
+        last = chosen[-1]
+        one = len(chosen) == 1
+        return RadarScan._of(spans[0][0].gather([(lo, hi) for _, lo, hi in spans]),
+                             last.ego_pose, last.ego_speed,
+                             last.ego_yaw_rate, last.sensor if one else None,
+                             last.timestamp_us if one else None, last.time_s)
+    return RadarScan.concatenate(chosen)
 

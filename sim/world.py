@@ -36,7 +36,7 @@ from sim.geometry import box_corners, box_distance
 from sim.lot import build_statics
 from sim.radar import RadarParams, ScanRequests, Targets, simulate_scans
 from sim.radar.scatterers import MODELS
-from sim.scan import FIELD_NAMES, RadarScan, merge_cycle
+from sim.scan import RadarScan, merge_cycle
 from sim.scenario import Scenario
 from sim.truth import (
     ActorStatesCache,
@@ -196,7 +196,7 @@ class World:
             track_id=np.array(ids, dtype="S36"),
             mirror=np.array([k is WALL for k in kinds], dtype=bool),
         )
-        self._target_constants = self.targets.constants()
+        self._target_tables = self.targets.tables()
 
     # -- state queries ---------------------------------------------------------------------
     @property
@@ -375,38 +375,23 @@ class World:
         # targets: the VRUs at the scan times, then the statics (zero velocity and arc)
         box = np.empty((n, a + m, 5))
         box[:, a:] = self._static_box
-        motion = np.zeros((3, n, a + m))  # vx, vy, arc
+        vel = np.zeros((n, a + m, 2))
+        arc = np.zeros((n, a + m))
         if a:
             k, both = self._scan_rows
             st = states_rows(both, slice(k, k + n))
             box[:, :a, 0], box[:, :a, 1], box[:, :a, 2] = st.x, st.y, st.heading
             box[:, :a, 3], box[:, :a, 4] = self._vru_half
-            motion[0, :, :a], motion[1, :, :a], motion[2, :, :a] = st.vx, st.vy, st.s
-        req = ScanRequests(mount=np.array(scan_m, dtype=int), t=np.array(scan_t, dtype=float),
+            vel[:, :a, 0], vel[:, :a, 1], arc[:, :a] = st.vx, st.vy, st.s
+        req = ScanRequests(mount=np.array(scan_m, dtype=np.int64),
+                           t=np.array(scan_t, dtype=float),
                            timestamp=np.array(us, dtype=np.int64), ex=ego[:, 0], ey=ego[:, 1],
-                           eyaw=ego[:, 2], ev=ego[:, 3], ew=ego[:, 4],
-                           box=tuple(box[..., k] for k in range(5)),
-                           vel=(motion[0], motion[1]), arc=motion[2])
-        det, counts = simulate_scans(self.radar_params, self.targets, req, self.radar_rng,
-                                     self._uuid, self._target_constants,
-                                     self.threshold_lift)
-        self._uuid += len(det)
-        columns = [getattr(det, f) for f in FIELD_NAMES]
-        sensor_ids = self.radar_params.sensor_ids
-        out = []
-        lo = 0
-        for i, c in enumerate(counts.tolist()):
-            hi = lo + c
-            # the radar's validated arrays, sliced: no checks needed
-            scan = RadarScan._trusted(det, int(sensor_ids[scan_m[i]]), us[i],
-                                      [col[lo:hi] for col in columns])
-            e = ego_rows[i]
-            scan.ego_pose = (float(e[0]), float(e[1]), float(e[2]))
-            scan.ego_speed, scan.ego_yaw_rate = float(e[3]), float(e[4])
-            scan.time_s = scan_t[i]
-            out.append(scan)
-            lo = hi
-        return out
+                           eyaw=ego[:, 2], ev=ego[:, 3], ew=ego[:, 4], box=box, vel=vel,
+                           arc=arc)
+        scans = simulate_scans(self.radar_params, self.targets, req, self.radar_rng,
+                               self._uuid, self._target_tables, self.threshold_lift)
+        self._uuid += sum(len(sc) for sc in scans)
+        return scans
 
     def set_threshold_lift(self, discs: np.ndarray, lift_db: float) -> None:
         """SPEC 14.5: the radar lowers its detection threshold by ``lift_db`` dB inside the

@@ -41,15 +41,14 @@ from sim.radar.params import (  # noqa: E402
     Mounting,
     RadarParams,
 )
-from sim.radar.receiver import D_GHOST, D_SCAN, D_TGT  # noqa: E402
-from sim.radar.scatterers import MODELS  # noqa: E402
-from sim.scan import RadarScan  # noqa: E402
+from sim.scan import RadarScan, ScanBlock  # noqa: E402
 
 __all__ = ["RADARSCENES_MOUNTINGS", "REAR_MOUNTINGS", "Mounting", "RadarParams", "ScanRequests",
-           "Targets", "detection_probability", "draw_received_power", "monte_carlo_pd",
-           "simulate_scans"]
+           "TargetTables", "Targets", "detection_probability", "draw_received_power",
+           "monte_carlo_pd", "simulate_scans"]
 
 LABEL_STATIC = int(Label.STATIC)  # ghosts, ground, noise
+_VEHICLE_LABELS = np.array([int(Label.CAR), int(Label.TRUCK)])
 
 
 @dataclass
@@ -60,7 +59,8 @@ class Targets:
     :data:`sim.radar.scatterers.MODELS`; ``spacing`` of outline / diffuse scatterers (m);
     ``z_lo, z_hi`` scatterer heights (m); ``height`` top of the target (m, for occlusion and
     body scaling); ``phase`` gait phase offset in [0, 1); ``actor`` the VRU index or -1;
-    ``track_id`` bytes; ``mirror`` walls that make multipath ghosts.
+    ``track_id`` bytes; ``mirror`` walls that make multipath ghosts (parked vehicles,
+    labelled CAR or TRUCK without an actor, are mirrors too).
     """
 
     rcs_db: np.ndarray
@@ -87,22 +87,40 @@ class Targets:
             10.0 ** (self.rcs_db / 10.0), self.aspect_db, self.swerling.astype(float),
             self.height, self.phase]) if len(self) else np.zeros((0, 9))
 
-    def max_scatterers(self, box_a: np.ndarray, box_b: np.ndarray) -> int:
-        """Upper bound of scatterers per scan over all targets (buffer size)."""
-        sp = self.spacing
-        outline = 2 * (np.rint(2 * box_a / sp) + np.rint(2 * box_b / sp)) + 4
-        diffuse = np.rint(4 * box_a * box_b / sp ** 2) + 1
-        n = np.select([self.model == MODELS["outline"], self.model == MODELS["diffuse"],
-                       self.model == MODELS["group"]], [outline, diffuse, 24], 8)
-        return int(n.sum())
+    def tables(self) -> TargetTables:
+        """What :func:`simulate_scans` derives from the targets, to build once per world."""
+        # reflectors of multipath ghosts: walls and the flanks of parked vehicles (Kraus 2020)
+        mirror = np.asarray(self.mirror, dtype=np.bool_) | (
+            (np.asarray(self.actor) < 0) & np.isin(self.label, _VEHICLE_LABELS))
+        return TargetTables(
+            constants=self.constants(), mirror=mirror,
+            label=np.append(self.label, LABEL_STATIC).astype(np.uint8),
+            actor=np.append(self.actor, -1).astype(np.int32),
+            track_id=np.append(np.asarray(self.track_id, dtype="S36"),
+                               np.array([b""], dtype="S36")))
+
+
+@dataclass(frozen=True)
+class TargetTables:
+    """:meth:`Targets.tables`: the kernel's per-target ``constants`` (M, 9) and ``mirror``
+    flags (M,; walls and parked vehicles), and the detections' ``label`` (uint8), ``actor``
+    (int32) and ``track_id`` (S36) per target, shape (M + 1,): the last row is the one of
+    ghosts, ground returns and noise (static, no actor, no track)."""
+
+    constants: np.ndarray
+    mirror: np.ndarray
+    label: np.ndarray
+    actor: np.ndarray
+    track_id: np.ndarray
 
 
 @dataclass
 class ScanRequests:
     """``S`` scans to simulate: mounting index, time (s), timestamp (µs), ego rear-axle pose
     ``(ex, ey, eyaw)`` (world), speed ``ev`` (m/s) and yaw rate ``ew`` (rad/s) at that time;
-    target boxes ``(cx, cy, h, a, b)`` and velocities ``(vx, vy)`` of shape ``(S, M)``;
-    ``arc`` the arc length each target has walked (m, drives the gait phase; None: 0)."""
+    target boxes ``(cx, cy, h, a, b)`` of shape ``(S, M, 5)`` and velocities ``(vx, vy)``
+    of shape ``(S, M, 2)``; ``arc`` the arc length each target has walked, ``(S, M)`` (m,
+    drives the gait phase; None: 0)."""
 
     mount: np.ndarray
     t: np.ndarray
@@ -112,63 +130,62 @@ class ScanRequests:
     eyaw: np.ndarray
     ev: np.ndarray
     ew: np.ndarray
-    box: tuple[np.ndarray, ...]
-    vel: tuple[np.ndarray, np.ndarray]
+    box: np.ndarray
+    vel: np.ndarray
     arc: np.ndarray | None = None
 
 
 def simulate_scans(params: RadarParams, targets: Targets, req: ScanRequests,
                    rng: np.random.Generator, uuid_start: int = 0,
-                   constants: np.ndarray | None = None, lift: ThresholdLift | None = None
-                   ) -> tuple[RadarScan, np.ndarray]:
-    """Simulate ``S`` scans at once; returns all detections (grouped by scan, in request
-    order) and the detection count per scan, shape ``(S,)``. ``constants`` may pass
-    ``targets.constants()`` precomputed. ``lift``: the threshold lowering of SPEC 14.5
-    inside world discs (:mod:`sim.cfar_lift`); inactive or None, nothing changes."""
+                   tables: TargetTables | None = None, lift: ThresholdLift | None = None
+                   ) -> list[RadarScan]:
+    """Simulate ``S`` scans at once; returns them in request order, each with its sensor,
+    timestamp, time and ego pose, speed and yaw rate, detections numbered from
+    ``uuid_start`` on. ``tables`` may pass ``targets.tables()`` precomputed. ``lift``: the
+    threshold lowering of SPEC 14.5 inside world discs (:mod:`sim.cfar_lift`); inactive or
+    None, nothing changes."""
     n_scans = req.t.shape[0]
     m = len(targets)
-    boxes = np.ascontiguousarray(np.stack(req.box, axis=-1), dtype=float).reshape(n_scans, m, 5)
-    vel = np.ascontiguousarray(np.stack(req.vel, axis=-1), dtype=float).reshape(n_scans, m, 2)
+    tab = targets.tables() if tables is None else tables
+    boxes = np.ascontiguousarray(req.box, dtype=float).reshape(n_scans, m, 5)
+    vel = np.ascontiguousarray(req.vel, dtype=float).reshape(n_scans, m, 2)
     arc = (np.zeros((n_scans, m)) if req.arc is None
            else np.ascontiguousarray(req.arc, dtype=float))
-    tc = targets.constants() if constants is None else constants
     ego = np.column_stack([req.ex, req.ey, req.eyaw, req.ev, req.ew]).astype(float)
-    a_max = boxes[..., 3].max(axis=0) if n_scans else np.zeros(m)
-    b_max = boxes[..., 4].max(axis=0) if n_scans else np.zeros(m)
-    ground = params.ground_rate + 8.0 * np.sqrt(params.ground_rate) + 20
-    cap_b = targets.max_scatterers(a_max, b_max) + int(ground) + 16
-    cap_d = n_scans * (2 * cap_b + 64)
-    discs, factor = np.zeros((0, 3)), 1.0
+    mount = np.asarray(req.mount, dtype=np.int64)
+    discs, factor, extra_d = _NO_DISCS, 1.0, 0
     if lift is not None and lift.active:
         discs, factor = lift.discs, lift.factor()
         thr = -math.log(params.pfa)
         extra = params.n_cells * (math.exp(-factor * thr) - math.exp(-thr))
-        cap_d += n_scans * int(extra + 8.0 * math.sqrt(extra) + 20)
-    D, M = scan_kernel(params._packed, params._mount, np.asarray(req.mount, dtype=np.int64),
-                       ego, boxes, vel, arc, tc, np.asarray(targets.mirror, dtype=np.bool_),
-                       cap_b, cap_d, rng, discs, factor)
-    return _to_scan(params, targets, req, D, M, uuid_start), np.bincount(
-        D[:, D_SCAN].astype(np.int64), minlength=n_scans)
+        extra_d = int(extra + 8.0 * math.sqrt(extra) + 20)
+    M, owner, counts = scan_kernel(params._packed, params._mount, mount, ego, boxes, vel, arc,
+                                   tab.constants, tab.mirror, extra_d, rng, discs, factor)
+    return _to_scans(params, tab, req, ego, mount, M, owner, counts.tolist(), uuid_start)
 
 
-def _to_scan(params: RadarParams, targets: Targets, req: ScanRequests, D: np.ndarray,
-             M: np.ndarray, uuid_start: int) -> RadarScan:
-    scan = D[:, D_SCAN].astype(np.int64)
-    tgt = D[:, D_TGT].astype(np.int64)
-    has = (tgt >= 0) & (D[:, D_GHOST] == 0)
-    tc = np.maximum(tgt, 0)
-    if len(targets):
-        label = np.where(has, targets.label[tc], LABEL_STATIC)
-        actor = np.where(has, targets.actor[tc], -1)
-        track = np.where(has, targets.track_id[tc], np.array(b"", dtype="S36"))
-    else:
-        label = np.full(scan.shape[0], LABEL_STATIC)
-        actor = np.full(scan.shape[0], -1)
-        track = np.full(scan.shape[0], b"", dtype="S36")
-    sensor_ids = np.array(params.sensor_ids, dtype=np.uint8)
-    return RadarScan(
-        timestamp=np.asarray(req.timestamp)[scan], sensor_id=sensor_ids[req.mount[scan]],
-        range_sc=M[:, 0], azimuth_sc=M[:, 1], rcs=M[:, 4], vr=M[:, 2], vr_compensated=M[:, 3],
-        x_cc=M[:, 5], y_cc=M[:, 6], x_seq=M[:, 7], y_seq=M[:, 8],
-        uuid=uuid_start + np.arange(scan.shape[0]), track_id=track, label_id=label,
-        actor=actor)
+_NO_DISCS = np.zeros((0, 3))
+
+
+def _to_scans(params: RadarParams, tab: TargetTables, req: ScanRequests, ego: np.ndarray,
+              mount: np.ndarray, M: np.ndarray, owner: np.ndarray, counts: list[int],
+              uuid_start: int) -> list[RadarScan]:
+    """The kernel's detections (measured rows ``M`` in RadarScan's field order, target row
+    ``owner`` of ``tab``) as one :class:`~sim.scan.ScanBlock`, cut into one
+    :class:`RadarScan` per request (``counts`` detections each)."""
+    sensor_ids = params.sensor_ids
+    sids = [sensor_ids[k] for k in mount.tolist()]
+    us = np.asarray(req.timestamp).tolist()
+    block = ScanBlock(
+        M, np.repeat(np.asarray(us, dtype=np.int64), counts),
+        np.repeat(np.asarray(sids, dtype=np.uint8), counts),
+        np.arange(uuid_start, uuid_start + owner.shape[0], dtype=np.int64),
+        tab.track_id[owner], tab.label[owner], tab.actor[owner])
+    out = []
+    lo = 0
+    for c, e, sid, u, t in zip(counts, ego.tolist(), sids, us, np.asarray(req.t).tolist(),
+                               strict=True):
+        out.append(RadarScan._in_block(block, lo, lo + c, (e[0], e[1], e[2]), e[3], e[4],
+                                       sid, u, t))
+        lo += c
+    return out

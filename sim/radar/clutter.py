@@ -6,6 +6,7 @@ import math
 
 import numba as nb
 
+from saferad.frames import wrap_angle_kernel
 from sim.radar.lift import in_discs
 from sim.radar.params import (
     I_CLUTTER_VR,
@@ -54,10 +55,11 @@ def ground_scatterers(B, n, sx, sy, syaw, P, rng):
 
 @nb.njit(cache=True)
 def ghosts(D, nd0, nd, sx, sy, syaw, svx, svy, boxes, walls, P, rng):
-    """Mirror each detection ``D[nd0:nd]`` of a target in each wall of ``walls`` (indices
-    into ``boxes``) on the sensor's side, with probability ``ghost_prob``, ``ghost_loss_db``
-    weaker, the mirrored velocity's Doppler; appends ghosts (target -1) and returns the
-    new row count."""
+    """Mirror each detection ``D[nd0:nd]`` of a target in the sensor-side face (the long
+    side) of each reflector of ``walls`` (indices into ``boxes``: walls and parked
+    vehicles' flanks) when the target is on the sensor's side, with probability
+    ``ghost_prob``, ``ghost_loss_db`` weaker, the mirrored velocity's Doppler; appends
+    ghosts (target -1) and returns the new row count."""
     loss = 10.0 ** (-P[I_GHOST_LOSS] / 10.0)
     end = nd
     for i in range(nd0, end):
@@ -74,7 +76,9 @@ def ghosts(D, nd0, nd, sx, sy, syaw, svx, svy, boxes, walls, P, rng):
             dq = (qx - cx) * nx + (qy - cy) * ny
             if ds * dq <= 0 or abs(ds) <= cb or abs(dq) <= cb:
                 continue
-            gx, gy = qx - 2.0 * dq * nx, qy - 2.0 * dq * ny
+            face = cb if ds > 0 else -cb  # the mirror is the face on the sensor's side
+            ds, dq = ds - face, dq - face
+            gx, gy = qx - 2.0 * dq * nx, qy - 2.0 * dq * ny  # mirrored in the face
             t = ds / (ds + dq)
             mx, my = sx + t * (gx - sx), sy + t * (gy - sy)
             if abs((mx - cx) * ux + (my - cy) * uy) > ca:
@@ -82,7 +86,7 @@ def ghosts(D, nd0, nd, sx, sy, syaw, svx, svy, boxes, walls, P, rng):
             g_pow = D[i, D_POW] * loss
             dx, dy = gx - sx, gy - sy
             r = math.hypot(dx, dy)
-            az = (math.atan2(dy, dx) - syaw + math.pi) % (2.0 * math.pi) - math.pi
+            az = wrap_angle_kernel(math.atan2(dy, dx) - syaw)
             if g_pow <= P[I_THRESH] or r > P[I_MAX_RANGE] or abs(az) > P[I_FOV]:
                 continue
             vn = qvx * nx + qvy * ny

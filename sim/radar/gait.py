@@ -14,10 +14,10 @@ walked so the phase follows speed changes); torso and head at body speed; arms s
 RCS shares: torso 0.60, head 0.10, arms 0.04 each, lower legs 0.11 each [K].
 Heights scale with the body height (1.75 m adult).
 
-Cyclist (after MathWorks ``backscatterBicyclist``, reduced to 6 segments [K]): frame with
-hubs 0.53 and rider 0.30 at the body speed; wheel tops at 2 v (0.03 each); feet on 0.17 m
-cranks at a cadence of one turn per 2.2 m ridden, ±(crank speed) along the heading (0.055
-each).
+Cyclist (after MathWorks ``backscatterBicyclist``, 114 scatterers, reduced to 8 segments
+[K]): the frame spread over both hubs (0.20 each) and the bottom bracket (0.13), and the
+rider (0.30) at the body speed; wheel tops at 2 v (0.03 each); feet on 0.17 m cranks at a
+cadence of one turn per 2.2 m ridden, ±(crank speed) along the heading (0.055 each).
 """
 
 from __future__ import annotations
@@ -82,23 +82,31 @@ def group_segments(speed, s_arc, phase, height, a, b):
     return out
 
 
+#: Segments per cyclist (frame points, wheel rims, rider, feet).
+N_CYC = 8
+
+
 @nb.njit(cache=True)
 def cyclist_segments(speed, s_arc, phase, height):
-    seg = np.empty((6, 5))
+    seg = np.empty((N_CYC, 5))
     k = height / 1.7
     v = speed
     crank = 2.0 * math.pi * (s_arc / 2.2 + phase)
     pedal = 2.0 * math.pi * 0.17 * v / 2.2  # crank tip speed, m/s
-    rows = ((0.0, 0.0, 0.6 * k, 0.53, v), (-0.1, 0.0, 1.3 * k, 0.30, v),
-            (0.6, 0.0, 0.66 * k, 0.03, 2.0 * v), (-0.5, 0.0, 0.66 * k, 0.03, 2.0 * v))
-    for i in range(4):
+    # the frame (both hubs, 0.55 m either side of the centre, and the bottom bracket) and the
+    # rider at the body speed; each wheel's rim top (radius 0.33 m) at 2 v
+    rows = ((0.55, 0.0, 0.33 * k, 0.20, v), (-0.55, 0.0, 0.33 * k, 0.20, v),
+            (0.0, 0.0, 0.30 * k, 0.13, v), (-0.1, 0.0, 1.3 * k, 0.30, v),
+            (0.55, 0.0, 0.66 * k, 0.03, 2.0 * v), (-0.55, 0.0, 0.66 * k, 0.03, 2.0 * v))
+    for i in range(6):
         for j in range(5):
             seg[i, j] = rows[i][j]
     for side in range(2):
         ang = crank + math.pi * side
-        seg[4 + side, 0] = 0.17 * math.cos(ang)
-        seg[4 + side, 1] = 0.12 if side == 0 else -0.12
-        seg[4 + side, 2] = (0.3 + 0.17 * math.sin(ang)) * k
-        seg[4 + side, 3] = 0.055
-        seg[4 + side, 4] = v - pedal * math.sin(ang)
+        r = 6 + side
+        seg[r, 0] = 0.17 * math.cos(ang)
+        seg[r, 1] = 0.12 if side == 0 else -0.12
+        seg[r, 2] = (0.3 + 0.17 * math.sin(ang)) * k
+        seg[r, 3] = 0.055
+        seg[r, 4] = v - pedal * math.sin(ang)
     return seg

@@ -7,15 +7,16 @@ import math
 import numba as nb
 import numpy as np
 
+from saferad.frames import wrap_angle_kernel
 from sim.radar.clutter import false_alarms, ghosts, ground_scatterers, lifted_false_alarms
 from sim.radar.measurement import M_COLS, measure
-from sim.radar.params import I_CPI, I_FOV, I_MAX_RANGE, I_MICRO, I_SENSOR_H, I_SPREAD
-from sim.radar.receiver import D_COLS, cell_returns, detect
+from sim.radar.params import I_CPI, I_FOV, I_GROUND_RATE, I_MAX_RANGE, I_MICRO, I_SPREAD
+from sim.radar.receiver import D_COLS, D_GHOST, D_TGT, cell_returns, detect
 from sim.radar.scatterers import (
     N_COLS,
     body_scatterers,
     diffuse_scatterers,
-    occlude,
+    occluders,
     outline_scatterers,
 )
 
@@ -30,7 +31,7 @@ def _seen(boxes, sx, sy, syaw, P):
         dx, dy = boxes[m, 0] - sx, boxes[m, 1] - sy
         rc = math.hypot(dx, dy)
         half = math.hypot(boxes[m, 3], boxes[m, 4])
-        az = (math.atan2(dy, dx) - syaw + math.pi) % (2.0 * math.pi) - math.pi
+        az = wrap_angle_kernel(math.atan2(dy, dx) - syaw)
         margin = math.asin(min(1.0, half / max(rc, 1e-9)))
         if rc - half < P[I_MAX_RANGE] and (abs(az) < P[I_FOV] + margin or rc <= half):
             out[k] = m
@@ -61,15 +62,44 @@ def _scatter(B, boxes, vel, arc, cand, sx, sy, tc, P, rng):
 
 
 @nb.njit(cache=True)
-def scan_kernel(P, mount, scan_mount, ego, boxes, vel, arc, tc, mirror, cap_b, cap_d, rng,
-                discs, factor):
-    """Detections of ``S`` scans: returns ``D`` (rows of :mod:`sim.radar.receiver`'s
-    columns) and ``M`` (measured fields), grouped by scan in request order."""
+def scatterer_bound(tc, boxes, ground_rate):
+    """Buffer rows for the scatterers of one scan: an upper bound over all targets, with
+    their largest half sizes over the scans ``boxes`` (S, M, 5), plus the ground's Poisson
+    ``ground_rate`` draw (to 8 standard deviations) and a margin."""
+    total = 0.0
+    for m in range(tc.shape[0]):
+        a = b = -np.inf
+        for s in range(boxes.shape[0]):
+            a, b = max(a, boxes[s, m, 3]), max(b, boxes[s, m, 4])
+        model, sp = int(tc[m, 0]), tc[m, 1]
+        if model == 0:  # outline: every edge
+            total += 2.0 * (np.rint(2.0 * a / sp) + np.rint(2.0 * b / sp)) + 4.0
+        elif model == 3:  # diffuse
+            total += np.rint(4.0 * a * b / (sp * sp)) + 1.0
+        elif model == 4:  # group: three bodies
+            total += 24.0
+        else:
+            total += 8.0
+    return int(total) + int(ground_rate + 8.0 * math.sqrt(ground_rate) + 20) + 16
+
+
+@nb.njit(cache=True)
+def scan_kernel(P, mount, scan_mount, ego, boxes, vel, arc, tc, mirror, extra_d, rng, discs,
+                factor):
+    """Detections of ``S`` scans, grouped by scan in request order: the measured fields
+    ``M`` (:data:`~sim.radar.measurement.M_COLS` rows), per detection the target it
+    belongs to (``tc.shape[0]`` for ghosts, ground and noise) and the count per scan.
+    ``extra_d`` detection rows per scan on top of twice the scatterers' (the lowered
+    threshold's false alarms)."""
     n_scans = scan_mount.shape[0]
+    n_tgt = tc.shape[0]
+    cap_b = scatterer_bound(tc, boxes, P[I_GROUND_RATE]) if n_scans else 0
+    cap_d = n_scans * (2 * cap_b + 64 + extra_d)
     B = np.empty((cap_b, N_COLS))
     W = np.empty((cap_b, 11))
     D = np.empty((cap_d, D_COLS))
-    M = np.empty((cap_d, M_COLS))
+    M = np.empty((M_COLS, cap_d))
+    counts = np.zeros(n_scans, dtype=np.int64)
     nd = 0
     for s in range(n_scans):
         mt = mount[scan_mount[s]]
@@ -81,8 +111,8 @@ def scan_kernel(P, mount, scan_mount, ego, boxes, vel, arc, tc, mirror, cap_b, c
         cand = _seen(boxes[s], sx, sy, syaw, P)
         n = _scatter(B, boxes[s], vel[s], arc[s], cand, sx, sy, tc, P, rng)
         n = ground_scatterers(B, n, sx, sy, syaw, P, rng)
-        n = occlude(B, 0, n, sx, sy, P[I_SENSOR_H], boxes[s], tc[:, 7], cand)
-        nc = cell_returns(B, n, sx, sy, syaw, svx, svy, P, W)
+        nc = cell_returns(B, n, sx, sy, syaw, svx, svy, P, W, boxes[s],
+                          occluders(boxes[s], tc[:, 7], cand, sx, sy))
         nd0 = nd
         nd = detect(W, nc, float(s), P, D, nd, rng, discs, factor)
         walls = cand[mirror[cand]]
@@ -91,4 +121,9 @@ def scan_kernel(P, mount, scan_mount, ego, boxes, vel, arc, tc, mirror, cap_b, c
         nd = false_alarms(D, nd, float(s), P, rng)
         nd = lifted_false_alarms(D, nd, float(s), sx, sy, syaw, discs, factor, P, rng)
         measure(D, M, nd0, nd, mt, ego[s], P, rng)
-    return D[:nd], M[:nd]
+        counts[s] = nd - nd0
+    owner = np.empty(nd, dtype=np.int64)
+    for i in range(nd):
+        t = int(D[i, D_TGT])
+        owner[i] = t if t >= 0 and D[i, D_GHOST] == 0.0 else n_tgt
+    return M[:, :nd], owner, counts

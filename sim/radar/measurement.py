@@ -24,14 +24,16 @@ from sim.radar.params import (
 )
 from sim.radar.receiver import D_AZ, D_GHOST, D_POW, D_R, D_VR, noise_floor
 
-#: Columns of a measured row: range, azimuth, vr, vr_compensated, rcs, x_cc, y_cc, x_seq,
-#: y_seq (RadarScenes units).
+#: Rows of the measured fields (one column per detection), in :class:`sim.scan.RadarScan`'s
+#: field order: range, azimuth, rcs, vr, vr_compensated, x_cc, y_cc, x_seq, y_seq
+#: (RadarScenes units).
 M_COLS = 9
 
 
 @nb.njit(cache=True)
 def measure(D, M, i0, i1, mount, ego, P, rng):
-    """Noisy measurements of the detections ``D[i0:i1]`` of one scan into ``M``.
+    """Noisy measurements of the detections ``D[i0:i1]`` of one scan into the columns
+    ``i0:i1`` of ``M`` (:data:`M_COLS` rows).
 
     ``mount`` (x, y, yaw) of the sensor on the car, ``ego`` (x, y, yaw, v, yaw rate) of the
     rear axle at the scan time. Range and azimuth noise ``max(floor, res / sqrt(2 SNR))``;
@@ -63,7 +65,7 @@ def measure(D, M, i0, i1, mount, ego, P, rng):
             rcs += z3 * P[I_RCS_NOISE]
         th = a + myaw
         x_cc, y_cc = mx + r * math.cos(th), my + r * math.sin(th)
-        M[i, 0], M[i, 1], M[i, 2], M[i, 4] = r, a, vr, rcs
-        M[i, 3] = vr + (ev - ew * my) * math.cos(th) + ew * mx * math.sin(th)
-        M[i, 5], M[i, 6] = x_cc, y_cc
-        M[i, 7], M[i, 8] = ex + c * x_cc - s * y_cc, ey + s * x_cc + c * y_cc
+        M[0, i], M[1, i], M[2, i], M[3, i] = r, a, rcs, vr
+        M[4, i] = vr + (ev - ew * my) * math.cos(th) + ew * mx * math.sin(th)
+        M[5, i], M[6, i] = x_cc, y_cc
+        M[7, i], M[8, i] = ex + c * x_cc - s * y_cc, ey + s * x_cc + c * y_cc

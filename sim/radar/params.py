@@ -71,26 +71,28 @@ class RadarParams:
     detections per scan, see the calibration table].
 
     Receiver: SNR = ``snr_ref_db`` + σ − ``rcs_ref`` − 40 log10(R / ``range_ref``) + G_el −
-    ``interference_db``; a return is detected when its per-cycle power (Swerling fluctuation
-    plus complex noise) exceeds −ln ``pfa``. ``snr_ref_db`` is the SNR of ``rcs_ref`` 0 dBsm
-    at 100 m: 0 dB (was 19.4, Pd 0.9 at 100 m), chosen so that an adult's torso is at the
-    threshold near 40 m and RadarScenes' per-detection RCS rises with range by threshold
-    survivorship (calibration table in the README). Elevation: a Gaussian two-way beam of
+    ``interference_db`` − the leakage floor (below); a return is detected when its per-cycle
+    power (Swerling fluctuation plus complex noise) exceeds −ln ``pfa``. ``snr_ref_db`` is
+    the SNR of ``rcs_ref`` 0 dBsm at 100 m over the thermal floor: 10.3 dB (with the leakage
+    floor of ``pn_range`` 120 m, 10 dB at 40 m, the sensitivity at 40 m of the earlier 0 dB
+    without it; was 19.4, Pd 0.9 at 100 m), so that an adult's torso is at the threshold
+    near 40 m and RadarScenes' per-detection RCS rises with range by threshold survivorship
+    (calibration table in the README). Elevation: a Gaussian two-way beam of
     full 3-dB width ``elevation_beam_deg`` from ``sensor_height`` 0.5 m, G_el = −24 (φ /
     width)² dB, floored at −``elevation_floor_db`` (side lobes) [K]; φ is the scatterer's
     elevation angle, so a pedestrian's torso fades at 1-2 m while the legs stay lit.
     Scatterer RCS shares get a log-normal spread ``scatter_spread_db`` [K].
 
-    Short-range leakage (optional, ``pn_range`` 0 m = off): the residual phase noise of
-    the transmitter's leakage and the bumper's return raises the noise floor near the
-    sensor above the thermal floor and degrades sensitivity there (Melzer, Onic & Huemer
-    2015, LNCS 9520; Melzer et al. 2015, IEEE JSTSP 9(8): ≈6 dB at their bumper) [S]; the
-    floor is modelled as ``1 + (pn_range / r)²`` times the thermal one (phase noise falling
-    as 1/f² with the beat frequency, which grows with r) [K]; the reported RCS is the
-    absolute power's, so it does not move. Off by default: at 120 m (``snr_ref_db`` 10.3
-    keeping the sensitivity at 40 m) it brings most pedestrian rows of the calibration into
-    band but the scene's ground patches fade and the false-alarm share leaves its band
-    (README, radar calibration).
+    Short-range leakage (``pn_range`` 120 m; 0 = off): the residual phase noise of the
+    transmitter's leakage and the bumper's return raises the noise floor near the sensor
+    above the thermal floor and degrades sensitivity there (Melzer, Onic & Huemer 2015,
+    LNCS 9520; Melzer et al. 2015, IEEE JSTSP 9(8): ≈6 dB at their bumper) [S]; the floor
+    is modelled as ``1 + (pn_range / r)²`` times the thermal one (phase noise falling as
+    1/f² with the beat frequency, which grows with r; the corner 120 m is [K], chosen with
+    ``snr_ref_db`` against the calibration table); the reported RCS is the absolute
+    power's, so it does not move. It removes weak limb returns near the sensor, and also
+    diffuse ground patches, so the scene is sparser and the noise false-alarm share above
+    its band (README, radar calibration).
 
     Noise: range ``max(range_noise_floor 0.05, range_res/sqrt(2 SNR))``, azimuth likewise with
     floor 0.25 deg (Skolnik; floors [K]); ``vr_noise`` 0.05 m/s; ``rcs_noise_db`` 1 dB [K].
@@ -99,9 +101,10 @@ class RadarParams:
     patches (markings, drains, asphalt) per scan between ``ground_min_range`` 2.8 and
     ``ground_max_range`` 30 m, RCS
     ``ground_rcs_mean`` ± ``ground_rcs_std`` dBsm, Swerling I, occluded like any scatterer
-    (Kurz 2021). Multipath: every detection, mirrored in a wall the sensor sees on the same
-    side, appears behind it with probability ``ghost_prob`` per cycle, ``ghost_loss_db``
-    weaker, with the mirrored velocity's Doppler (moving targets too; Kraus 2020) [K].
+    (Kurz 2021). Multipath: every detection, mirrored in the sensor-side face of a wall or
+    of a parked vehicle's flank the sensor sees on the same side, appears behind it with
+    probability ``ghost_prob`` per cycle, ``ghost_loss_db`` weaker, with the mirrored
+    velocity's Doppler (moving targets too; Kraus 2020, radar-model notes section 7) [K].
     """
 
     mountings: tuple[Mounting, ...] = RADARSCENES_MOUNTINGS
@@ -127,7 +130,7 @@ class RadarParams:
     pfa: float = 1e-4
     n_range_cells: int = 256
     n_doppler_cells: int = 128
-    snr_ref_db: float = 0.0
+    snr_ref_db: float = 10.3
     rcs_ref: float = 0.0
     range_ref: float = 100.0
     interference_db: float = 0.0
@@ -144,7 +147,7 @@ class RadarParams:
     ghost_prob: float = 0.05
     ghost_loss_db: float = 10.0
     micro_doppler: bool = True
-    pn_range: float = 0.0
+    pn_range: float = 120.0
     _mount: np.ndarray = field(init=False, repr=False, compare=False)
     _packed: np.ndarray = field(init=False, repr=False, compare=False)
 

@@ -21,6 +21,8 @@ import math
 import numba as nb
 import numpy as np
 
+from saferad.clustering import counting_sort
+from saferad.frames import wrap_angle_kernel
 from sim.radar.lift import in_discs
 from sim.radar.params import (
     I_DOA_DR,
@@ -43,13 +45,62 @@ from sim.radar.params import (
     I_VR_MAX,
     I_VR_RES,
 )
-from sim.radar.scatterers import C_DVX, C_DVY, C_SIG, C_SW, C_TGT, C_VX, C_VY, C_X, C_Y, C_Z
+from sim.radar.scatterers import (
+    C_DVX,
+    C_DVY,
+    C_SIG,
+    C_SW,
+    C_TGT,
+    C_VX,
+    C_VY,
+    C_X,
+    C_Y,
+    C_Z,
+    hidden,
+)
 
 #: Columns of a detection row: range (m), azimuth (rad, sensor frame), true radial velocity
 #: (m/s), received power (noise units), target (-1 none), world position and velocity of
 #: the return, scan index, ghost flag.
 D_R, D_AZ, D_VR, D_POW, D_TGT, D_X, D_Y, D_VX, D_VY, D_SCAN, D_GHOST = range(11)
 D_COLS = 11
+
+
+@nb.njit(cache=True)
+def stable_order(key, bucket, n_bucket):
+    """``np.argsort(key, kind="stable")`` for integer keys whose ``bucket`` (in
+    ``0 .. n_bucket - 1``) never decreases with the key: a counting sort by bucket
+    (:func:`saferad.clustering.counting_sort`), then an insertion sort that only moves rows
+    within a bucket."""
+    n = key.shape[0]
+    out = counting_sort(bucket, n_bucket)[0]
+    for a in range(1, n):
+        o = out[a]
+        k = key[o]
+        b = a - 1
+        while b >= 0 and key[out[b]] > k:
+            out[b + 1] = out[b]
+            b -= 1
+        out[b + 1] = o
+    return out
+
+
+@nb.njit(cache=True)
+def _rd_power_order(rd, power):
+    """Indices by range-Doppler cell ``rd``, strongest ``power`` first within a cell, ties
+    by index: the order of a stable sort by ``-power`` then a stable sort by ``rd`` (an
+    insertion sort: the returns come nearly sorted by cell)."""
+    n = rd.shape[0]
+    out = np.arange(n)
+    for a in range(1, n):
+        o = out[a]
+        r, p = rd[o], power[o]
+        b = a - 1
+        while b >= 0 and (rd[out[b]] > r or (rd[out[b]] == r and power[out[b]] < p)):
+            out[b + 1] = out[b]
+            b -= 1
+        out[b + 1] = o
+    return out
 
 
 @nb.njit(cache=True)
@@ -84,12 +135,14 @@ def draw_power(snr, sw, rng):
 
 
 @nb.njit(cache=True)
-def cell_returns(B, n, sx, sy, syaw, svx, svy, P, W):
+def cell_returns(B, n, sx, sy, syaw, svx, svy, P, W, boxes, occ):
     """Merge the scatterers ``B[:n]`` of one scan per resolution cell into ``W`` (rows:
     r, az, vr, mean SNR, target, x, y, vx, vy, swerling, Doppler smear in m/s); returns the
-    number of cells. Scatterers outside range or field of view are skipped. A scatterer
-    whose radial velocity changes by ``dv`` within the CPI spreads over ``|dv| / vr_res``
-    Doppler bins and its peak SNR drops by that factor."""
+    number of cells. Scatterers outside range or field of view are skipped, and so are
+    those hidden by a box of the occluder table ``occ`` (:func:`~sim.radar.scatterers.
+    occluders` of ``boxes``; no rows: no occlusion). A scatterer whose radial velocity
+    changes by ``dv`` within the CPI spreads over ``|dv| / vr_res`` Doppler bins and its
+    peak SNR drops by that factor."""
     key = np.empty(n, dtype=np.int64)
     snr = np.empty(n)
     smear = np.empty(n)
@@ -97,14 +150,20 @@ def cell_returns(B, n, sx, sy, syaw, svx, svy, P, W):
     nu = int(1.0 / P[I_DU]) + 2
     nvr = int(P[I_VR_MAX] / P[I_VR_RES]) + 2
     base = 10.0 ** ((P[I_SNR_REF] - P[I_RCS_REF] - P[I_INTERF]) / 10.0)
+    hs = P[I_SENSOR_H]
     m = 0
     idx = np.empty(n, dtype=np.int64)
+    range_bin = np.empty(n, dtype=np.int64)
+    n_range = int(P[I_MAX_RANGE] / P[I_RANGE_RES]) + 1
     for i in range(n):
         dx, dy = B[i, C_X] - sx, B[i, C_Y] - sy
         r = math.hypot(dx, dy)
-        az = math.atan2(dy, dx) - syaw
-        az = (az + math.pi) % (2.0 * math.pi) - math.pi
+        bearing = math.atan2(dy, dx)
+        az = wrap_angle_kernel(bearing - syaw)
         if r < P[I_MIN_RANGE] or r > P[I_MAX_RANGE] or abs(az) > P[I_FOV] or B[i, C_SIG] <= 0:
+            continue
+        if occ.shape[0] and hidden(sx, sy, hs, B[i, C_X], B[i, C_Y], B[i, C_Z],
+                                 int(B[i, C_TGT]), r, bearing, boxes, occ):
             continue
         vr = ((B[i, C_VX] - svx) * dx + (B[i, C_VY] - svy) * dy) / r
         vr = min(max(vr, -P[I_VR_MAX]), P[I_VR_MAX])
@@ -119,9 +178,10 @@ def cell_returns(B, n, sx, sy, syaw, svx, svy, P, W):
         iu = int(math.floor(math.sin(az) / P[I_DU])) + nu
         iv = int(math.floor(vr / P[I_VR_RES])) + nvr
         key[m] = (ir * (2 * nvr + 1) + iv) * (2 * nu + 1) + iu
+        range_bin[m] = ir
         rr[m], aa[m], vv[m], idx[m] = r, az, vr, i
         m += 1
-    order = np.argsort(key[:m], kind="mergesort")
+    order = stable_order(key[:m], range_bin[:m], n_range)
     c = -1
     last = -1
     best = 0.0
@@ -166,6 +226,23 @@ def _cell_index(W, k, P, nu, nvr):
 
 
 @nb.njit(cache=True)
+def _by_range(cell):
+    """Indices by range cell ``cell[:, 0]`` (an insertion sort: the returns come nearly
+    sorted by range; any order of equal ranges gives :func:`local_peaks` the same result)."""
+    n = cell.shape[0]
+    out = np.arange(n)
+    for a in range(1, n):
+        o = out[a]
+        r = cell[o, 0]
+        b = a - 1
+        while b >= 0 and cell[out[b], 0] > r:
+            out[b + 1] = out[b]
+            b -= 1
+        out[b + 1] = o
+    return out
+
+
+@nb.njit(cache=True)
 def local_peaks(cell, level, ok, w):
     """Clear ``ok`` of every return whose range-Doppler cell is not a local maximum of the
     range-Doppler map: a cell with a stronger ``level`` (summed power) lies within ``w``
@@ -173,7 +250,7 @@ def local_peaks(cell, level, ok, w):
     smear). The angle is estimated afterwards, per peak. ``cell`` (n, 4) integer range,
     RD-cell id, Doppler low and high bin."""
     n = cell.shape[0]
-    order = np.argsort(cell[:, 0], kind="mergesort")
+    order = _by_range(cell)
     peak = ok.copy()
     for a in range(n):
         i = order[a]
@@ -216,8 +293,7 @@ def detect(W, nc, scan, P, D, nd, rng, discs, factor):
         cell[k, 0], cell[k, 1] = ir, rd[k]
         cell[k, 2], cell[k, 3] = iv - int(half), iv + int(half)
     # strongest first within each range-Doppler cell; the cell's level is its summed power
-    by_power = np.argsort(-power, kind="mergesort")
-    order = by_power[np.argsort(rd[by_power], kind="mergesort")]
+    order = _rd_power_order(rd, power)
     level = np.empty(nc)
     j = 0
     while j < nc:

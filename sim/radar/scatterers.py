@@ -130,6 +130,13 @@ def ray_blocked(sx, sy, hs, qx, qy, qz, box, top):
     cx, cy, h, a, b = box
     c, s = math.cos(h), math.sin(h)
     px, py = c * (sx - cx) + s * (sy - cy), -s * (sx - cx) + c * (sy - cy)
+    return _slab(px, py, c, s, cx, cy, a, b, hs, qx, qy, qz, top)
+
+
+@nb.njit(cache=True)
+def _slab(px, py, c, s, cx, cy, a, b, hs, qx, qy, qz, top):
+    """:func:`ray_blocked` with the box's heading ``(c, s)`` and the sensor in the box
+    frame ``(px, py)`` given (per box, not per ray)."""
     ex, ey = c * (qx - cx) + s * (qy - cy), -s * (qx - cx) + c * (qy - cy)
     dx, dy = ex - px, ey - py
     t0, t1 = 0.0, 1.0
@@ -149,34 +156,61 @@ def ray_blocked(sx, sy, hs, qx, qy, qz, box, top):
     return hs + t0 * (qz - hs) < top
 
 
+#: Columns of an occluder table row (:func:`occluders`): box index, top (m), bounding
+#: radius (m), nearest distance of the bounding circle from the sensor (m), azimuth of the
+#: box centre and half-width of the circle's angular extent (rad; -1 when the sensor is
+#: inside the circle); the box's heading (cos, sin) and the sensor in the box frame (m).
+O_IDX, O_TOP, O_RAD, O_NEAR, O_AZ, O_HALF, O_C, O_S, O_PX, O_PY = range(10)
+#: Margin (m, rad) of the culling tests: far beyond rounding, so a culled box could never
+#: have blocked the ray (the culled test gives the plain test's result).
+_CULL = 1e-6
+
+
 @nb.njit(cache=True)
-def occlude(B, n0, n, sx, sy, hs, boxes, tops, cand):
-    """Drop (in place, compacting rows ``n0 .. n``) scatterers hidden by a box of ``cand``
-    (indices into ``boxes``, shape (M, 5)) other than their own. Returns the new count."""
-    k = n0
-    for i in range(n0, n):
-        qx, qy, qz, own = B[i, C_X], B[i, C_Y], B[i, C_Z], int(B[i, C_TGT])
-        rq = math.hypot(qx - sx, qy - sy)
-        hidden = False
-        for j in cand:
-            if j == own:
+def occluders(boxes, tops, cand, sx, sy):
+    """The candidate boxes ``cand`` (indices into ``boxes``, shape (M, 5)) as seen from the
+    sensor at ``(sx, sy)``, nearest first (columns ``O_*``), for :func:`hidden`."""
+    k = cand.shape[0]
+    occ = np.empty((k, 10))
+    for q in range(k):
+        j = cand[q]
+        cx, cy = boxes[j, 0], boxes[j, 1]
+        rad = math.hypot(boxes[j, 3], boxes[j, 4])
+        dx, dy = cx - sx, cy - sy
+        d = math.hypot(dx, dy)
+        occ[q, O_IDX], occ[q, O_TOP], occ[q, O_RAD] = j, tops[j], rad
+        occ[q, O_NEAR] = d - rad
+        occ[q, O_AZ] = math.atan2(dy, dx)
+        occ[q, O_HALF] = math.asin(rad / d) if d > rad + _CULL else -1.0
+        c, s = math.cos(boxes[j, 2]), math.sin(boxes[j, 2])  # as ray_blocked's
+        occ[q, O_C], occ[q, O_S] = c, s
+        occ[q, O_PX] = c * (sx - cx) + s * (sy - cy)
+        occ[q, O_PY] = -s * (sx - cx) + c * (sy - cy)
+    return occ[np.argsort(occ[:, O_NEAR], kind="mergesort")]
+
+
+@nb.njit(cache=True)
+def hidden(sx, sy, hs, qx, qy, qz, own, rq, az, boxes, occ):
+    """True if a box of the occluder table ``occ`` (:func:`occluders`) other than ``own``
+    hides the scatterer ``(qx, qy, qz)`` at distance ``rq`` and world azimuth ``az`` from
+    the sensor (:func:`ray_blocked`). Boxes whose bounding circle lies beyond the scatterer
+    or outside the ray's direction are skipped: they cannot block it."""
+    for q in range(occ.shape[0]):
+        if occ[q, O_NEAR] > rq + _CULL:
+            return False  # this box and every later one lie beyond the scatterer
+        j = int(occ[q, O_IDX])
+        if j == own:
+            continue
+        half = occ[q, O_HALF]
+        if half >= 0.0:
+            da = az - occ[q, O_AZ]
+            if da > math.pi:
+                da -= 2.0 * math.pi
+            elif da < -math.pi:
+                da += 2.0 * math.pi
+            if abs(da) > half + _CULL:
                 continue
-            bx = boxes[j]
-            rad = math.hypot(bx[3], bx[4])
-            # cheap reject: the box's bounding circle misses the ray
-            wx, wy = bx[0] - sx, bx[1] - sy
-            along = (wx * (qx - sx) + wy * (qy - sy)) / max(rq, 1e-9)
-            if along < -rad or along > rq + rad:
-                continue
-            perp = abs(wx * (qy - sy) - wy * (qx - sx)) / max(rq, 1e-9)
-            if perp > rad:
-                continue
-            if ray_blocked(sx, sy, hs, qx, qy, qz, (bx[0], bx[1], bx[2], bx[3], bx[4]),
-                           tops[j]):
-                hidden = True
-                break
-        if not hidden:
-            if k != i:
-                B[k, :] = B[i, :]
-            k += 1
-    return k
+        if _slab(occ[q, O_PX], occ[q, O_PY], occ[q, O_C], occ[q, O_S], boxes[j, 0],
+                 boxes[j, 1], boxes[j, 3], boxes[j, 4], hs, qx, qy, qz, occ[q, O_TOP]):
+            return True
+    return False

@@ -19,6 +19,7 @@ from agents.aeb import (
     Decision,
     cell_ttc,
     decide,
+    eligible_tracks,
     footprint_samples,
     stopping_distance,
     thresholds,
@@ -172,7 +173,23 @@ def test_stopped_ego_holds_while_any_conflict_is_predicted():
     assert out[31 + 6] == (NONE, False) and out[31 + 5][1]
 
 
+def test_only_confirmed_old_enough_doppler_moving_tracks_are_eligible():
+    a = np.array
+    tracks = Tracks(a([0, 1, 2, 3, 4]), *(np.zeros(5) for _ in range(7)),
+                    a([True, True, False, True, True]), a([3, 3, 9, 2, 9]), np.zeros(5, int),
+                    moving=a([0.2, 0.19, 1.0, 1.0, 1.0]))
+    np.testing.assert_array_equal(eligible_tracks(tracks, AebParams(min_moving=0.2)),
+                                  [True, False, False, False, True])
+    np.testing.assert_array_equal(eligible_tracks(tracks, AebParams(min_moving=0.0)),
+                                  [True, True, False, False, True])
+
+
 def test_parameters_are_validated():
+    for bad in (-0.1, 1.5):
+        with pytest.raises(ValueError, match="min_moving"):
+            AebParams(min_moving=bad)
+    with pytest.raises(TypeError, match="min_moving"):
+        AebParams(min_moving=None)
     with pytest.raises(ValueError):
         AebParams(a_partial=7.0)
     with pytest.raises(TypeError):

@@ -62,18 +62,18 @@ def test_an_established_crossing_is_predicted():
 
 
 def test_velocity_along_equals_the_projection_by_hand():
-    tr = Tracker()
     rng = np.random.default_rng(3)
     x = rng.normal(size=(5, 4))
     a = rng.normal(size=(5, 4, 4))
     P = a @ np.transpose(a, (0, 2, 1)) + np.eye(4)
     th = 0.7
     n = np.array([-math.sin(th), math.cos(th)])
-    v, var = velocity_along_kernel(x, P, n[0], n[1])
+    v, var = velocity_along_kernel(x[:, 2].copy(), x[:, 3].copy(), P, n[0], n[1])
     for i in range(5):
         assert v[i] == pytest.approx(x[i, 2:] @ n)
         assert var[i] == pytest.approx(n @ P[i, 2:, 2:] @ n)
-    assert tr.velocity_along(1.0, 0.0)[0].shape == (0,)
+    empty = Tracker().covariance()
+    assert velocity_along_kernel(np.empty(0), np.empty(0), empty, 1.0, 0.0)[0].shape == (0,)
 
 
 

@@ -58,11 +58,12 @@ def test_sweep_kernel_matches_a_numpy_reference(seed, n, v, yaw, gate):
     c, s = math.cos(yaw), math.sin(yaw)
     x, y, off_x, off_y, vx, vy, heading, hl, hw, confirmed, age, cov = random_tracks(rng, n)
     t, tk = sample_times(len(plan), plan.dt, p.sample_dt)
+    eligible = confirmed & (age >= p.min_age)
     box, ttc, first, best = sweep_kernel(
         t, tk, plan.states, px, py, yaw, c, s, g.centre_offset, g.length / 2 + p.track_margin,
         g.width / 2 + p.track_margin, g.d_front, g.d_rear, g.width / 2, x, y, off_x, off_y,
-        vx, vy, heading, hl, hw, confirmed, age, p.min_age,
-        cov if gate > 0 else np.empty((0, 4, 4)), p.lateral_gate)
+        vx, vy, heading, hl, hw, eligible, cov if gate > 0 else np.empty((0, 4, 4)),
+        p.lateral_gate)
     # the samples it sweeps
     _, ex, ey, eyaw = footprint_samples(plan, (px, py, yaw), p.sample_dt)
 
@@ -87,7 +88,6 @@ def test_sweep_kernel_matches_a_numpy_reference(seed, n, v, yaw, gate):
                                atol=1e-9)
 
     # TTC: eligible tracks only, the sideways velocity dropped where it is implausible
-    eligible = confirmed & (age >= p.min_age)
     nx, ny = -s, c
     v_lat = nx * vx + ny * vy
     var = nx * nx * cov[:, 2, 2] + 2 * nx * ny * cov[:, 2, 3] + ny * ny * cov[:, 3, 3]
@@ -135,8 +135,7 @@ def test_sweep_kernel_predicts_a_walker_into_the_path_only_with_its_plausible_ve
             t, tk, plan.states, 0.0, 0.0, 0.0, 1.0, 0.0, g.centre_offset,
             g.length / 2 + p.track_margin, g.width / 2 + p.track_margin, g.d_front, g.d_rear,
             g.width / 2, a([12.0]), a([3.0]), a([0.0]), a([0.0]), a([0.0]), a([-1.5]),
-            a([-math.pi / 2]), a([0.3]), a([0.3]), a([True]), a([5]), p.min_age, cov,
-            p.lateral_gate)
+            a([-math.pi / 2]), a([0.3]), a([0.3]), a([True]), cov, p.lateral_gate)
         out.append(ttc[0])
     # it reaches y = 1.25 + 0.3 (margin + its half size) at t = (3 - 1.55) / 1.5 = 0.97 s,
     # when the ego's front (4.1 + 5 t = 8.9) is short of x = 11.7: the front gets there at
@@ -155,13 +154,14 @@ def test_static_exclusion_matches_a_distance_matrix(seed, m, n):
     x, y, _, _, vx, vy, _, _, _, confirmed, age, _ = random_tracks(rng, n)
     x = x * 0.5  # bring tracks among the points
     wx, wy = ex + c * sx - s * sy, ey + s * sx + c * sy
-    moving = confirmed & (age >= 3) & (np.hypot(vx, vy) >= 0.5)
+    eligible = confirmed & (age >= 3)
+    moving = eligible & (np.hypot(vx, vy) >= 0.5)
     d2 = (wx[:, None] - x[None, :]) ** 2 + (wy[:, None] - y[None, :]) ** 2
     near = (d2 <= 1.5 ** 2)[:, moving].any(axis=1)
-    np.testing.assert_array_equal(
-        _near_kernel(wx, wy, x, y, vx, vy, confirmed, age, 3, 0.5, 1.5 ** 2), near)
-    fx, fy, far = _static_world_kernel(sx, sy, ex, ey, c, s, x, y, vx, vy, confirmed, age, 3,
-                                       0.5, 1.5 ** 2)
+    np.testing.assert_array_equal(_near_kernel(wx, wy, x, y, vx, vy, eligible, 0.5, 1.5 ** 2),
+                                  near)
+    fx, fy, far = _static_world_kernel(sx, sy, ex, ey, c, s, x, y, vx, vy, eligible, 0.5,
+                                       1.5 ** 2)
     np.testing.assert_array_equal(far, ~near)
     np.testing.assert_array_equal(fx, wx[~near])
     np.testing.assert_array_equal(fy, wy[~near])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -9,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from agents.tracker import Tracker, TrackerParams, measurement_variance
+from agents.tracker import Tracker, TrackerParams, Tracks, measurement_variance
 from saferad import ClusterSummaries
 
 T = 0.0735
@@ -136,7 +137,65 @@ def test_identities_stay_with_separated_targets(points):
             assert math.hypot(x - first.x[i], y - first.y[i]) < 0.2
 
 
+def _with_moving(c, n_moving):
+    """``c`` (one cluster) with ``n_moving`` moving points spread like the cluster: its one
+    moving part is its box (none when no point moves), as the pipeline reports it."""
+    part = np.array([[0.0, n_moving, c.centroid_x[0], c.centroid_y[0], c.x_min[0], c.x_max[0],
+                      c.y_min[0], c.y_max[0]]]) if n_moving else np.empty((0, 8))
+    return dataclasses.replace(c, n_moving=np.array([n_moving]), moving=part)
+
+
+def test_moving_share_weighs_the_clusters_points_towards_the_recent_ones():
+    # memory 2: the counts so far are halved before each update. Clusters of 4 points with
+    # 1, then 4, then 2 moving: 1/4, (0.5 + 4) / (2 + 4) = 3/4, (2.25 + 2) / (3 + 4)
+    tr = Tracker(TrackerParams(moving_memory=2.0, moving_prior=0.0))
+    c = boxes(10.0, 0.0)
+    shares = []
+    for n_moving in (1, 4, 2):
+        trk = tr.step(T, _with_moving(c, n_moving), EGO)
+        assert len(trk) == 1
+        shares.append(trk.moving[0])
+    np.testing.assert_allclose(shares, [0.25, 0.75, 4.25 / 7], rtol=0, atol=1e-12)
+    # a cluster without a moving point is no measurement: the track coasts, keeps its share
+    trk = tr.step(T, _with_moving(c, 0), EGO)
+    assert len(trk) == 1 and trk.misses[0] == 1 and trk.moving[0] == pytest.approx(4.25 / 7)
+    assert len(Tracker().step(T, _with_moving(c, 0), EGO)) == 0  # and starts none
+    # the prior: a new track starts with 4 static points more, halved like the rest:
+    # 1 / (4 + 4), then (0.5 + 4) / (4 + 4)
+    prior = Tracker(TrackerParams(moving_memory=2.0, moving_prior=4.0))
+    got = [prior.step(T, _with_moving(c, k), EGO).moving[0] for k in (1, 4)]
+    np.testing.assert_allclose(got, [1 / 8, 4.5 / 8], rtol=0, atol=1e-12)
+    # memory 1: the last cluster alone
+    last = Tracker(TrackerParams(moving_memory=1.0))
+    for n_moving in (4, 1):
+        trk = last.step(T, _with_moving(c, n_moving), EGO)
+    assert trk.moving[0] == pytest.approx(0.25)
+    # clusters without Doppler counts (oracle-like) are all moving: 4 of 4 points against
+    # the default prior of 4 static ones, 0.5 at birth, above min_moving
+    assert boxes(1.0, 1.0).n_moving[0] == 4
+    assert np.all(Tracker().step(T, boxes(10.0, 0.0), EGO).moving == 0.5)
+
+
+def test_a_cluster_is_tracked_by_its_moving_part():
+    # a walker's moving points (x 9.8..10.2) merged with a parked car's static points into one
+    # cluster spanning x 6..11: the track sits on the walker's part, with its extent
+    c = ClusterSummaries(np.array([8.0]), np.array([0.0]), np.array([6.0]), np.array([11.0]),
+                         np.array([-1.0]), np.array([1.0]), np.array([20]), np.zeros(1),
+                         np.zeros(1), np.array([3]),
+                         np.array([[0.0, 3.0, 10.0, 0.1, 9.8, 10.2, -0.1, 0.3]]))
+    trk = Tracker().step(T, c, EGO)
+    assert trk.x[0] == 10.0 and trk.y[0] == 0.1
+    # its moving share is the cluster's, 3 of 20 points, against the prior of 4 static ones
+    assert trk.half_length[0] == pytest.approx(0.25) and trk.moving[0] == pytest.approx(3 / 24)
+
+
 def test_parameters_are_validated():
+    with pytest.raises(ValueError, match="moving_memory"):
+        TrackerParams(moving_memory=0.5)
+    with pytest.raises(ValueError, match="moving_prior"):
+        TrackerParams(moving_prior=-1.0)
+    with pytest.raises(TypeError, match="moving_memory"):
+        TrackerParams(moving_memory="5")
     with pytest.raises(TypeError):
         TrackerParams(confirm_m=2.0)
     with pytest.raises(ValueError):
@@ -170,7 +229,9 @@ def test_track_box_is_centred_on_the_cluster_boxes_not_the_centroid():
     # vehicle-frame offset (0, -0.7) -> world (+0.7, 0)
     assert trk2.off_x[0] == pytest.approx(0.7) and trk2.off_y[0] == pytest.approx(0.0, abs=1e-12)
     # tracks built without offsets (oracle) have their box on the tracked point
-    assert np.all(tr.tracks().select(np.array([True])).off_x == trk.off_x)
+    bare = Tracks(trk.ids, trk.x, trk.y, trk.vx, trk.vy, trk.heading, trk.half_length,
+                  trk.half_width, trk.confirmed, trk.age, trk.misses)
+    assert np.all(bare.off_x == 0.0) and np.all(bare.box_y == trk.y)
 
 
 def _reference_step(tr, dt, clusters, pose):
@@ -184,6 +245,7 @@ def _reference_step(tr, dt, clusters, pose):
     p = tr.params
     px, py, yaw = pose
     c, s = math.cos(yaw), math.sin(yaw)
+    clusters = clusters.moving_parts()  # (tested on its own in tests/saferad)
     cx, cy = clusters.centroid_x, clusters.centroid_y
     zx, zy = px + c * cx - s * cy, py + s * cx + c * cy
     m, n = zx.shape[0], tr._ids.shape[0]
@@ -234,6 +296,9 @@ def _reference_step(tr, dt, clusters, pose):
         oy = (clusters.y_min[cols] + clusters.y_max[cols]) / 2 - cy[cols]
         tr._off[rows, 0] = (1 - a) * tr._off[rows, 0] + a * (c * ox - s * oy)
         tr._off[rows, 1] = (1 - a) * tr._off[rows, 1] + a * (s * ox + c * oy)
+        keep_share = 1.0 - 1.0 / p.moving_memory
+        tr._mov[rows, 0] = keep_share * tr._mov[rows, 0] + clusters.n_moving[cols]
+        tr._mov[rows, 1] = keep_share * tr._mov[rows, 1] + clusters.size[cols]
     if not alive.all():
         tr._keep(alive)
     free = np.ones(m, bool)
@@ -261,7 +326,7 @@ def test_fused_step_matches_the_numpy_path(seed, n_obj):
         h = rng.uniform(0.1, 0.6, (4, gx.size))
         c = ClusterSummaries(gx, gy, gx - h[0], gx + h[1], gy - h[2], gy + h[3],
                              np.full(gx.size, 3), np.zeros(gx.size),
-                             rng.normal(0, 0.5, gx.size))
+                             rng.normal(0, 0.5, gx.size), rng.integers(0, 4, gx.size))
         a, b = fused.step(T, c, pose), _reference_step(ref, T, c, pose)
         for f in a.__dataclass_fields__:
             np.testing.assert_allclose(getattr(a, f), getattr(b, f), rtol=0, atol=1e-12,
@@ -302,8 +367,7 @@ def test_a_new_track_takes_its_velocity_along_the_line_of_sight_from_the_doppler
     p = TrackerParams(doppler=True, sigma_doppler=0.3, sigma_v0=1.5)
     tr = Tracker(p)
     c = boxes(10.0, 0.0)
-    c = ClusterSummaries(*(getattr(c, f) for f in c.__dataclass_fields__
-                           if f != "mean_vr_comp"), np.array([1.2]))
+    c = dataclasses.replace(c, mean_vr_comp=np.array([1.2]))
     trk = tr.step(T, c, (0.0, 0.0, math.pi / 2))
     s0, sd = 1.5 ** 2, 0.3 ** 2
     assert trk.vx[0] == pytest.approx(0.0, abs=1e-12)

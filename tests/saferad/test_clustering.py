@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from sklearn.cluster import DBSCAN
 
 from saferad import dbscan
-from saferad.clustering import summarize_clusters
+from saferad.clustering import counting_sort, summarize_clusters
 
 
 def sk_labels(x, y, eps, min_pts):
@@ -109,3 +109,17 @@ def test_cluster_summaries_by_hand():
     assert list(s.y_min) == [0, -4] and list(s.y_max) == [2, -1]
     assert s.max_crit == pytest.approx([0.7, 0.3])
     assert s.mean_vr_comp == pytest.approx([1.5, -2.0])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(0, 200), st.integers(1, 50))
+def test_counting_sort_is_a_stable_argsort_with_the_key_bounds(seed, n, n_keys):
+    # the shared counting sort (DBSCAN's cell table, the radar's range bins) against numpy:
+    # the order of a stable argsort, and per key the bounds of its run in that order
+    keys = np.random.default_rng(seed).integers(0, n_keys, n)
+    order, start = counting_sort(keys, n_keys)
+    np.testing.assert_array_equal(order, np.argsort(keys, kind="stable"))
+    np.testing.assert_array_equal(start, np.concatenate(([0], np.cumsum(
+        np.bincount(keys, minlength=n_keys)))))
+    for k in range(n_keys):
+        assert np.all(keys[order[start[k]:start[k + 1]]] == k)

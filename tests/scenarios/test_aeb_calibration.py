@@ -59,7 +59,13 @@ def test_calibration_table_runs_and_names_every_default():
     figs = cal.calibrate(quick=True)
     names = {f.name for f in figs}
     assert {"actuation latency", "stopping distance", "tracker noise", "grid evidence",
-            "grid blind zone"} <= names
+            "grid blind zone", "Doppler-moving share"} <= names
+    # min_moving lies between what static objects and a walking pedestrian return moving
+    share = next(f for f in figs if f.name == "Doppler-moving share").data["share"]
+    min_moving = AebParams().min_moving
+    assert share[("benign", "static")]["share"] < 0.05 < min_moving
+    assert share[("cpna", "pedestrian")]["share"] > min_moving
+    assert share[("benign", "cyclist")]["share"] > min_moving
     ped = next(f for f in figs if f.name == "grid blind zone").data
     # a standing pedestrian is seen above break-even beyond the blind range
     far = [p for lo, p in zip(ped["edges"][:-1], ped["p"], strict=True) if lo >= 3.0]

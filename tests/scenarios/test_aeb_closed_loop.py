@@ -57,7 +57,7 @@ def test_the_grid_holds_the_stop_in_front_of_a_standing_pedestrian_on_more_seeds
 
 
 @pytest.mark.parametrize("stack", ["rcs@-10", "saferad@-10", "saferad-velocity@-10",
-                                   "oracle", "blind"])
+                                   "oracle", "blind", "none"])
 def test_benign_drive_has_no_false_brake(stack):
     r = run_episode("benign", stack, "track", seed=0)
     assert not r.contact and r.false_brakes == 0 and r.brake_events == 0
@@ -65,13 +65,23 @@ def test_benign_drive_has_no_false_brake(stack):
     assert r.time_to_goal_s == r.time_to_goal_s  # reached (not NaN)
 
 
-@pytest.mark.parametrize("stack", ["rcs@-10", "saferad@-10", "saferad-velocity@-10", "oracle"])
+@pytest.mark.parametrize("stack", ["rcs@-10", "saferad@-10", "saferad-velocity@-10", "oracle",
+                                   "none"])
 def test_benign_drive_has_no_false_brake_on_ten_seeds(stack):
     # seed 6: the oncoming cyclist's first centroids step sideways; its track's lateral
     # velocity is not yet significant and must not be predicted into the ego's lane
     for seed in range(10):
         r = run_episode("benign", stack, "track", seed=seed)
         assert not r.contact and r.brake_events == 0, (seed, r.brake_log)
+
+
+@pytest.mark.parametrize("kmh", [10, 20])
+def test_the_unfiltered_stack_stops_for_a_standing_pedestrian_by_its_grid(kmh):
+    # `none` has no static criterion: the grid takes its Doppler-static points (SPEC 6's
+    # v_static), and the pedestrian's Doppler-static track is left to it
+    r = run_episode("stationary_ped", "none", "track", seed=0, params={"ego_speed": kmh})
+    assert not r.contact and r.false_brakes == 0
+    assert [e["source"] for e in r.brake_log] == ["grid"]
 
 
 def _summary(args):
@@ -100,12 +110,17 @@ def test_same_seed_same_result_across_processes():
 
 def test_planner_names():
     spec = parse_planner("track@3/5[static=off]")
-    assert (spec.kind, spec.args) == ("track", (3, 5, False))
+    assert (spec.kind, spec.args) == ("track", (3, 5, False, 0.2))
+    assert canonical_planner("track[min_moving=0.2]") == "track"
+    assert canonical_planner("track[min_moving=0.10,static=off]") == \
+        "track[static=off,min_moving=0.1]"
+    assert make_planner("track[min_moving=0.1]", None).params.aeb.min_moving == 0.1
     assert canonical_planner("track[static=on]") == "track"
     assert canonical_planner("track@2/3") == "track"
     assert canonical_planner("track@3/5[static=off]") == "track@3/5[static=off]"
     assert canonical_planner("brake@2/3") == "brake@2/3"
-    for bad in ("track[static=maybe]", "brake[static=off]", "tracks", "track@2", "track@4/3"):
+    for bad in ("track[static=maybe]", "brake[static=off]", "tracks", "track@2", "track@4/3",
+                "track[min_moving=2]", "track[min_moving=x]", "track[moving=0.1]"):
         with pytest.raises(ValueError, match="planner"):
             parse_planner(bad)
     assert make_planner("track@3/5", None).tracker.params.confirm_m == 3

@@ -18,7 +18,7 @@ XY = (3.86 + 15 * math.cos(YAW), -0.70 + 15 * math.sin(YAW))
 DOT = TargetClass("dot", 7, 0.2, 0.2, 0.5, -8.0, 0.0, (-8.0, -8.0), 1, spacing=1.0,
                   z_range=(0.5, 0.5))
 RP = RadarParams(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1, interference_db=20.0,
-                 scatter_spread_db=0.0, ghost_prob=0.0)
+                 scatter_spread_db=0.0, ghost_prob=0.0, pn_range=0.0)  # thermal floor only
 
 
 def hit_rate(lift_db: float, disc_r: float = 1.0, scans: int = 300) -> tuple[float, int]:

@@ -36,3 +36,44 @@ def test_labels_follow_the_format_notes():
     assert tuple(VRU_LABELS) == (7, 8, 5)
     grouped = sorted(int(v) for ids in LABEL_GROUPS.values() for v in ids)
     assert grouped == list(range(12))  # every raw id in exactly one group
+
+
+def test_radar_block_scans_merge_as_concatenated_copies():
+    # the radar's scans are slices of one block and merge by gathering from it; the result
+    # is the plain rule's (copies without the block, concatenated) field for field
+    from sim import Scenario, World
+    from sim.scan import FIELD_NAMES
+
+    w = World(Scenario(ego_start=(-15.0, -1.5, 0.0, 3.0), n_parked=20), seed=3)
+    for _ in range(12):
+        scans = w.step(0.2, 0.05).scans
+        assert all(s._span is not None for s in scans)
+        plain = [s.select(np.arange(len(s))) for s in scans]
+        assert all(s._span is None for s in plain)
+        got, ref = merge_cycle(scans), merge_cycle(plain)
+        for name in FIELD_NAMES:
+            a, b = getattr(got, name), getattr(ref, name)
+            assert a.dtype == b.dtype and np.array_equal(a, b), name
+        assert (got.sensor, got.timestamp_us, got.time_s, got.ego_pose) == \
+            (ref.sensor, ref.timestamp_us, ref.time_s, ref.ego_pose)
+    assert len(got) > 0
+
+
+def test_a_field_rebound_on_a_block_scan_is_what_merges():
+    # a radar scan is a slice of its block until a field is rebound: then merge_cycle takes
+    # the new field (here 1 dB more RCS), not the block's rows
+    from sim import Scenario, World
+
+    w = World(Scenario(ego_start=(-15.0, -1.5, 0.0, 3.0), n_parked=20), seed=3)
+    scans = []
+    while sum(len(s) for s in scans) == 0:
+        scans = w.step(0.2, 0.05).scans
+    original = merge_cycle(scans).rcs.copy()
+    for s in scans:
+        s.rcs = s.rcs + 1.0
+    np.testing.assert_array_equal(merge_cycle(scans).rcs, original + 1.0)
+    assert all(s._span is None for s in scans)
+    # the other scalars and fields are untouched by the guard
+    s = scans[0]
+    s.ego_speed = 2.0
+    assert s.ego_speed == 2.0 and s.rcs.shape == (len(s),)

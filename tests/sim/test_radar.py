@@ -358,6 +358,31 @@ def test_multipath_ghosts_appear_mirrored_behind_a_wall():
     assert n > 10
 
 
+def test_parked_vehicle_flank_is_a_multipath_mirror():
+    # a parked car along x at y = 6, x = 5.5 .. 10.5 (flank face at y = 6 - 0.9 = 5.1, the
+    # sensor's side), a pedestrian walking +x at y = 2 from x = 8: its ghost lies mirrored in
+    # the flank's face at y = 2 * 5.1 - 2 = 8.2, behind the car, STATIC-labelled (the
+    # specular point, about 60 % of the way from a front sensor, is on the flank); without
+    # mirrors (prob 0) none
+    car = StaticObject(PARKED_CAR, 8.0, 6.0, 0.0, length=5.0, width=1.8)
+    ped = VRU.walking(PEDESTRIAN, [(8.0, 2.0), (30.0, 2.0)], 1.4, accel=50.0)
+    found = {}
+    for prob in (0.0, 1.0):
+        rp = RadarParams(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1, ghost_prob=prob,
+                         ghost_loss_db=3.0)
+        w = bare_world([ped], radar=rp, seed=3, statics=(car,))
+        ys = []
+        for _ in range(20):
+            for s in w.step(0.0, 0.0).scans:
+                g = (s.actor == -1) & (s.y_seq > 7.0)
+                assert np.all(s.label_id[g] == 11)
+                ys += s.y_seq[g].tolist()
+        found[prob] = np.array(ys)
+    assert found[0.0].size == 0
+    assert found[1.0].size > 5
+    assert np.all(np.abs(found[1.0] - 8.2) < 0.8)
+
+
 @settings(max_examples=12, deadline=None)
 @given(st.floats(-15, 15), st.floats(-2.5, 2.5), st.floats(-math.pi, math.pi),
        st.floats(0.0, 6.0), st.floats(-0.5, 0.5), st.integers(0, 2**31 - 1))

@@ -5,14 +5,21 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sim.radar import RadarParams
-from sim.radar.gait import STRIDE, pedestrian_segments
-from sim.radar.receiver import cell_returns, local_peaks
-from sim.radar.scatterers import N_COLS, ray_blocked
+from sim.radar.gait import STRIDE, cyclist_segments, pedestrian_segments
+from sim.radar.kernel import scatterer_bound
+from sim.radar.receiver import (
+    _rd_power_order,
+    cell_returns,
+    local_peaks,
+    stable_order,
+)
+from sim.radar.scatterers import MODELS, N_COLS, hidden, occluders, ray_blocked
 
 
 def test_cell_merge_matches_a_numpy_groupby():
@@ -32,13 +39,15 @@ def test_cell_merge_matches_a_numpy_groupby():
     B[:, 6] = np.arange(n)
     B[:, 7] = 1.0
     W = np.zeros((n, 11))
-    nc = cell_returns(B, n, 0.0, 0.0, 0.0, 0.0, 0.0, p._packed, W)
+    nc = cell_returns(B, n, 0.0, 0.0, 0.0, 0.0, 0.0, p._packed, W, np.zeros((0, 5)),
+                      np.zeros((0, 6)))
     rr = np.hypot(B[:, 0], B[:, 1])
     vr = B[:, 4] * B[:, 0] / rr
     du = math.sin(math.radians(p.az_res_deg))
     key = np.stack([np.floor(rr / p.range_res), np.floor(vr / p.vr_res),
                     np.floor(np.sin(np.arctan2(B[:, 1], B[:, 0])) / du)], axis=1)
-    snr = B[:, 3] * 10 ** (p.snr_ref_db / 10) * (100.0 / rr) ** 4
+    # the radar equation over the noise floor, the short-range leakage's included
+    snr = B[:, 3] * 10 ** (p.snr_ref_db / 10) * (100.0 / rr) ** 4 / (1 + (p.pn_range / rr) ** 2)
     uniq, inv = np.unique(key, axis=0, return_inverse=True)
     inv = inv.ravel()
     ref_snr = np.bincount(inv, weights=snr)
@@ -116,3 +125,103 @@ def test_pedestrian_gait_by_hand():
     # a standing body has no limb motion
     seg = pedestrian_segments(0.0, 3.0, 0.3, 1.75)
     np.testing.assert_allclose(seg[:, 4], 0.0)
+
+
+# -- the kernel's fast paths against their plain definitions ------------------------------
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(0, 300), st.integers(1, 40))
+def test_stable_order_is_numpys_stable_argsort(seed, n, n_bucket):
+    # keys with many ties, bucketed by a non-decreasing function of the key
+    rng = np.random.default_rng(seed)
+    bucket = rng.integers(0, n_bucket, n)
+    key = bucket * 1000 + rng.integers(0, 5, n)
+    np.testing.assert_array_equal(stable_order(key, bucket, n_bucket),
+                                  np.argsort(key, kind="stable"))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(0, 200), st.booleans())
+def test_rd_power_order_is_the_two_stable_sorts(seed, n, nearly_sorted):
+    rng = np.random.default_rng(seed)
+    rd = rng.integers(0, 30, n)
+    if nearly_sorted:
+        rd = np.sort(rd)
+        swap = rng.integers(0, max(n - 1, 1), n // 10)
+        rd[swap], rd[swap + 1] = rd[swap + 1].copy(), rd[swap].copy()
+    power = rng.choice([0.5, 1.0, 2.0, 7.0], n) * rng.choice([1.0, 1.0 + 1e-12], n)
+    by_power = np.argsort(-power, kind="stable")
+    ref = by_power[np.argsort(rd[by_power], kind="stable")]
+    np.testing.assert_array_equal(_rd_power_order(rd, power), ref)
+
+
+def _occluded_reference(B, n, sx, sy, hs, boxes, tops, cand):
+    """Every scatterer against every candidate box but its own (the plain definition)."""
+    keep = []
+    for i in range(n):
+        qx, qy, qz, own = B[i, 0], B[i, 1], B[i, 2], int(B[i, 6])
+        if not any(ray_blocked(sx, sy, hs, qx, qy, qz, tuple(boxes[j]), tops[j])
+                   for j in cand if j != own):
+            keep.append(i)
+    return keep
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_culled_occlusion_matches_every_pair_tested(seed):
+    # random boxes around a sensor (some enclosing it), scatterers on their edges, inside
+    # them and free; the culled test hides exactly the scatterers the all-pairs test hides
+    rng = np.random.default_rng(seed)
+    m = 12
+    boxes = np.column_stack([rng.uniform(-15, 15, m), rng.uniform(-15, 15, m),
+                             rng.uniform(-math.pi, math.pi, m), rng.uniform(0.1, 1.5, m),
+                             rng.uniform(0.1, 1.5, m)])
+    boxes[0] = 0.0, 0.4, 0.0, 1.0, 0.2  # the sensor inside its bounding circle, not the box
+    tops = rng.uniform(0.2, 2.0, m)
+    sx, sy, hs = 0.0, 0.0, 0.5
+    n = 300
+    B = np.zeros((n, N_COLS))
+    own = rng.integers(-1, m, n)
+    for i in range(n):
+        if own[i] >= 0:
+            cx, cy, h, a, b = boxes[own[i]]
+            u, v = rng.choice([-1.0, 1.0]) * a * rng.choice([1.0, rng.random()]), \
+                b * rng.uniform(-1, 1)
+            B[i, 0] = cx + math.cos(h) * u - math.sin(h) * v
+            B[i, 1] = cy + math.sin(h) * u + math.cos(h) * v
+        else:
+            B[i, :2] = rng.uniform(-20, 20, 2)
+    B[:, 2] = rng.uniform(0.0, 2.5, n)
+    B[:, 6] = own
+    cand = np.arange(m)
+    occ = occluders(boxes, tops, cand, sx, sy)
+    got = [i for i in range(n) if not hidden(
+        sx, sy, hs, B[i, 0], B[i, 1], B[i, 2], int(B[i, 6]), math.hypot(B[i, 0], B[i, 1]),
+        math.atan2(B[i, 1], B[i, 0]), boxes, occ)]
+    assert got == _occluded_reference(B, n, sx, sy, hs, boxes, tops, cand)
+
+
+def test_scatterer_bound_by_hand():
+    # outline 2 m x 1 m halves at 0.5 m spacing: 2 (rint(8) + rint(4)) + 4 = 28 over every
+    # edge; diffuse 1 x 1 halves at 0.5 m: rint(16) + 1 = 17; a group 24, a pedestrian 8;
+    # the ground: 200 + 8 sqrt(200) + 20 = 333.1 -> 333; margin 16
+    tc = np.zeros((4, 9))
+    tc[:, 0] = MODELS["outline"], MODELS["diffuse"], MODELS["group"], MODELS["pedestrian"]
+    tc[:, 1] = 0.5
+    boxes = np.zeros((2, 4, 5))
+    boxes[0, :, 3:] = (2.0, 1.0), (1.0, 1.0), (0.5, 0.5), (0.2, 0.2)
+    boxes[1, 0, 3] = 1.0  # smaller in the other scan: the largest counts
+    assert scatterer_bound(tc, boxes, 200.0) == 28 + 17 + 24 + 8 + 333 + 16
+def test_cyclist_segments_share_the_body_and_move_as_stated():
+    # 8 segments: hubs at +-0.55 m and the bottom bracket with the rider at the body speed,
+    # the wheel tops at twice it, the feet about it by the crank speed; shares sum to 1
+    v = 4.0
+    seg = cyclist_segments(v, 0.7, 0.0, 1.7)
+    assert seg.shape == (8, 5)
+    assert seg[:, 3].sum() == pytest.approx(1.0)
+    np.testing.assert_allclose(seg[:2, 0], [0.55, -0.55])
+    np.testing.assert_allclose(seg[:4, 4], v)
+    np.testing.assert_allclose(seg[4:6, 4], 2 * v)
+    pedal = 2 * math.pi * 0.17 * v / 2.2
+    assert np.all(np.abs(seg[6:, 4] - v) <= pedal + 1e-12)
+    np.testing.assert_allclose(seg[6, 4] - v, -(seg[7, 4] - v))  # cranks opposite
