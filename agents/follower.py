@@ -13,12 +13,13 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
+import numba
 import numpy as np
 
 from agents.route import Route
 from saferad import Path
 from saferad.frames import unwrap_angles, world_to_vehicle
-from saferad.kinematics import advance
+from saferad.kinematics import advance, advance_kernel
 from saferad.validation import finite_float, positive_float, positive_int
 from saferad.vehicle import DEFAULT_VEHICLE
 
@@ -81,6 +82,9 @@ class FollowerParams:
         positive_int("n_states", self.n_states)
         if self.max_steer >= math.pi / 2:
             raise ValueError(f"max_steer must be < pi/2, got {self.max_steer}")
+        object.__setattr__(self, "_packed", np.array(
+            [self.wheelbase, self.max_steer, self.lookahead_min, self.lookahead_time,
+             self.accel, self.decel, self.speed_time_constant, self.dt]))
 
 
 class PathFollower:
@@ -94,6 +98,8 @@ class PathFollower:
         self.route = route
         self.target_speed = positive_float("target_speed", target_speed)
         self.params = params or FollowerParams()
+        self._scalars = np.append(self.params._packed, [self.target_speed, route.length,
+                                                        float(route.reverse)])
 
     # -- the two controllers ----------------------------------------------------------------
     def steer(self, x: float, y: float, yaw: float, v: float, *, arc: float | None = None
@@ -168,6 +174,21 @@ class PathFollower:
                 jerk = positive_float("jerk", jerk)
         x, y, yaw, v = (finite_float("ego.x", ego.x), finite_float("ego.y", ego.y),
                         finite_float("ego.yaw", ego.yaw), finite_float("ego.v", ego.v))
+        mode = 0 if decel is None else 1 if jerk is None else 2
+        # (numpy's cos and sin of the yaw, as world_to_vehicle takes them)
+        states = _plan_kernel(self.route.table, self._scalars, p.n_states, x, y, yaw, v, mode,
+                              0.0 if decel is None else decel,
+                              0.0 if decel_now is None else decel_now,
+                              0.0 if jerk is None else jerk, float(np.cos(yaw)),
+                              float(np.sin(yaw)))
+        return Path.trusted(states, p.dt, self.route.reverse)
+
+    def plan_reference(self, ego: EgoLike, decel: float | None = None, *,
+                       decel_now: float | None = None, jerk: float | None = None) -> Path:
+        """:meth:`plan` in plain Python (its inputs unchecked): the reference its compiled
+        loop is tested against, state for state and bit for bit."""
+        p = self.params
+        x, y, yaw, v = float(ego.x), float(ego.y), float(ego.yaw), float(ego.v)
         x0, y0, yaw0 = x, y, yaw
         project, steer, nominal_accel = self.route.project, self.steer, self.nominal_accel
         dt, wheelbase = p.dt, p.wheelbase
@@ -192,3 +213,194 @@ class PathFollower:
         states[:, 0], states[:, 1] = world_to_vehicle(states[:, 0], states[:, 1], (x0, y0, yaw0))
         states[:, 5] = unwrap_angles(states[:, 5].tolist())
         return Path(states, dt=dt, reversing=self.route.reverse)
+
+
+# -- the plan compiled ------------------------------------------------------------------------
+# The loop of PathFollower.plan_reference (Route.project / point_at, steer, nominal_accel,
+# advance) in numba, operation for operation, so its states are the reference's bit for bit:
+# the same float operations in the same order, the builtins max / min as the conditional
+# expressions they are (first argument unless the second is strictly larger / smaller), the
+# libm functions CPython calls too, and CPython's math.hypot (which is not libm's) by
+# _hypot_kernel (tests/agents/test_follower_kernel.py).
+
+@numba.njit(cache=True, nogil=True)
+def _two_prod(a, b):
+    """``a * b`` as ``(p, e)`` with ``p + e`` exact (Veltkamp split; no fma needed)."""
+    p = a * b
+    t = 134217729.0 * a
+    ah = t - (t - a)
+    al = a - ah
+    t = 134217729.0 * b
+    bh = t - (t - b)
+    bl = b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+@numba.njit(cache=True, nogil=True)
+def _two_sum(a, b):
+    """``a + b`` as ``(s, e)`` with ``s + e`` exact."""
+    s = a + b
+    bb = s - a
+    return s, (a - (s - bb)) + (b - bb)
+
+
+@numba.njit(cache=True, nogil=True)
+def _hypot_kernel(x, y):
+    """CPython's ``math.hypot(x, y)`` bit for bit (libm's ``hypot``, which numba calls, may
+    be one ulp off): ``sqrt(x * x + y * y)`` correctly rounded, the sum of squares kept
+    exactly as four floats and its rounded square root moved to the neighbour on the side
+    of the true root, unless that lies near a midpoint, where CPython's own decides."""
+    x, y = abs(x), abs(y)
+    if math.isinf(x) or math.isinf(y):
+        return math.inf
+    if math.isnan(x) or math.isnan(y):
+        return math.nan
+    if x < y:
+        x, y = y, x
+    if y == 0.0:
+        return x
+    scale = 1.0  # powers of two, exact, keep the squares clear of overflow and underflow
+    if x > 2.0 ** 500:
+        scale, x, y = 2.0 ** 600, x * 2.0 ** -600, y * 2.0 ** -600
+    elif x < 2.0 ** -500:
+        scale, x, y = 2.0 ** -600, x * 2.0 ** 600, y * 2.0 ** 600
+    xx, xe = _two_prod(x, x)
+    yy, ye = _two_prod(y, y)
+    s, se = _two_sum(xx, yy)
+    lo = se + xe + ye
+    r = math.sqrt(s + lo)
+    rr, re = _two_prod(r, r)
+    d = (s - rr) + (lo - re)  # S - r^2, to a few ulps of S * 2^-104
+    # (r +- u/2)^2 - S beyond tol: r or a neighbour is the correctly rounded root, which is
+    # CPython's result; within tol (one call in ~2^27), the answer is CPython's own
+    tol = s * 2.0 ** -80
+    for side in (1.0, -1.0):  # the midpoint above r, then the one below
+        nb_ = np.nextafter(r, math.inf if side > 0 else 0.0)
+        u = abs(nb_ - r)
+        gap = d - side * (r * u) - 0.25 * u * u  # S - (r +- u/2)^2
+        if abs(gap) <= tol:
+            return _cpython_hypot(x * scale, y * scale)
+        if (gap > 0.0) if side > 0 else (gap < 0.0):
+            return nb_ * scale
+    return r * scale
+
+
+@numba.njit(cache=True)
+def _cpython_hypot(x, y):
+    """CPython's ``math.hypot`` itself (the interpreter's, in object mode): for the legs
+    whose square root lies next to a rounding midpoint, where CPython's algorithm (not
+    correctly rounded on exact ties) decides."""
+    with numba.objmode(h="float64"):
+        h = math.hypot(x, y)
+    return h
+
+
+@numba.njit(cache=True, nogil=True)
+def _project_kernel(tab, x, y):
+    """Route.project on the route's ``table``."""
+    n = tab.shape[1] - 1
+    best, j, tj = math.inf, 0, 0.0
+    t0 = 0.0
+    for k in range(n):
+        ex, ey = x - tab[0, k], y - tab[1, k]
+        t = (ex * tab[2, k] + ey * tab[3, k]) / tab[5, k]
+        if k == 0:
+            t0 = t
+        tc = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+        qx, qy = ex - tc * tab[2, k], ey - tc * tab[3, k]
+        d2 = qx * qx + qy * qy
+        if d2 < best:
+            best, j, tj = d2, k, t
+    if j == 0 and t0 < 0:
+        return t0 * tab[4, 0]
+    if j == n - 1 and tj > 1:
+        return tab[6, j] + tj * tab[4, j]
+    tc = 0.0 if 0.0 > tj else tj  # max(tj, 0.0)
+    tc = 1.0 if 1.0 < tc else tc  # min(..., 1.0)
+    return tab[6, j] + tc * tab[4, j]
+
+
+@numba.njit(cache=True, nogil=True)
+def _point_at_kernel(tab, s):
+    """Route.point_at on the route's ``table``."""
+    n = tab.shape[1] - 1
+    j = -1  # bisect_right(cum, s) - 1
+    while j + 1 <= n and tab[6, j + 1] <= s:
+        j += 1
+    j = 0 if j < 0 else n - 1 if j > n - 1 else j
+    u = (s - tab[6, j]) / tab[4, j]
+    return tab[0, j] + u * tab[2, j], tab[1, j] + u * tab[3, j]
+
+
+@numba.njit(cache=True, nogil=True)
+def _plan_kernel(tab, sc, n_states, x, y, yaw, v, mode, decel, decel_now, jerk, c, s):
+    """The states ``(n_states, 6)`` of PathFollower.plan_reference: ``sc`` the follower's
+    ``_scalars`` (its params' ``_packed``, target speed, route length, reverse), ``mode`` 0
+    nominal, 1 braking at ``decel``, 2 ramping from ``decel_now`` at ``jerk``; ``c, s`` the
+    cosine and sine of ``yaw`` for the vehicle frame (world_to_vehicle's operations, then
+    unwrap_angles' on the yaw column)."""
+    wheelbase, max_steer, la_min, la_time = sc[0], sc[1], sc[2], sc[3]
+    accel, comfort, tau, dt = sc[4], sc[5], sc[6], sc[7]
+    target, length, reverse = sc[8], sc[9], sc[10] != 0.0
+    direction = -1.0 if reverse else 1.0
+    x0, y0, yaw0 = x, y, yaw
+    out = np.empty((n_states, 6))
+    for k in range(n_states):
+        arc = _project_kernel(tab, x, y)
+        # steer
+        ld = la_time * abs(v)
+        ld = ld if ld > la_min else la_min
+        gx, gy = _point_at_kernel(tab, arc + ld)
+        heading = yaw + (math.pi if reverse else 0.0)
+        dx, dy = gx - x, gy - y
+        alpha = math.atan2(dy, dx) - heading
+        dist = _hypot_kernel(dx, dy)
+        dist = 1e-6 if 1e-6 > dist else dist
+        delta = math.atan2(2.0 * wheelbase * math.sin(alpha), dist)
+        if reverse:
+            delta = -delta
+        delta = -max_steer if -max_steer > delta else delta
+        delta = max_steer if max_steer < delta else delta
+        if mode == 0:  # nominal_accel
+            remaining = length - arc
+            remaining = remaining if remaining > 0.0 else 0.0
+            u = v * direction
+            u_des = math.sqrt(2.0 * comfort * remaining)
+            u_des = u_des if u_des < target else target
+            a_u = (u_des - u) / tau
+            lo = -2.0 * comfort
+            a_u = lo if lo > a_u else a_u
+            a_u = accel if accel < a_u else a_u
+            a = a_u * direction
+        else:
+            rate = decel
+            if mode == 2:
+                t_mid = (k + 0.5) * dt
+                if decel_now < decel:
+                    ramp = decel_now + jerk * t_mid
+                    rate = ramp if ramp < decel else decel  # min(decel, ramp)
+                else:
+                    ramp = decel_now - jerk * t_mid
+                    rate = ramp if ramp > decel else decel  # max(decel, ramp)
+            a = -math.copysign(rate, v) if v != 0.0 else 0.0
+        v_before = v
+        x, y, yaw, v = advance_kernel(x, y, yaw, v, a, math.tan(delta) / wheelbase, dt,
+                                      -math.inf, math.inf)
+        out[k, 0], out[k, 1], out[k, 2] = x, y, v
+        out[k, 3], out[k, 4], out[k, 5] = (v - v_before) / dt, delta, yaw - yaw0
+    total = 0.0
+    prev = out[0, 5]
+    for k in range(n_states):
+        ddx, ddy = out[k, 0] - x0, out[k, 1] - y0
+        out[k, 0], out[k, 1] = c * ddx + s * ddy, -s * ddx + c * ddy
+        if k:  # unwrap_angles, with the yaws before the correction
+            a = out[k, 5]
+            dd = a - prev
+            wrapped = (dd + math.pi) % (2.0 * math.pi) - math.pi
+            if wrapped == -math.pi and dd > 0:
+                wrapped = math.pi
+            step = 0.0 if abs(dd) < math.pi else wrapped - dd
+            total = step if k == 1 else total + step
+            out[k, 5] = a + total
+            prev = a
+    return out

@@ -19,7 +19,7 @@ class Route:
     point is always defined.
     """
 
-    __slots__ = ("points", "reverse", "cum", "length", "_d", "_seg_len", "_scalar")
+    __slots__ = ("points", "reverse", "cum", "length", "_d", "_seg_len", "_scalar", "table")
 
     def __init__(self, points: Any, reverse: bool = False) -> None:
         pts = float_array("Route points", points, ndim=2)
@@ -42,6 +42,15 @@ class Route:
         self._scalar = (pts[:-1, 0].tolist(), pts[:-1, 1].tolist(), self._d[:, 0].tolist(),
                         self._d[:, 1].tolist(), self._seg_len.tolist(),
                         (self._seg_len ** 2).tolist(), self.cum.tolist())
+        #: the same numbers for compiled code, (7, M): segment starts x, y, segment vectors
+        #: x, y, lengths, squared lengths, and cumulative arc length (M entries, the last one
+        #: the length)
+        n = self._d.shape[0]
+        self.table = np.zeros((7, n + 1))
+        self.table[0, :n], self.table[1, :n] = pts[:-1, 0], pts[:-1, 1]
+        self.table[2, :n], self.table[3, :n] = self._d[:, 0], self._d[:, 1]
+        self.table[4, :n], self.table[5, :n] = self._seg_len, self._seg_len ** 2
+        self.table[6] = self.cum
 
     def __repr__(self) -> str:
         return (f"Route(points={len(self.points)}, length={self.length:.1f} m, "

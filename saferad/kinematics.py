@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+import numba
+
 
 def advance(x: float, y: float, yaw: float, v: float, a: float, kappa: float, h: float,
             v_lo: float = -math.inf, v_hi: float = math.inf
@@ -41,3 +43,8 @@ def advance(x: float, y: float, yaw: float, v: float, a: float, kappa: float, h:
         x += (math.sin(yaw + dpsi) - math.sin(yaw)) / kappa
         y += (math.cos(yaw) - math.cos(yaw + dpsi)) / kappa
     return x, y, yaw + dpsi, v1
+
+
+#: :func:`advance` compiled, from the same source (numba follows its float operations and
+#: calls the same libm functions, so it agrees bit for bit; tests/saferad/test_kinematics.py)
+advance_kernel = numba.njit(cache=True, nogil=True)(advance)

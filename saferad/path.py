@@ -45,6 +45,16 @@ class Path:
             raise TypeError(f"reversing must be a bool or None, got {reversing!r}")
         self._reversing = bool(arr[:, 2].sum() < 0.0) if reversing is None else bool(reversing)
 
+    @classmethod
+    def trusted(cls, states: np.ndarray, dt: float, reversing: bool) -> Path:
+        """A path of ``states`` that its maker produced and owns: a fresh finite float
+        array ``(N, 6)``, N >= 1, ``dt > 0`` and ``reversing`` a bool, as the constructor
+        would check them (for compiled planners; everything else goes through ``Path``)."""
+        self = cls.__new__(cls)
+        states.setflags(write=False)
+        self.states, self.dt, self._reversing = states, dt, reversing
+        return self
+
     def __len__(self) -> int:
         return self.states.shape[0]
 
