@@ -50,19 +50,37 @@ class RadarScan:
     """
 
     __slots__ = (*FIELD_NAMES, "ego_pose", "ego_speed", "ego_yaw_rate", "sensor",
-                 "timestamp_us", "time_s", "_span")
+                 "timestamp_us", "time_s", "_span", "_lazy")
 
     def __setattr__(self, name: str, value: Any) -> None:
         # a field rebound is no longer its radar block's rows (merge_cycle then takes the
         # field itself); the trusted constructors set their slots directly
         if name in _FIELD_SET:
+            if getattr(self, "_lazy", False):  # (unset while unpickling)
+                self._fill()
             _set(self, "_span", None)
         _set(self, name, value)
+
+    def __getattr__(self, name: str) -> Any:
+        # only reached for an unset slot: the fields of a scan cut from a radar block are
+        # its rows, made (as views) when first read
+        if name in _FIELD_SET and self._lazy:
+            self._fill()
+            return object.__getattribute__(self, name)
+        raise AttributeError(f"'RadarScan' object has no attribute {name!r}")
+
+    def _fill(self) -> None:
+        """Set the fields of a block scan (:meth:`_in_block`) to its block's rows."""
+        block, lo, hi = self._span
+        for name, arr in zip(FIELD_NAMES, block.rows(lo, hi), strict=True):
+            _set(self, name, arr)
+        _set(self, "_lazy", False)
 
     def __init__(self, ego_pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
                  ego_speed: float = 0.0, ego_yaw_rate: float = 0.0, *,
                  sensor: int | None = None, timestamp_us: int | None = None,
                  time_s: float | None = None, **fields: np.ndarray) -> None:
+        _set(self, "_lazy", False)
         n = None
         for name, dtype in _DTYPES:
             if name not in fields:
@@ -109,16 +127,24 @@ class RadarScan:
         _set(out, "timestamp_us", timestamp_us)
         _set(out, "time_s", time_s)
         _set(out, "_span", None)
+        _set(out, "_lazy", False)
         return out
 
     @classmethod
     def _in_block(cls, block: ScanBlock, lo: int, hi: int, ego_pose: tuple[float, float, float],
                   ego_speed: float, ego_yaw_rate: float, sensor: int, timestamp_us: int,
                   time_s: float) -> RadarScan:
-        """The rows ``lo:hi`` of ``block`` as one scan (views), with its scalars."""
-        out = cls._of(block.rows(lo, hi), ego_pose, ego_speed, ego_yaw_rate, sensor,
-                      timestamp_us, time_s)
+        """The rows ``lo:hi`` of ``block`` as one scan (views, made when a field is first
+        read: :func:`merge_cycle` gathers from the block without them), with its scalars."""
+        out = object.__new__(cls)
+        _set(out, "ego_pose", ego_pose)
+        _set(out, "ego_speed", ego_speed)
+        _set(out, "ego_yaw_rate", ego_yaw_rate)
+        _set(out, "sensor", sensor)
+        _set(out, "timestamp_us", timestamp_us)
+        _set(out, "time_s", time_s)
         _set(out, "_span", (block, lo, hi))
+        _set(out, "_lazy", True)
         return out
 
     timestamp: np.ndarray
@@ -138,6 +164,8 @@ class RadarScan:
     actor: np.ndarray
 
     def __len__(self) -> int:
+        if self._lazy:
+            return self._span[2] - self._span[1]
         return self.range_sc.shape[0]
 
     def __repr__(self) -> str:

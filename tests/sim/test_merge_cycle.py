@@ -77,3 +77,29 @@ def test_a_field_rebound_on_a_block_scan_is_what_merges():
     s = scans[0]
     s.ego_speed = 2.0
     assert s.ego_speed == 2.0 and s.rcs.shape == (len(s),)
+
+
+def test_block_scan_fields_are_made_when_first_read_and_survive_pickling():
+    # a radar scan's fields are its block's rows, made on first read; len needs none, a
+    # rebound field makes the others first, and a pickled scan carries every field
+    import pickle
+
+    from sim import Scenario, World
+    from sim.scan import FIELD_NAMES
+
+    w = World(Scenario(ego_start=(-15.0, -1.5, 0.0, 3.0), n_parked=20), seed=3)
+    scans = []
+    while sum(len(s) for s in scans) == 0:
+        scans = w.step(0.2, 0.05).scans
+    s = max(scans, key=len)
+    block, lo, hi = s._span
+    assert s._lazy and len(s) == hi - lo
+    assert np.array_equal(s.rcs, block.floats[2, lo:hi]) and not s._lazy
+    t = pickle.loads(pickle.dumps(s))
+    for name in FIELD_NAMES:
+        assert np.array_equal(getattr(t, name), getattr(s, name)), name
+    other = next(x for x in scans if x is not s) if len(scans) > 1 else None
+    if other is not None:
+        uuid = other._span[0].uuid[other._span[1]:other._span[2]].copy()
+        other.rcs = other.rcs + 1.0
+        assert other._span is None and np.array_equal(other.uuid, uuid)
