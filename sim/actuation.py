@@ -14,6 +14,21 @@ from __future__ import annotations
 import math
 from collections import deque
 
+import numba
+import numpy as np
+
+
+def effective(accel: float, direction: float, v: float) -> float:
+    """The acceleration acting at speed ``v`` of a command ``(accel, direction)``: a brake
+    command holds a stopped ego."""
+    if direction != 0.0 and accel * direction < 0.0 and v * direction <= 0.0:
+        return 0.0
+    return accel
+
+
+#: :func:`effective` compiled from the same source.
+effective_kernel = numba.njit(cache=True, nogil=True)(effective)
+
 
 class DelayedActuator:
     """Commands ``(t, accel, direction)`` queued and applied ``delay`` s later.
@@ -44,9 +59,18 @@ class DelayedActuator:
             self._active = (a, d)
         return self._active
 
-    @staticmethod
-    def effective(accel: float, direction: float, v: float) -> float:
-        """The acceleration acting at speed ``v``: a brake command holds a stopped ego."""
-        if direction != 0.0 and accel * direction < 0.0 and v * direction <= 0.0:
-            return 0.0
-        return accel
+    effective = staticmethod(effective)
+
+    def pending(self) -> tuple[np.ndarray, float, float]:
+        """The queue as a ``(n, 3)`` array of ``(due, accel, direction)`` and the command
+        applied now, for a compiled step (:meth:`taken` gives back what it took)."""
+        q = np.array(self._queue, dtype=float).reshape(-1, 3)
+        return q, self._active[0], self._active[1]
+
+    def taken(self, n: int, accel: float, direction: float) -> None:
+        """``n`` commands of :meth:`pending` taken by a compiled step, the last of them
+        ``(accel, direction)`` (what :meth:`at` would have left)."""
+        if n:
+            for _ in range(n):
+                self._queue.popleft()
+            self._active = (accel, direction)

@@ -24,13 +24,14 @@ import math
 import uuid as uuidlib
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
-from saferad.kinematics import advance
+from saferad.kinematics import advance_kernel
 from saferad.radarscenes import Label
 from sim import boxkernels
 from sim.actors import WALL, ActorSet, ActorStates
-from sim.actuation import DelayedActuator
+from sim.actuation import DelayedActuator, effective_kernel
 from sim.cfar_lift import ThresholdLift
 from sim.geometry import box_corners, box_distance
 from sim.lot import build_statics
@@ -291,34 +292,19 @@ class World:
         if switch:
             go = sorted(range(len(grid)), key=grid.__getitem__)
             grid, odo = [grid[i] for i in go], [odo[i] for i in go]
-        rows: list[tuple[float, ...]] = []  # per odometry point: t, x, y, yaw, v, yaw_rate
-        scan_states: list[tuple[float, ...]] = []
         e = self.ego
-        x, y, yaw, v = e.x, e.y, e.yaw, e.v
         kappa = math.tan(steer) / spec.wheelbase
         v_lo = -spec.max_speed if spec.allow_reverse else 0.0
-        v_hi = spec.max_speed
         n_scan = len(scan_t)
-        tp, j = t0, 0
-        applied = act.effective(*act.at(t0), v)
-        for tg, is_odo in zip(grid, odo, strict=True):
-            while j < n_scan and scan_t[j] <= tg + 1e-12:
-                h = scan_t[j] - tp
-                a_s = act.effective(*act.at(tp), v)
-                bx = advance(x, y, yaw, v, a_s, kappa, h, v_lo, v_hi) if h > 0 else (x, y, yaw, v)
-                scan_states.append((*bx, bx[3] * kappa))
-                j += 1
-            h = tg - tp
-            if h > 0:
-                applied = act.effective(*act.at(tp), v)
-                x, y, yaw, v = advance(x, y, yaw, v, applied, kappa, h, v_lo, v_hi)
-            if is_odo:
-                rows.append((tg, x, y, yaw, v, v * kappa))
-            tp = tg
-        self.ego = EgoState(float(x), float(y), float(yaw), float(v), float(v * kappa),
-                            float(applied), steer)
+        queue, act_a, act_d = act.pending()
+        odometry, scan_states, end = ego_step_kernel(
+            e.x, e.y, e.yaw, e.v, kappa, v_lo, spec.max_speed, t0, np.array(grid),
+            np.array(odo), np.array(scan_t), queue, act_a, act_d)
+        x, y, yaw, v, applied, act_a, act_d, n_taken = end.tolist()
+        act.taken(int(n_taken), act_a, act_d)
+        self.ego = EgoState(x, y, yaw, v, float(v * kappa), applied, steer)
         self.t = t1
-        odometry = np.array(rows, dtype=float).T.copy()  # (6, n): t, x, y, yaw, v, yaw_rate
+        # odometry (6, n): t, x, y, yaw, v, yaw_rate
         result = StepResult([], dict(zip(("t", "x", "y", "yaw", "v", "yaw_rate"), odometry,
                                          strict=True)))
         self._check_contacts(odometry[0], odometry[1], odometry[2], odometry[3], odometry[4],
@@ -357,10 +343,10 @@ class World:
             self.obstacle_contact = True
             result.obstacle_contact = True
 
-    def _scan(self, scan_t: list[float], scan_m: list[int], ego_rows: list[tuple[float, ...]]
+    def _scan(self, scan_t: list[float], scan_m: list[int], ego: np.ndarray
               ) -> list[RadarScan]:
         """The scans at times ``scan_t`` (time order) of the mountings ``scan_m``, the ego
-        ``(x, y, yaw, v, yaw_rate)`` then in ``ego_rows``."""
+        ``(x, y, yaw, v, yaw_rate)`` then in the rows of ``ego``."""
         us = []
         last = self._last_us
         for t in scan_t:  # unique, increasing microsecond keys across sensors
@@ -370,7 +356,6 @@ class World:
         self._last_us = last
         a = len(self.actors)
         n = len(scan_t)
-        ego = np.array(ego_rows, dtype=float)
         m = self._static_box.shape[0]
         # targets: the VRUs at the scan times, then the statics (zero velocity and arc)
         box = np.empty((n, a + m, 5))
@@ -403,3 +388,57 @@ class World:
     def merged_scan(self) -> RadarScan:
         """This cycle's cloud: :func:`sim.scan.merge_cycle` of the last step's scans."""
         return merge_cycle(self.last_scans)
+
+
+@numba.njit(cache=True, nogil=True)
+def ego_step_kernel(x, y, yaw, v, kappa, v_lo, v_hi, t0, grid, odo, scan_t, queue, act_a,
+                    act_d):
+    """The ego over one world step from ``(x, y, yaw, v)`` at ``t0`` at the curvature
+    ``kappa`` (speed within ``[v_lo, v_hi]``): along the time ``grid`` (sub-steps, flagged
+    ``odo``, and actuator switches), taking the actuator's ``queue`` ``(n, 3)`` of ``(due,
+    accel, direction)`` from the applied ``(act_a, act_d)`` on, each scan of ``scan_t``
+    branching off the grid point before it. Returns the odometry ``(6, n_odo)`` (t, x, y,
+    yaw, v, yaw rate), the ego ``(x, y, yaw, v, yaw rate)`` per scan and ``(x, y, yaw, v,
+    applied accel, accel, direction, commands taken)`` at the end: the Python loop of
+    ``World.step`` before it (tests/sim/test_world.py), operation for operation."""
+    n_odo = 0
+    for k in range(odo.shape[0]):
+        n_odo += odo[k]
+    odometry = np.empty((6, n_odo))
+    scans = np.empty((scan_t.shape[0], 5))
+    nq = queue.shape[0]
+    qi = 0
+    while qi < nq and queue[qi, 0] <= t0 + 1e-12:  # the actuator at t0
+        act_a, act_d = queue[qi, 1], queue[qi, 2]
+        qi += 1
+    applied = effective_kernel(act_a, act_d, v)
+    tp, j, r = t0, 0, 0
+    for g in range(grid.shape[0]):
+        tg = grid[g]
+        while j < scan_t.shape[0] and scan_t[j] <= tg + 1e-12:
+            h = scan_t[j] - tp
+            while qi < nq and queue[qi, 0] <= tp + 1e-12:
+                act_a, act_d = queue[qi, 1], queue[qi, 2]
+                qi += 1
+            a_s = effective_kernel(act_a, act_d, v)
+            if h > 0:
+                bx, by, byaw, bv = advance_kernel(x, y, yaw, v, a_s, kappa, h, v_lo, v_hi)
+            else:
+                bx, by, byaw, bv = x, y, yaw, v
+            scans[j, 0], scans[j, 1], scans[j, 2], scans[j, 3] = bx, by, byaw, bv
+            scans[j, 4] = bv * kappa
+            j += 1
+        h = tg - tp
+        if h > 0:
+            while qi < nq and queue[qi, 0] <= tp + 1e-12:
+                act_a, act_d = queue[qi, 1], queue[qi, 2]
+                qi += 1
+            applied = effective_kernel(act_a, act_d, v)
+            x, y, yaw, v = advance_kernel(x, y, yaw, v, applied, kappa, h, v_lo, v_hi)
+        if odo[g]:
+            odometry[0, r], odometry[1, r], odometry[2, r] = tg, x, y
+            odometry[3, r], odometry[4, r], odometry[5, r] = yaw, v, v * kappa
+            r += 1
+        tp = tg
+    end = np.array([x, y, yaw, v, applied, act_a, act_d, float(qi)])
+    return odometry, scans, end
