@@ -8,9 +8,11 @@ m/s), ``rcs`` (dBsm). Optional per-point fields: ``timestamp`` (µs), ``sensor_i
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+import numba
 import numpy as np
 
 from saferad.validation import float_array, require_finite
@@ -19,6 +21,19 @@ REQUIRED_FIELDS: tuple[str, ...] = ("x", "y", "vr", "vr_comp", "rcs")
 OPTIONAL_FIELDS: tuple[str, ...] = ("timestamp", "sensor_id", "label", "track_id", "uuid")
 #: Alternative names accepted when building from a dict or structured array (RadarScenes).
 ALIASES: dict[str, str] = {"vr_compensated": "vr_comp", "label_id": "label"}
+
+
+_F64 = np.dtype(np.float64)
+
+
+@numba.njit(cache=True, nogil=True)
+def _all_finite(x, y, vr, vr_comp, rcs):
+    """Whether every value of the five (equal-length) float vectors is finite."""
+    for i in range(x.shape[0]):
+        if not (math.isfinite(x[i]) and math.isfinite(y[i]) and math.isfinite(vr[i]) and
+                math.isfinite(vr_comp[i]) and math.isfinite(rcs[i])):
+            return False
+    return True
 
 
 class PointCloud:
@@ -53,6 +68,20 @@ class PointCloud:
     ) -> None:
         values = {"x": x, "y": y, "vr": vr, "vr_comp": vr_comp, "rcs": rcs}
         n = None
+        f64 = _F64
+        if (type(x) is np.ndarray and x.dtype == f64 and x.ndim == 1 and
+                type(y) is np.ndarray and y.dtype == f64 and y.shape == x.shape and
+                type(vr) is np.ndarray and vr.dtype == f64 and vr.shape == x.shape and
+                type(vr_comp) is np.ndarray and vr_comp.dtype == f64 and
+                vr_comp.shape == x.shape and type(rcs) is np.ndarray and rcs.dtype == f64 and
+                rcs.shape == x.shape and _all_finite(x, y, vr, vr_comp, rcs)):
+            # float64 vectors of one length, all finite: what the checks below accept as
+            # they are, in one compiled pass (the common case: clouds the radar made)
+            values = {}
+            n = x.shape[0]
+            for name, arr in (("x", x), ("y", y), ("vr", vr), ("vr_comp", vr_comp),
+                              ("rcs", rcs)):
+                object.__setattr__(self, name, arr)
         for name, value in values.items():
             arr = float_array(f"PointCloud field {name!r}", value)
             if n is None:
@@ -67,7 +96,7 @@ class PointCloud:
                     "track_id": track_id, "uuid": uuid}
         for name, value in optional.items():
             if value is not None:
-                arr = np.asarray(value)
+                arr = value if type(value) is np.ndarray else np.asarray(value)
                 if arr.ndim != 1 or arr.shape[0] != n:
                     raise ValueError(
                         f"PointCloud field {name!r} has shape {arr.shape}, expected ({n},)")

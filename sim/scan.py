@@ -240,12 +240,12 @@ class ScanBlock:
 
     def gather(self, spans: list[tuple[int, int]]) -> list[np.ndarray]:
         """Every field of the row ranges ``spans`` one after the other (new arrays)."""
-        def cat(a: np.ndarray) -> np.ndarray:
-            return np.concatenate([a[lo:hi] for lo, hi in spans])
-
-        return [cat(self.timestamp), cat(self.sensor_id),
-                *np.concatenate([self.floats[:, lo:hi] for lo, hi in spans], axis=1),
-                cat(self.uuid), cat(self.track_id), cat(self.label_id), cat(self.actor)]
+        # (one index and one take per field: cheaper than a concatenation of slices each)
+        idx = np.concatenate([np.arange(lo, hi) for lo, hi in spans]) if spans else \
+            np.empty(0, dtype=np.int64)
+        return [self.timestamp.take(idx), self.sensor_id.take(idx),
+                *self.floats.take(idx, axis=1), self.uuid.take(idx), self.track_id.take(idx),
+                self.label_id.take(idx), self.actor.take(idx)]
 
 
 def merge_cycle(scans: Iterable[RadarScan]) -> RadarScan:

@@ -114,3 +114,19 @@ def test_pointcloud_pickles_and_copies():
     c = PointCloud([1.0, 2.0], [0.0, 1.0], [0, 0], [0, 0], [5, 6], label=[7, 11])
     for d in (pickle.loads(pickle.dumps(c)), copy.deepcopy(c)):
         assert list(d.x) == [1.0, 2.0] and list(d.label) == [7, 11]
+
+
+def test_pointcloud_float_vectors_checked_in_one_pass_as_by_the_field_checks():
+    # float64 vectors take the compiled finiteness pass: kept as given, and a non-finite
+    # value anywhere is the per-field check's error
+    a = {k: np.arange(4.0) + i for i, k in enumerate(("x", "y", "vr", "vr_comp", "rcs"))}
+    cloud = PointCloud(**a, uuid=np.arange(4))
+    assert all(getattr(cloud, k) is v for k, v in a.items())
+    for k in a:
+        for bad in (np.nan, np.inf, -np.inf):
+            b = {**a, k: a[k].copy()}
+            b[k][2] = bad
+            with pytest.raises(ValueError, match=f"'{k}' has 1 non-finite"):
+                PointCloud(**b)
+    with pytest.raises(ValueError, match="'vr' has length 3, expected 4"):
+        PointCloud(**{**a, "vr": np.zeros(3)})
