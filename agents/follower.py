@@ -16,10 +16,9 @@ from typing import Protocol
 import numba
 import numpy as np
 
-from agents.route import Route
+from agents.route import Route, _point_at_kernel, _project_kernel
 from saferad import Path
-from saferad.frames import unwrap_angles, world_to_vehicle
-from saferad.kinematics import advance, advance_kernel
+from saferad.kinematics import advance_kernel
 from saferad.validation import finite_float, positive_float, positive_int
 from saferad.vehicle import DEFAULT_VEHICLE
 
@@ -104,45 +103,20 @@ class PathFollower:
     # -- the two controllers ----------------------------------------------------------------
     def steer(self, x: float, y: float, yaw: float, v: float, *, arc: float | None = None
               ) -> float:
-        """Pure-pursuit steering angle (rad) from the rear axle to the lookahead point;
-        ``arc``: ``route.project(x, y)`` when already known."""
-        # (conditional expressions for the builtins max and min, with their results: a
-        # plan calls both controllers 15 times)
-        p, route = self.params, self.route
-        ld = p.lookahead_time * abs(v)
-        ld = ld if ld > p.lookahead_min else p.lookahead_min  # max(lookahead_min, ...)
-        s = (route.project(x, y) if arc is None else arc) + ld
-        gx, gy = route.point_at(s)
-        reverse = route.reverse
-        heading = yaw + (math.pi if reverse else 0.0)  # direction of motion
-        dx, dy = gx - x, gy - y
-        alpha = math.atan2(dy, dx) - heading
-        dist = math.hypot(dx, dy)
-        dist = 1e-6 if 1e-6 > dist else dist  # max(dist, 1e-6)
-        delta = math.atan2(2.0 * p.wheelbase * math.sin(alpha), dist)
-        if reverse:  # curvature of the motion is minus the body's when reversing
-            delta = -delta
-        lo, hi = -p.max_steer, p.max_steer
-        delta = lo if lo > delta else delta
-        return hi if hi < delta else delta  # min(max(delta, lo), hi)
+        """Pure-pursuit steering angle (rad) from the rear axle to the lookahead point
+        ``max(lookahead_min, lookahead_time * |v|)`` m ahead along the route, within the
+        steering lock; ``arc``: ``route.project(x, y)`` when already known."""
+        x, y = float(x), float(y)
+        arc = self.route.project(x, y) if arc is None else float(arc)
+        return _steer_kernel(self.route.table, self._scalars, x, y, float(yaw), float(v), arc)
 
     def nominal_accel(self, x: float, y: float, v: float, *, arc: float | None = None
                       ) -> float:
         """Acceleration (m/s^2, signed like the speed) towards the target speed, limited so
         the ego can still stop at the route's end with the comfortable deceleration;
         ``arc``: ``route.project(x, y)`` when already known."""
-        p, route = self.params, self.route
-        direction = -1.0 if route.reverse else 1.0  # route.direction
-        remaining = route.length - (route.project(x, y) if arc is None else arc)
-        remaining = remaining if remaining > 0.0 else 0.0  # max(0.0, remaining)
-        u = v * direction  # speed along the direction of travel
-        u_des = math.sqrt(2.0 * p.decel * remaining)
-        u_des = u_des if u_des < self.target_speed else self.target_speed  # min(target, ..)
-        a_u = (u_des - u) / p.speed_time_constant
-        lo, hi = -2.0 * p.decel, p.accel
-        a_u = lo if lo > a_u else a_u
-        a_u = hi if hi < a_u else a_u  # min(max(a_u, lo), hi)
-        return a_u * direction
+        arc = self.route.project(x, y) if arc is None else float(arc)
+        return _accel_kernel(self._scalars, float(v), arc)
 
     def command(self, ego: EgoLike) -> Command:
         """The follower's own command for the current ego state."""
@@ -183,45 +157,15 @@ class PathFollower:
                               float(np.sin(yaw)))
         return Path.trusted(states, p.dt, self.route.reverse)
 
-    def plan_reference(self, ego: EgoLike, decel: float | None = None, *,
-                       decel_now: float | None = None, jerk: float | None = None) -> Path:
-        """:meth:`plan` in plain Python (its inputs unchecked): the reference its compiled
-        loop is tested against, state for state and bit for bit."""
-        p = self.params
-        x, y, yaw, v = float(ego.x), float(ego.y), float(ego.yaw), float(ego.v)
-        x0, y0, yaw0 = x, y, yaw
-        project, steer, nominal_accel = self.route.project, self.steer, self.nominal_accel
-        dt, wheelbase = p.dt, p.wheelbase
-        rows = []  # (Python floats: numpy's per-call cost dominates on 15 states)
-        for k in range(p.n_states):
-            arc = project(x, y)
-            delta = steer(x, y, yaw, v, arc=arc)
-            if decel is None:
-                a = nominal_accel(x, y, v, arc=arc)
-            else:
-                rate = decel
-                if jerk is not None:  # mean deceleration over this step of the ramp
-                    t_mid = (k + 0.5) * dt
-                    rate = min(decel, decel_now + jerk * t_mid) if decel_now < decel else \
-                        max(decel, decel_now - jerk * t_mid)
-                a = -math.copysign(rate, v) if v != 0.0 else 0.0
-            v_before = v
-            x, y, yaw, v = advance(x, y, yaw, v, a, math.tan(delta) / wheelbase, dt)
-            rows.append((x, y, v, (v - v_before) / dt, delta, yaw - yaw0))
-        states = np.array(rows)
-        # into the vehicle frame of the ego now
-        states[:, 0], states[:, 1] = world_to_vehicle(states[:, 0], states[:, 1], (x0, y0, yaw0))
-        states[:, 5] = unwrap_angles(states[:, 5].tolist())
-        return Path(states, dt=dt, reversing=self.route.reverse)
 
-
-# -- the plan compiled ------------------------------------------------------------------------
-# The loop of PathFollower.plan_reference (Route.project / point_at, steer, nominal_accel,
-# advance) in numba, operation for operation, so its states are the reference's bit for bit:
-# the same float operations in the same order, the builtins max / min as the conditional
-# expressions they are (first argument unless the second is strictly larger / smaller), the
-# libm functions CPython calls too, and CPython's math.hypot (which is not libm's) by
-# _hypot_kernel (tests/agents/test_follower_kernel.py).
+# -- the controllers and the plan, compiled ---------------------------------------------------
+# The follower's former Python (float arithmetic, math's functions, the builtins max / min)
+# in numba, operation for operation, so its commands and plans are the Python's bit for bit
+# (the reference of tests/agents/test_follower_kernel.py): the same float operations in the
+# same order, max / min as the conditional expressions they are (the first argument unless
+# the second is strictly larger / smaller), the libm functions CPython calls too, and
+# CPython's math.hypot (which is not libm's) by _hypot_kernel; the plan's vehicle frame and
+# unwrap as saferad.frames.world_to_vehicle and unwrap_angles compute them.
 
 @numba.njit(cache=True, nogil=True)
 def _two_prod(a, b):
@@ -296,85 +240,63 @@ def _cpython_hypot(x, y):
 
 
 @numba.njit(cache=True, nogil=True)
-def _project_kernel(tab, x, y):
-    """Route.project on the route's ``table``."""
-    n = tab.shape[1] - 1
-    best, j, tj = math.inf, 0, 0.0
-    t0 = 0.0
-    for k in range(n):
-        ex, ey = x - tab[0, k], y - tab[1, k]
-        t = (ex * tab[2, k] + ey * tab[3, k]) / tab[5, k]
-        if k == 0:
-            t0 = t
-        tc = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
-        qx, qy = ex - tc * tab[2, k], ey - tc * tab[3, k]
-        d2 = qx * qx + qy * qy
-        if d2 < best:
-            best, j, tj = d2, k, t
-    if j == 0 and t0 < 0:
-        return t0 * tab[4, 0]
-    if j == n - 1 and tj > 1:
-        return tab[6, j] + tj * tab[4, j]
-    tc = 0.0 if 0.0 > tj else tj  # max(tj, 0.0)
-    tc = 1.0 if 1.0 < tc else tc  # min(..., 1.0)
-    return tab[6, j] + tc * tab[4, j]
+def _steer_kernel(tab, sc, x, y, yaw, v, arc):
+    """PathFollower.steer on the route's ``table`` and the follower's ``_scalars``, the
+    ego's arc length ``arc`` known."""
+    wheelbase, max_steer, la_min, la_time = sc[0], sc[1], sc[2], sc[3]
+    reverse = sc[10] != 0.0
+    ld = la_time * abs(v)
+    ld = ld if ld > la_min else la_min  # max(lookahead_min, ...), as the builtin picks
+    gx, gy = _point_at_kernel(tab, arc + ld)
+    heading = yaw + (math.pi if reverse else 0.0)  # direction of motion
+    dx, dy = gx - x, gy - y
+    alpha = math.atan2(dy, dx) - heading
+    dist = _hypot_kernel(dx, dy)
+    dist = 1e-6 if 1e-6 > dist else dist  # max(dist, 1e-6)
+    delta = math.atan2(2.0 * wheelbase * math.sin(alpha), dist)
+    if reverse:  # curvature of the motion is minus the body's when reversing
+        delta = -delta
+    delta = -max_steer if -max_steer > delta else delta
+    return max_steer if max_steer < delta else delta  # min(max(delta, lo), hi)
 
 
 @numba.njit(cache=True, nogil=True)
-def _point_at_kernel(tab, s):
-    """Route.point_at on the route's ``table``."""
-    n = tab.shape[1] - 1
-    j = -1  # bisect_right(cum, s) - 1
-    while j + 1 <= n and tab[6, j + 1] <= s:
-        j += 1
-    j = 0 if j < 0 else n - 1 if j > n - 1 else j
-    u = (s - tab[6, j]) / tab[4, j]
-    return tab[0, j] + u * tab[2, j], tab[1, j] + u * tab[3, j]
+def _accel_kernel(sc, v, arc):
+    """PathFollower.nominal_accel on the follower's ``_scalars``, the ego's arc length
+    ``arc`` known."""
+    accel, comfort, tau = sc[4], sc[5], sc[6]
+    target, length, reverse = sc[8], sc[9], sc[10] != 0.0
+    direction = -1.0 if reverse else 1.0
+    remaining = length - arc
+    remaining = remaining if remaining > 0.0 else 0.0  # max(0.0, remaining)
+    u = v * direction  # speed along the direction of travel
+    u_des = math.sqrt(2.0 * comfort * remaining)
+    u_des = u_des if u_des < target else target  # min(target, ...)
+    a_u = (u_des - u) / tau
+    lo = -2.0 * comfort
+    a_u = lo if lo > a_u else a_u
+    a_u = accel if accel < a_u else a_u  # min(max(a_u, lo), hi)
+    return a_u * direction
 
 
 @numba.njit(cache=True, nogil=True)
 def _plan_kernel(tab, sc, n_states, x, y, yaw, v, mode, decel, decel_now, jerk, c, s):
-    """The states ``(n_states, 6)`` of PathFollower.plan_reference: ``sc`` the follower's
+    """The states ``(n_states, 6)`` of PathFollower.plan: ``sc`` the follower's
     ``_scalars`` (its params' ``_packed``, target speed, route length, reverse), ``mode`` 0
     nominal, 1 braking at ``decel``, 2 ramping from ``decel_now`` at ``jerk``; ``c, s`` the
     cosine and sine of ``yaw`` for the vehicle frame (world_to_vehicle's operations, then
     unwrap_angles' on the yaw column)."""
-    wheelbase, max_steer, la_min, la_time = sc[0], sc[1], sc[2], sc[3]
-    accel, comfort, tau, dt = sc[4], sc[5], sc[6], sc[7]
-    target, length, reverse = sc[8], sc[9], sc[10] != 0.0
-    direction = -1.0 if reverse else 1.0
+    wheelbase, dt = sc[0], sc[7]
     x0, y0, yaw0 = x, y, yaw
     out = np.empty((n_states, 6))
     for k in range(n_states):
         arc = _project_kernel(tab, x, y)
-        # steer
-        ld = la_time * abs(v)
-        ld = ld if ld > la_min else la_min
-        gx, gy = _point_at_kernel(tab, arc + ld)
-        heading = yaw + (math.pi if reverse else 0.0)
-        dx, dy = gx - x, gy - y
-        alpha = math.atan2(dy, dx) - heading
-        dist = _hypot_kernel(dx, dy)
-        dist = 1e-6 if 1e-6 > dist else dist
-        delta = math.atan2(2.0 * wheelbase * math.sin(alpha), dist)
-        if reverse:
-            delta = -delta
-        delta = -max_steer if -max_steer > delta else delta
-        delta = max_steer if max_steer < delta else delta
-        if mode == 0:  # nominal_accel
-            remaining = length - arc
-            remaining = remaining if remaining > 0.0 else 0.0
-            u = v * direction
-            u_des = math.sqrt(2.0 * comfort * remaining)
-            u_des = u_des if u_des < target else target
-            a_u = (u_des - u) / tau
-            lo = -2.0 * comfort
-            a_u = lo if lo > a_u else a_u
-            a_u = accel if accel < a_u else a_u
-            a = a_u * direction
+        delta = _steer_kernel(tab, sc, x, y, yaw, v, arc)
+        if mode == 0:
+            a = _accel_kernel(sc, v, arc)
         else:
             rate = decel
-            if mode == 2:
+            if mode == 2:  # mean deceleration over this step of the ramp
                 t_mid = (k + 0.5) * dt
                 if decel_now < decel:
                     ramp = decel_now + jerk * t_mid

@@ -1,5 +1,6 @@
-"""The follower's compiled plan equals its plain-Python reference bit for bit, and the
-compiled hypot and motion model equal CPython's math.hypot and saferad.kinematics.advance."""
+"""The follower's compiled controllers and plan equal their plain-Python reference (the
+follower's code before it was compiled) bit for bit, and the compiled hypot and motion model
+equal CPython's math.hypot and saferad.kinematics.advance."""
 
 from __future__ import annotations
 
@@ -10,10 +11,62 @@ import numba
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from test_route_scalar import ref_point_at, ref_project
 
 from agents import Route
 from agents.follower import PathFollower, _hypot_kernel
+from saferad.frames import unwrap_angles, world_to_vehicle
 from saferad.kinematics import advance, advance_kernel
+
+
+def ref_steer(f: PathFollower, x, y, yaw, v, arc):
+    p, route = f.params, f.route
+    ld = max(p.lookahead_min, p.lookahead_time * abs(v))
+    gx, gy = ref_point_at(route, arc + ld)
+    heading = yaw + (math.pi if route.reverse else 0.0)
+    dx, dy = gx - x, gy - y
+    alpha = math.atan2(dy, dx) - heading
+    dist = max(math.hypot(dx, dy), 1e-6)
+    delta = math.atan2(2.0 * p.wheelbase * math.sin(alpha), dist)
+    if route.reverse:
+        delta = -delta
+    return min(max(delta, -p.max_steer), p.max_steer)
+
+
+def ref_accel(f: PathFollower, v, arc):
+    p, route = f.params, f.route
+    direction = route.direction
+    remaining = max(0.0, route.length - arc)
+    u_des = min(f.target_speed, math.sqrt(2.0 * p.decel * remaining))
+    a_u = min(max((u_des - v * direction) / p.speed_time_constant, -2.0 * p.decel), p.accel)
+    return a_u * direction
+
+
+def ref_plan(f: PathFollower, ego, decel=None, decel_now=None, jerk=None) -> np.ndarray:
+    """PathFollower.plan's states as the follower computed them in Python."""
+    p = f.params
+    x, y, yaw, v = float(ego.x), float(ego.y), float(ego.yaw), float(ego.v)
+    x0, y0, yaw0 = x, y, yaw
+    rows = []
+    for k in range(p.n_states):
+        arc = ref_project(f.route, x, y)
+        delta = ref_steer(f, x, y, yaw, v, arc)
+        if decel is None:
+            a = ref_accel(f, v, arc)
+        else:
+            rate = decel
+            if jerk is not None:
+                t_mid = (k + 0.5) * p.dt
+                rate = min(decel, decel_now + jerk * t_mid) if decel_now < decel else \
+                    max(decel, decel_now - jerk * t_mid)
+            a = -math.copysign(rate, v) if v != 0.0 else 0.0
+        v_before = v
+        x, y, yaw, v = advance(x, y, yaw, v, a, math.tan(delta) / p.wheelbase, p.dt)
+        rows.append((x, y, v, (v - v_before) / p.dt, delta, yaw - yaw0))
+    states = np.array(rows)
+    states[:, 0], states[:, 1] = world_to_vehicle(states[:, 0], states[:, 1], (x0, y0, yaw0))
+    states[:, 5] = unwrap_angles(states[:, 5].tolist())
+    return states
 
 
 @numba.njit  # not cached: numba would not see a change of _hypot_kernel
@@ -75,8 +128,12 @@ def test_compiled_plan_is_the_python_reference(points, reverse, speed, xy, yaw, 
     f = PathFollower(route, speed)
     ego = SimpleNamespace(x=route.points[0, 0] + xy[0] / 10, y=route.points[0, 1] + xy[1] / 10,
                           yaw=yaw, v=v)
+    arc = ref_project(route, ego.x, ego.y)
+    assert f.route.project(ego.x, ego.y) == arc
+    assert f.steer(ego.x, ego.y, yaw, v) == ref_steer(f, ego.x, ego.y, yaw, v, arc)
+    assert f.nominal_accel(ego.x, ego.y, v) == ref_accel(f, v, arc)
     for kw in ({}, {"decel": decel}, {"decel": decel, "decel_now": decel_now, "jerk": jerk}):
-        got, want = f.plan(ego, **kw), f.plan_reference(ego, **kw)
-        assert np.array_equal(got.states, want.states)
-        assert (got.dt, got.reversing) == (want.dt, want.reversing)
+        got = f.plan(ego, **kw)
+        assert np.array_equal(got.states, ref_plan(f, ego, **kw))
+        assert (got.dt, got.reversing) == (f.params.dt, route.reverse)
         assert not got.states.flags.writeable
