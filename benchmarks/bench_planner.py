@@ -11,8 +11,11 @@ interleaved cycle by cycle; BLAS is pinned to one thread; times are the thread's
 (``time.thread_time``), so other processes' load does not count as ours. Target (issue 11):
 ``track`` at 20 tracks <= 150 us median.
 
-``plan`` is also timed on a route whose ``project`` / ``point_at`` are today's scalar Python
-and on the previous numpy versions (:class:`NumpyRoute`, issue 15), bit-identical plans.
+``plan`` is also timed on a route whose ``project`` / ``point_at`` are the previous numpy
+versions (:class:`NumpyRoute`, issue 15), bit-identical plans. Since issue 15's third round
+the plan is one compiled kernel on the route's ``table`` and calls neither method, so the
+two figures time the same plan (the former Python plan is ``benchmarks/compare_trees.py``'s
+or an older tree's business now).
 
 Run: ``.venv/bin/python benchmarks/bench_planner.py [--tracks 20] [--cycles 400]``
 """
