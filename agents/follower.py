@@ -13,12 +13,12 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
+import numba
 import numpy as np
 
-from agents.route import Route
+from agents.route import Route, _point_at_kernel, _project_kernel
 from saferad import Path
-from saferad.frames import unwrap_angles, world_to_vehicle
-from saferad.kinematics import advance
+from saferad.kinematics import advance_kernel
 from saferad.validation import finite_float, positive_float, positive_int
 from saferad.vehicle import DEFAULT_VEHICLE
 
@@ -81,6 +81,9 @@ class FollowerParams:
         positive_int("n_states", self.n_states)
         if self.max_steer >= math.pi / 2:
             raise ValueError(f"max_steer must be < pi/2, got {self.max_steer}")
+        object.__setattr__(self, "_packed", np.array(
+            [self.wheelbase, self.max_steer, self.lookahead_min, self.lookahead_time,
+             self.accel, self.decel, self.speed_time_constant, self.dt]))
 
 
 class PathFollower:
@@ -94,49 +97,26 @@ class PathFollower:
         self.route = route
         self.target_speed = positive_float("target_speed", target_speed)
         self.params = params or FollowerParams()
+        self._scalars = np.append(self.params._packed, [self.target_speed, route.length,
+                                                        float(route.reverse)])
 
     # -- the two controllers ----------------------------------------------------------------
     def steer(self, x: float, y: float, yaw: float, v: float, *, arc: float | None = None
               ) -> float:
-        """Pure-pursuit steering angle (rad) from the rear axle to the lookahead point;
-        ``arc``: ``route.project(x, y)`` when already known."""
-        # (conditional expressions for the builtins max and min, with their results: a
-        # plan calls both controllers 15 times)
-        p, route = self.params, self.route
-        ld = p.lookahead_time * abs(v)
-        ld = ld if ld > p.lookahead_min else p.lookahead_min  # max(lookahead_min, ...)
-        s = (route.project(x, y) if arc is None else arc) + ld
-        gx, gy = route.point_at(s)
-        reverse = route.reverse
-        heading = yaw + (math.pi if reverse else 0.0)  # direction of motion
-        dx, dy = gx - x, gy - y
-        alpha = math.atan2(dy, dx) - heading
-        dist = math.hypot(dx, dy)
-        dist = 1e-6 if 1e-6 > dist else dist  # max(dist, 1e-6)
-        delta = math.atan2(2.0 * p.wheelbase * math.sin(alpha), dist)
-        if reverse:  # curvature of the motion is minus the body's when reversing
-            delta = -delta
-        lo, hi = -p.max_steer, p.max_steer
-        delta = lo if lo > delta else delta
-        return hi if hi < delta else delta  # min(max(delta, lo), hi)
+        """Pure-pursuit steering angle (rad) from the rear axle to the lookahead point
+        ``max(lookahead_min, lookahead_time * |v|)`` m ahead along the route, within the
+        steering lock; ``arc``: ``route.project(x, y)`` when already known."""
+        x, y = float(x), float(y)
+        arc = self.route.project(x, y) if arc is None else float(arc)
+        return _steer_kernel(self.route.table, self._scalars, x, y, float(yaw), float(v), arc)
 
     def nominal_accel(self, x: float, y: float, v: float, *, arc: float | None = None
                       ) -> float:
         """Acceleration (m/s^2, signed like the speed) towards the target speed, limited so
         the ego can still stop at the route's end with the comfortable deceleration;
         ``arc``: ``route.project(x, y)`` when already known."""
-        p, route = self.params, self.route
-        direction = -1.0 if route.reverse else 1.0  # route.direction
-        remaining = route.length - (route.project(x, y) if arc is None else arc)
-        remaining = remaining if remaining > 0.0 else 0.0  # max(0.0, remaining)
-        u = v * direction  # speed along the direction of travel
-        u_des = math.sqrt(2.0 * p.decel * remaining)
-        u_des = u_des if u_des < self.target_speed else self.target_speed  # min(target, ..)
-        a_u = (u_des - u) / p.speed_time_constant
-        lo, hi = -2.0 * p.decel, p.accel
-        a_u = lo if lo > a_u else a_u
-        a_u = hi if hi < a_u else a_u  # min(max(a_u, lo), hi)
-        return a_u * direction
+        arc = self.route.project(x, y) if arc is None else float(arc)
+        return _accel_kernel(self._scalars, float(v), arc)
 
     def command(self, ego: EgoLike) -> Command:
         """The follower's own command for the current ego state."""
@@ -168,27 +148,181 @@ class PathFollower:
                 jerk = positive_float("jerk", jerk)
         x, y, yaw, v = (finite_float("ego.x", ego.x), finite_float("ego.y", ego.y),
                         finite_float("ego.yaw", ego.yaw), finite_float("ego.v", ego.v))
-        x0, y0, yaw0 = x, y, yaw
-        project, steer, nominal_accel = self.route.project, self.steer, self.nominal_accel
-        dt, wheelbase = p.dt, p.wheelbase
-        rows = []  # (Python floats: numpy's per-call cost dominates on 15 states)
-        for k in range(p.n_states):
-            arc = project(x, y)
-            delta = steer(x, y, yaw, v, arc=arc)
-            if decel is None:
-                a = nominal_accel(x, y, v, arc=arc)
-            else:
-                rate = decel
-                if jerk is not None:  # mean deceleration over this step of the ramp
-                    t_mid = (k + 0.5) * dt
-                    rate = min(decel, decel_now + jerk * t_mid) if decel_now < decel else \
-                        max(decel, decel_now - jerk * t_mid)
-                a = -math.copysign(rate, v) if v != 0.0 else 0.0
-            v_before = v
-            x, y, yaw, v = advance(x, y, yaw, v, a, math.tan(delta) / wheelbase, dt)
-            rows.append((x, y, v, (v - v_before) / dt, delta, yaw - yaw0))
-        states = np.array(rows)
-        # into the vehicle frame of the ego now
-        states[:, 0], states[:, 1] = world_to_vehicle(states[:, 0], states[:, 1], (x0, y0, yaw0))
-        states[:, 5] = unwrap_angles(states[:, 5].tolist())
-        return Path(states, dt=dt, reversing=self.route.reverse)
+        mode = 0 if decel is None else 1 if jerk is None else 2
+        # (numpy's cos and sin of the yaw, as world_to_vehicle takes them)
+        states = _plan_kernel(self.route.table, self._scalars, p.n_states, x, y, yaw, v, mode,
+                              0.0 if decel is None else decel,
+                              0.0 if decel_now is None else decel_now,
+                              0.0 if jerk is None else jerk, float(np.cos(yaw)),
+                              float(np.sin(yaw)))
+        return Path.trusted(states, p.dt, self.route.reverse)
+
+
+# -- the controllers and the plan, compiled ---------------------------------------------------
+# The follower's former Python (float arithmetic, math's functions, the builtins max / min)
+# in numba, operation for operation, so its commands and plans are the Python's bit for bit
+# (the reference of tests/agents/test_follower_kernel.py): the same float operations in the
+# same order, max / min as the conditional expressions they are (the first argument unless
+# the second is strictly larger / smaller), the libm functions CPython calls too, and
+# CPython's math.hypot (which is not libm's) by _hypot_kernel; the plan's vehicle frame and
+# unwrap as saferad.frames.world_to_vehicle and unwrap_angles compute them.
+
+@numba.njit(cache=True, nogil=True)
+def _two_prod(a, b):
+    """``a * b`` as ``(p, e)`` with ``p + e`` exact (Veltkamp split; no fma needed)."""
+    p = a * b
+    t = 134217729.0 * a
+    ah = t - (t - a)
+    al = a - ah
+    t = 134217729.0 * b
+    bh = t - (t - b)
+    bl = b - bh
+    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
+
+
+@numba.njit(cache=True, nogil=True)
+def _two_sum(a, b):
+    """``a + b`` as ``(s, e)`` with ``s + e`` exact."""
+    s = a + b
+    bb = s - a
+    return s, (a - (s - bb)) + (b - bb)
+
+
+@numba.njit(cache=True, nogil=True)
+def _hypot_kernel(x, y):
+    """CPython's ``math.hypot(x, y)`` bit for bit (libm's ``hypot``, which numba calls, may
+    be one ulp off): ``sqrt(x * x + y * y)`` correctly rounded, the sum of squares kept
+    exactly as four floats and its rounded square root moved to the neighbour on the side
+    of the true root, unless that lies near a midpoint, where CPython's own decides."""
+    x, y = abs(x), abs(y)
+    if math.isinf(x) or math.isinf(y):
+        return math.inf
+    if math.isnan(x) or math.isnan(y):
+        return math.nan
+    if x < y:
+        x, y = y, x
+    if y == 0.0:
+        return x
+    scale = 1.0  # powers of two, exact, keep the squares clear of overflow and underflow
+    if x > 2.0 ** 500:
+        scale, x, y = 2.0 ** 600, x * 2.0 ** -600, y * 2.0 ** -600
+    elif x < 2.0 ** -500:
+        scale, x, y = 2.0 ** -600, x * 2.0 ** 600, y * 2.0 ** 600
+    xx, xe = _two_prod(x, x)
+    yy, ye = _two_prod(y, y)
+    s, se = _two_sum(xx, yy)
+    lo = se + xe + ye
+    r = math.sqrt(s + lo)
+    rr, re = _two_prod(r, r)
+    d = (s - rr) + (lo - re)  # S - r^2, to a few ulps of S * 2^-104
+    # (r +- u/2)^2 - S beyond tol: r or a neighbour is the correctly rounded root, which is
+    # CPython's result; within tol (one call in ~2^27), the answer is CPython's own
+    tol = s * 2.0 ** -80
+    for side in (1.0, -1.0):  # the midpoint above r, then the one below
+        nb_ = np.nextafter(r, math.inf if side > 0 else 0.0)
+        u = abs(nb_ - r)
+        gap = d - side * (r * u) - 0.25 * u * u  # S - (r +- u/2)^2
+        if abs(gap) <= tol:
+            return _cpython_hypot(x * scale, y * scale)
+        if (gap > 0.0) if side > 0 else (gap < 0.0):
+            return nb_ * scale
+    return r * scale
+
+
+@numba.njit(cache=True)
+def _cpython_hypot(x, y):
+    """CPython's ``math.hypot`` itself (the interpreter's, in object mode): for the legs
+    whose square root lies next to a rounding midpoint, where CPython's algorithm (not
+    correctly rounded on exact ties) decides."""
+    with numba.objmode(h="float64"):
+        h = math.hypot(x, y)
+    return h
+
+
+@numba.njit(cache=True, nogil=True)
+def _steer_kernel(tab, sc, x, y, yaw, v, arc):
+    """PathFollower.steer on the route's ``table`` and the follower's ``_scalars``, the
+    ego's arc length ``arc`` known."""
+    wheelbase, max_steer, la_min, la_time = sc[0], sc[1], sc[2], sc[3]
+    reverse = sc[10] != 0.0
+    ld = la_time * abs(v)
+    ld = ld if ld > la_min else la_min  # max(lookahead_min, ...), as the builtin picks
+    gx, gy = _point_at_kernel(tab, arc + ld)
+    heading = yaw + (math.pi if reverse else 0.0)  # direction of motion
+    dx, dy = gx - x, gy - y
+    alpha = math.atan2(dy, dx) - heading
+    dist = _hypot_kernel(dx, dy)
+    dist = 1e-6 if 1e-6 > dist else dist  # max(dist, 1e-6)
+    delta = math.atan2(2.0 * wheelbase * math.sin(alpha), dist)
+    if reverse:  # curvature of the motion is minus the body's when reversing
+        delta = -delta
+    delta = -max_steer if -max_steer > delta else delta
+    return max_steer if max_steer < delta else delta  # min(max(delta, lo), hi)
+
+
+@numba.njit(cache=True, nogil=True)
+def _accel_kernel(sc, v, arc):
+    """PathFollower.nominal_accel on the follower's ``_scalars``, the ego's arc length
+    ``arc`` known."""
+    accel, comfort, tau = sc[4], sc[5], sc[6]
+    target, length, reverse = sc[8], sc[9], sc[10] != 0.0
+    direction = -1.0 if reverse else 1.0
+    remaining = length - arc
+    remaining = remaining if remaining > 0.0 else 0.0  # max(0.0, remaining)
+    u = v * direction  # speed along the direction of travel
+    u_des = math.sqrt(2.0 * comfort * remaining)
+    u_des = u_des if u_des < target else target  # min(target, ...)
+    a_u = (u_des - u) / tau
+    lo = -2.0 * comfort
+    a_u = lo if lo > a_u else a_u
+    a_u = accel if accel < a_u else a_u  # min(max(a_u, lo), hi)
+    return a_u * direction
+
+
+@numba.njit(cache=True, nogil=True)
+def _plan_kernel(tab, sc, n_states, x, y, yaw, v, mode, decel, decel_now, jerk, c, s):
+    """The states ``(n_states, 6)`` of PathFollower.plan: ``sc`` the follower's
+    ``_scalars`` (its params' ``_packed``, target speed, route length, reverse), ``mode`` 0
+    nominal, 1 braking at ``decel``, 2 ramping from ``decel_now`` at ``jerk``; ``c, s`` the
+    cosine and sine of ``yaw`` for the vehicle frame (world_to_vehicle's operations, then
+    unwrap_angles' on the yaw column)."""
+    wheelbase, dt = sc[0], sc[7]
+    x0, y0, yaw0 = x, y, yaw
+    out = np.empty((n_states, 6))
+    for k in range(n_states):
+        arc = _project_kernel(tab, x, y)
+        delta = _steer_kernel(tab, sc, x, y, yaw, v, arc)
+        if mode == 0:
+            a = _accel_kernel(sc, v, arc)
+        else:
+            rate = decel
+            if mode == 2:  # mean deceleration over this step of the ramp
+                t_mid = (k + 0.5) * dt
+                if decel_now < decel:
+                    ramp = decel_now + jerk * t_mid
+                    rate = ramp if ramp < decel else decel  # min(decel, ramp)
+                else:
+                    ramp = decel_now - jerk * t_mid
+                    rate = ramp if ramp > decel else decel  # max(decel, ramp)
+            a = -math.copysign(rate, v) if v != 0.0 else 0.0
+        v_before = v
+        x, y, yaw, v = advance_kernel(x, y, yaw, v, a, math.tan(delta) / wheelbase, dt,
+                                      -math.inf, math.inf)
+        out[k, 0], out[k, 1], out[k, 2] = x, y, v
+        out[k, 3], out[k, 4], out[k, 5] = (v - v_before) / dt, delta, yaw - yaw0
+    total = 0.0
+    prev = out[0, 5]
+    for k in range(n_states):
+        ddx, ddy = out[k, 0] - x0, out[k, 1] - y0
+        out[k, 0], out[k, 1] = c * ddx + s * ddy, -s * ddx + c * ddy
+        if k:  # unwrap_angles, with the yaws before the correction
+            a = out[k, 5]
+            dd = a - prev
+            wrapped = (dd + math.pi) % (2.0 * math.pi) - math.pi
+            if wrapped == -math.pi and dd > 0:
+                wrapped = math.pi
+            step = 0.0 if abs(dd) < math.pi else wrapped - dd
+            total = step if k == 1 else total + step
+            out[k, 5] = a + total
+            prev = a
+    return out
