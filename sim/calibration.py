@@ -1,4 +1,5 @@
-"""Radar calibration against RadarScenes: ``python -m sim.calibration [--reduced]``.
+"""Radar calibration against RadarScenes:
+``python -m sim.calibration [--reduced] [--seed K] [--worlds N]``.
 
 Prints every row of the target table of ``research/radar-calibration.md`` (detections per
 object per scan and RCS per detection by class and radial distance; whole-scene detections
@@ -16,6 +17,11 @@ within ±10 % of 1, 3, 5, 10, 20, 40 m, at least ±0.5 m) and the RCS of each. W
 the default lively lot (:func:`sim.lively_lot`, 20 parked cars), ego standing or driving the
 aisle at about 2 m/s. False-alarm share: the Poisson mean ``n_cells * pfa`` of noise
 detections per scan over the measured detections per scan (moving ego).
+
+Sampling: a full run draws 120 object worlds per class (20 per range bin, 20-400 scans per
+row); ``--seed K`` draws them from the generators ``K + class index`` instead of the class
+index (the README's alternative worlds are ``--seed 100``) and ``--worlds N`` draws ``N``
+per class, so a row's PASS or FAIL can be told from its sampling noise.
 """
 
 from __future__ import annotations
@@ -112,10 +118,10 @@ def _in_bin(r: float, b: float) -> bool:
     return abs(r - b) <= max(0.1 * b, 0.5)
 
 
-def object_rows(worlds: int, steps: int, radar=None) -> list[Row]:
+def object_rows(worlds: int, steps: int, radar=None, seed: int = 0) -> list[Row]:
     rows = []
     for ci, name in enumerate(COUNT_TARGET):
-        samples = object_samples(name, worlds, steps, seed=ci, radar=radar)
+        samples = object_samples(name, worlds, steps, seed=seed + ci, radar=radar)
         for b, target in zip(BINS, COUNT_TARGET[name], strict=True):
             sel = [s for s in samples if _in_bin(s[0], b)]
             n = float(np.mean([s[1] for s in sel])) if sel else float("nan")
@@ -193,11 +199,20 @@ def doppler_rows(worlds: int, radar=None) -> list[Row]:
     return rows
 
 
-def calibration_rows(reduced: bool = False, radar: RadarParams | None = None) -> list[Row]:
-    """Every calibration row; ``reduced`` runs fewer worlds (for the test)."""
+def calibration_rows(reduced: bool = False, radar: RadarParams | None = None, seed: int = 0,
+                     worlds: int | None = None) -> list[Row]:
+    """Every calibration row; ``reduced`` runs fewer worlds (for the test); object worlds
+    from the generators ``seed + class index``, ``worlds`` per class (None: 24 reduced, 120
+    full)."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed must be an int >= 0, got {seed!r}")
+    if worlds is not None and (isinstance(worlds, bool) or not isinstance(worlds, int)
+                               or worlds < 1):
+        raise ValueError(f"worlds must be an int >= 1, got {worlds!r}")
     w, st = (24, 4) if reduced else (120, 6)
-    return (object_rows(w, st, radar) + scene_rows(1 if reduced else 3, 15 if reduced else 40,
-                                                    radar)
+    w = w if worlds is None else worlds
+    return (object_rows(w, st, radar, seed) + scene_rows(1 if reduced else 3,
+                                                          15 if reduced else 40, radar)
             + doppler_rows(3 if reduced else 8, radar))
 
 
@@ -208,8 +223,20 @@ def _fmt(v) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
-    rows = calibration_rows(reduced="--reduced" in argv)
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m sim.calibration",
+                                 description="Radar calibration against RadarScenes.")
+    ap.add_argument("--reduced", action="store_true", help="fewer worlds (the test's run)")
+    ap.add_argument("--seed", type=int, default=0,
+                    help="object worlds from generators seed + class index (default 0)")
+    ap.add_argument("--worlds", type=int, default=None,
+                    help="object worlds per class (default 120, reduced 24)")
+    args = ap.parse_args(sys.argv[1:] if argv is None else argv)
+    try:
+        rows = calibration_rows(reduced=args.reduced, seed=args.seed, worlds=args.worlds)
+    except ValueError as e:
+        ap.error(str(e))
     print(f"{'row':52s} {'simulated':>10s} {'target':>10s} {'band':>14s} {'n':>6s}  result")
     for r in rows:
         band = f"[{_fmt(r.lo)}, {_fmt(r.hi)}]"

@@ -5,7 +5,15 @@ from __future__ import annotations
 
 import pytest
 
-from sim.calibration import COUNT_TARGET, RCS_TARGET, Row, calibration_rows, main
+from sim.calibration import (
+    COUNT_TARGET,
+    RCS_TARGET,
+    Row,
+    calibration_rows,
+    main,
+    object_rows,
+    object_samples,
+)
 
 _ROWS: list[Row] = []
 
@@ -46,3 +54,28 @@ def test_cli_prints_every_row(capsys):
     main(["--reduced"])
     out = capsys.readouterr().out
     assert out.count("PASS") + out.count("FAIL") == len(_rows()) + 1  # + the summary line
+
+
+def test_object_rows_draw_from_seed_plus_class_index():
+    # the first class's rows with seed 5 are the ones of its samples drawn from generator 5
+    rows = object_rows(6, 1, seed=5)
+    samples = object_samples("pedestrian", 6, 1, seed=5)
+    first = [r for r in rows if r.name.startswith("pedestrian detections")][0]
+    sel = [s for s in samples if abs(s[0] - 1.0) <= 0.5]
+    assert first.n == len(sel)
+    if sel:
+        assert first.simulated == pytest.approx(sum(s[1] for s in sel) / len(sel))
+    again = object_samples("pedestrian", 6, 1, seed=5)
+    assert [(a[0], a[1]) for a in again] == [(b[0], b[1]) for b in samples]
+
+
+@pytest.mark.parametrize("kw", [{"seed": -1}, {"seed": 1.5}, {"worlds": 0}, {"worlds": True}])
+def test_calibration_rows_reject_bad_sampling_options(kw):
+    with pytest.raises(ValueError, match="must be an int"):
+        calibration_rows(reduced=True, **kw)
+
+
+def test_cli_rejects_bad_sampling_options(capsys):
+    with pytest.raises(SystemExit):
+        main(["--worlds", "0"])
+    assert "worlds must be an int >= 1" in capsys.readouterr().err
