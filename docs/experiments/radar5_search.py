@@ -16,7 +16,9 @@ Phases: the default; each parameter alone at both ends of its range (what moves 
 uniform random draws over the whole space for ``--random-share`` of the budget; then
 mutations of the best screened configurations (one or two parameters redrawn, the rest kept)
 until the budget is spent; then the ``--top`` best plus the default on the full run, both
-seeds. Same arguments, same draws (``--rng``); the calibration itself is deterministic.
+seeds. Same arguments, same sequence of draws (``--rng``) and the calibration itself is
+deterministic, but the screening is a time box: how many draws it reaches depends on the
+machine. The log of 2026-12-23 (``--budget-s 1080 --top 8``): docs/experiments/README.md.
 """
 
 from __future__ import annotations
