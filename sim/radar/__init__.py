@@ -41,6 +41,7 @@ from sim.radar.params import (  # noqa: E402
     Mounting,
     RadarParams,
 )
+from sim.radar.rngbox import rng_box  # noqa: E402
 from sim.scan import RadarScan, ScanBlock  # noqa: E402
 
 __all__ = ["RADARSCENES_MOUNTINGS", "REAR_MOUNTINGS", "Mounting", "RadarParams", "ScanRequests",
@@ -160,7 +161,8 @@ def simulate_scans(params: RadarParams, targets: Targets, req: ScanRequests,
         extra = params.n_cells * (math.exp(-factor * thr) - math.exp(-thr))
         extra_d = int(extra + 8.0 * math.sqrt(extra) + 20)
     M, owner, counts = scan_kernel(params._packed, params._mount, mount, ego, boxes, vel, arc,
-                                   tab.constants, tab.mirror, extra_d, rng, discs, factor)
+                                   tab.constants, tab.mirror, extra_d, rng_box(rng), discs,
+                                   factor)
     return _to_scans(params, tab, req, ego, mount, M, owner, counts.tolist(), uuid_start)
 
 

@@ -14,7 +14,8 @@ import os
 from pathlib import Path
 
 _PKG = Path(__file__).resolve().parent
-_MODULES = ("clutter", "gait", "kernel", "measurement", "receiver", "scatterers")
+_MODULES = ("clutter", "gait", "kernel", "lift", "measurement", "receiver", "rngbox",
+            "scatterers")
 
 
 def _cache_dirs() -> list[Path]:

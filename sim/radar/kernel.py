@@ -84,13 +84,15 @@ def scatterer_bound(tc, boxes, ground_rate):
 
 
 @nb.njit(cache=True)
-def scan_kernel(P, mount, scan_mount, ego, boxes, vel, arc, tc, mirror, extra_d, rng, discs,
+def scan_kernel(P, mount, scan_mount, ego, boxes, vel, arc, tc, mirror, extra_d, box, discs,
                 factor):
     """Detections of ``S`` scans, grouped by scan in request order: the measured fields
     ``M`` (:data:`~sim.radar.measurement.M_COLS` rows), per detection the target it
     belongs to (``tc.shape[0]`` for ghosts, ground and noise) and the count per scan.
     ``extra_d`` detection rows per scan on top of twice the scatterers' (the lowered
-    threshold's false alarms)."""
+    threshold's false alarms). ``box`` the :class:`~sim.radar.rngbox.RngBox` of the
+    generator to draw from."""
+    rng = box.rng
     n_scans = scan_mount.shape[0]
     n_tgt = tc.shape[0]
     cap_b = scatterer_bound(tc, boxes, P[I_GROUND_RATE]) if n_scans else 0
