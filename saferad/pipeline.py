@@ -42,10 +42,10 @@ _EMPTY_F = np.empty(0)
 STORE_FIELDS = ("wx", "wy", "vr_comp", "crit", "cycle", "kept", "base")
 
 
-def _empty_store() -> tuple[np.ndarray, ...]:
-    z = np.empty(0)
-    b = np.empty(0, dtype=np.bool_)
-    return (z, z, z, z, np.empty(0, dtype=np.int64), b, b)
+def _empty_store() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The store packed as :func:`_cycle_packed` keeps it: the float fields of
+    :data:`STORE_FIELDS` as rows (4, s), the cycle (s,), the two flags as rows (2, s)."""
+    return (np.empty((4, 0)), np.empty(0, dtype=np.int64), np.empty((2, 0), dtype=np.bool_))
 
 
 @dataclass(frozen=True)
@@ -212,23 +212,24 @@ class Pipeline:
         posteriori = self.treatment == "posteriori"
         cx, cy, birth = self._regions.state
         p = self.params
-        out = cycle_kernel(cloud.x, cloud.y, cloud.vr, cloud.vr_comp, cloud.rcs, states,
-                           reversing, drive_tube, posteriori, px, py, yaw, cx, cy, birth,
-                           self._regions.radii, prior, t, self._crit_cfg, self._filter_cfg,
-                           self._base_cfg, p.eps, p.min_pts, self._ext, self._store,
-                           self.v_static)
-        (crit_parts, critical, in_region, kept, labels, summaries, region_x, region_y,
-         region_r, new_state, self._store, ex_x, ex_y, ex_labels, n_acc) = out
+        out = _cycle_packed(cloud.x, cloud.y, cloud.vr, cloud.vr_comp, cloud.rcs, states,
+                            reversing, drive_tube, posteriori, px, py, yaw, cx, cy, birth,
+                            self._regions.radii, prior, t, self._crit_cfg, self._filter_cfg,
+                            self._base_cfg, p.eps, p.min_pts, self._ext, *self._store,
+                            self.v_static)
+        (pf, pb, labels, cf, ci, parts, reg, state_f, state_birth, sf, si, sb, ex_f,
+         ex_labels, n_acc) = out
+        self._store = (sf, si, sb)
         if posteriori:
-            self._regions.set_state(*new_state)
+            self._regions.set_state(state_f[0], state_f[1], state_birth)
         self._cycle = t + 1
-        static_points = static_kernel(cloud.x, cloud.y, cloud.vr, cloud.vr_comp, cloud.rcs,
-                                      in_region, self._filter_cfg, self.v_static)
-        return CycleResult(t, crit_parts[0], critical, in_region, kept, labels,
-                           ClusterSummaries(*summaries), int(region_r.shape[0]), region_x,
-                           region_y, region_r,
-                           Criticality(*crit_parts) if drive_tube else None, static_points,
-                           ex_x, ex_y, ex_labels, int(n_acc))
+        summaries = ClusterSummaries(cf[0], cf[1], cf[2], cf[3], cf[4], cf[5], ci[0], cf[6],
+                                     cf[7], ci[1], parts)
+        crit = Criticality(pf[0], pf[1], pf[2], pf[3], pf[4], pf[5], pf[6], pb[0]) \
+            if drive_tube else None
+        return CycleResult(t, pf[0], pb[1], pb[2], pb[3], labels, summaries,
+                           int(reg.shape[1]), reg[0], reg[1], reg[2], crit, pb[4],
+                           ex_f[0], ex_f[1], ex_labels, int(n_acc))
 
 
 def check_discs(discs: object, name: str = "prior_regions") -> np.ndarray:
@@ -344,3 +345,62 @@ def cycle_kernel(x, y, vr, vr_comp, rcs, states, reversing, drive_tube, posterio
             region_y, ar,
             new_state, new_store, jx[idx.shape[0]:], jy[idx.shape[0]:], extra_labels,
             n_acc)
+
+
+@numba.njit(cache=True, nogil=True)
+def _cycle_packed(x, y, vr, vr_comp, rcs, states, reversing, drive_tube, posteriori, px, py,
+                  yaw, reg_cx, reg_cy, reg_birth, radii, prior, cycle, crit_cfg, filter_cfg,
+                  base_cfg, eps, min_pts, ext, store_f, store_cycle, store_flags, v_static):
+    """:func:`cycle_kernel` and :func:`static_kernel` with their arrays packed by length and
+    type, so that a cycle boxes 14 arrays, not 40 (each costs a Python object): per point,
+    the criticality parts as rows (7, n), the flags in_scope, critical, in_region, kept,
+    static (5, n) and the labels; per cluster the float fields (8, k), size and n_moving
+    (2, k) and the moving parts; the active regions (3, r: x, y, radius in VF); the next
+    region state (2, q: centre; birth); the next store packed as it came in
+    (:func:`_empty_store`); the extra points (2, e: x, y in VF; labels) and n_acc."""
+    store = (store_f[0], store_f[1], store_f[2], store_f[3], store_cycle, store_flags[0],
+             store_flags[1])
+    (crit_parts, critical, in_region, kept, labels, summaries, region_x, region_y, ar,
+     new_state, new_store, ex_x, ex_y, ex_labels, n_acc) = cycle_kernel(
+        x, y, vr, vr_comp, rcs, states, reversing, drive_tube, posteriori, px, py, yaw,
+        reg_cx, reg_cy, reg_birth, radii, prior, cycle, crit_cfg, filter_cfg, base_cfg, eps,
+        min_pts, ext, store, v_static)
+    static = static_kernel(x, y, vr, vr_comp, rcs, in_region, filter_cfg, v_static)
+    n = x.shape[0]
+    pf = np.empty((7, n))
+    pb = np.empty((5, n), dtype=np.bool_)
+    for i in range(n):
+        pf[0, i], pf[1, i], pf[2, i], pf[3, i] = (crit_parts[0][i], crit_parts[1][i],
+                                                  crit_parts[2][i], crit_parts[3][i])
+        pf[4, i], pf[5, i], pf[6, i] = crit_parts[4][i], crit_parts[5][i], crit_parts[6][i]
+        pb[0, i], pb[1, i], pb[2, i] = crit_parts[7][i], critical[i], in_region[i]
+        pb[3, i], pb[4, i] = kept[i], static[i]
+    (cx_, cy_, x_min, x_max, y_min, y_max, size, max_crit, mean_vr, n_moving,
+     parts) = summaries
+    k = size.shape[0]
+    cf = np.empty((8, k))
+    ci = np.empty((2, k), dtype=np.int64)
+    for j in range(k):
+        cf[0, j], cf[1, j], cf[2, j], cf[3, j] = cx_[j], cy_[j], x_min[j], x_max[j]
+        cf[4, j], cf[5, j], cf[6, j], cf[7, j] = y_min[j], y_max[j], max_crit[j], mean_vr[j]
+        ci[0, j], ci[1, j] = size[j], n_moving[j]
+    reg = np.empty((3, ar.shape[0]))
+    for j in range(ar.shape[0]):
+        reg[0, j], reg[1, j], reg[2, j] = region_x[j], region_y[j], ar[j]
+    q = new_state[2].shape[0]
+    state_f = np.empty((2, q))
+    for j in range(q):
+        state_f[0, j], state_f[1, j] = new_state[0][j], new_state[1][j]
+    s = new_store[4].shape[0]
+    sf = np.empty((4, s))
+    sb = np.empty((2, s), dtype=np.bool_)
+    for j in range(s):
+        sf[0, j], sf[1, j] = new_store[0][j], new_store[1][j]
+        sf[2, j], sf[3, j] = new_store[2][j], new_store[3][j]
+        sb[0, j], sb[1, j] = new_store[5][j], new_store[6][j]
+    e = ex_x.shape[0]
+    ex_f = np.empty((2, e))
+    for j in range(e):
+        ex_f[0, j], ex_f[1, j] = ex_x[j], ex_y[j]
+    return (pf, pb, labels, cf, ci, parts, reg, state_f, new_state[2], sf,
+            new_store[4], sb, ex_f, ex_labels, n_acc)

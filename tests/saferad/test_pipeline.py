@@ -216,3 +216,61 @@ def test_pipeline_equals_a_plain_reference_over_a_moving_turning_sequence(treatm
         np.testing.assert_array_equal(r.kept, kept)
         np.testing.assert_array_equal(r.labels, labels)
     assert r.n_active_regions > 0  # regions were exercised
+
+
+def test_packed_cycle_returns_exactly_the_kernels_arrays():
+    """Pipeline.step's packed kernel returns what cycle_kernel and static_kernel compute,
+    field by field and bit for bit, over cycles with regions, priors and a store (14.1,
+    14.3) in play: the packing is a copy, nothing else."""
+    from saferad.frames import as_pose
+    from saferad.pipeline import cycle_kernel, static_kernel
+    from saferad.synthetic import random_frame
+
+    params = SaferadParams(accumulate=3, a_priori=2, min_pts_critical=2)
+    prior = np.array([[8.0, 1.0, 1.5], [14.0, 2.0, 2.0]])
+    rng = np.random.default_rng(4)
+    for metric in ("drive_tube", "velocity"):
+        pipe = Pipeline(params, metric=metric)
+        store = tuple(np.empty(0, dtype=d) for d in (float, float, float, float, np.int64,
+                                                     np.bool_, np.bool_))
+        pose = (0.0, 0.0, 0.1)
+        for t in range(8):
+            c = random_frame(150, rng)
+            path = Path.constant_motion(4.0, 0.1)
+            cx, cy, birth = (a.copy() for a in pipe._regions.state)
+            px, py, yaw = as_pose(pose)
+            want = cycle_kernel(c.x, c.y, c.vr, c.vr_comp, c.rcs, path.states, path.reversing,
+                                metric == "drive_tube", True, px, py, yaw, cx, cy, birth,
+                                pipe._regions.radii, prior, t, pipe._crit_cfg,
+                                pipe._filter_cfg, pipe._base_cfg, params.eps, params.min_pts,
+                                pipe._ext, store, pipe.v_static)
+            (crit_parts, critical, in_region, kept, labels, summaries, region_x, region_y,
+             region_r, new_state, store, ex_x, ex_y, ex_labels, n_acc) = want
+            r = pipe.step(c, pose, path, prior_regions=prior)
+            same = np.testing.assert_array_equal
+            same(r.crit, crit_parts[0])
+            if metric == "drive_tube":
+                for got, exp in zip(vars(r.criticality).values(), crit_parts, strict=True):
+                    same(got, exp)
+            else:
+                assert r.criticality is None
+            for got, exp in ((r.critical, critical), (r.in_region, in_region),
+                             (r.kept, kept), (r.labels, labels), (r.region_x, region_x),
+                             (r.region_y, region_y), (r.region_radius, region_r),
+                             (r.extra_x, ex_x), (r.extra_y, ex_y),
+                             (r.extra_labels, ex_labels)):
+                same(got, exp)
+                assert got.dtype == exp.dtype
+            for got, exp in zip(vars(r.clusters).values(), summaries, strict=True):
+                same(got, exp)
+                assert got.dtype == exp.dtype
+            same(r.static_points, static_kernel(c.x, c.y, c.vr, c.vr_comp, c.rcs, in_region,
+                                                pipe._filter_cfg, pipe.v_static))
+            assert r.n_active_regions == region_r.shape[0] and r.n_accumulated == n_acc
+            for got, exp in zip(pipe._regions.state, new_state, strict=True):
+                same(got, exp)
+            sf, si, sb = pipe._store
+            for got, exp in zip((*sf, si, *sb), store, strict=True):
+                same(got, exp)
+            assert store[4].shape[0] > 0
+            pose = (pose[0] + 0.3, pose[1] + 0.01 * t, pose[2] + 0.007)
