@@ -43,6 +43,7 @@ def rng_box(rng: np.random.Generator) -> RngBox:
     global _last
     if not isinstance(rng, np.random.Generator):
         raise TypeError(f"rng must be a numpy Generator, not {type(rng).__name__}")
-    if _last is None or _last[0] is not rng:
-        _last = (rng, _make(rng))
-    return _last[1]
+    last = _last
+    if last is None or last[0] is not rng:
+        last = _last = (rng, _make(rng))
+    return last[1]
