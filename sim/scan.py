@@ -117,17 +117,25 @@ class RadarScan:
             timestamp_us: int | None, time_s: float | None) -> RadarScan:
         """A scan of ``arrays`` (in :data:`FIELD_NAMES` order, of the right dtypes and one
         length) and the given scalars (Python floats and ints): no checks."""
-        out = object.__new__(cls)
+        out = cls._bare(ego_pose, ego_speed, ego_yaw_rate, sensor, timestamp_us, time_s, None)
         for name, arr in zip(FIELD_NAMES, arrays, strict=True):
             _set(out, name, arr)
+        return out
+
+    @classmethod
+    def _bare(cls, ego_pose: tuple[float, float, float], ego_speed: float,
+              ego_yaw_rate: float, sensor: int | None, timestamp_us: int | None,
+              time_s: float | None, span: tuple[ScanBlock, int, int] | None) -> RadarScan:
+        """A scan with its scalars and no field arrays: lazy views of ``span`` if given."""
+        out = object.__new__(cls)
         _set(out, "ego_pose", ego_pose)
         _set(out, "ego_speed", ego_speed)
         _set(out, "ego_yaw_rate", ego_yaw_rate)
         _set(out, "sensor", sensor)
         _set(out, "timestamp_us", timestamp_us)
         _set(out, "time_s", time_s)
-        _set(out, "_span", None)
-        _set(out, "_lazy", False)
+        _set(out, "_span", span)
+        _set(out, "_lazy", span is not None)
         return out
 
     @classmethod
@@ -136,16 +144,8 @@ class RadarScan:
                   time_s: float) -> RadarScan:
         """The rows ``lo:hi`` of ``block`` as one scan (views, made when a field is first
         read: :func:`merge_cycle` gathers from the block without them), with its scalars."""
-        out = object.__new__(cls)
-        _set(out, "ego_pose", ego_pose)
-        _set(out, "ego_speed", ego_speed)
-        _set(out, "ego_yaw_rate", ego_yaw_rate)
-        _set(out, "sensor", sensor)
-        _set(out, "timestamp_us", timestamp_us)
-        _set(out, "time_s", time_s)
-        _set(out, "_span", (block, lo, hi))
-        _set(out, "_lazy", True)
-        return out
+        return cls._bare(ego_pose, ego_speed, ego_yaw_rate, sensor, timestamp_us, time_s,
+                         (block, lo, hi))
 
     timestamp: np.ndarray
     sensor_id: np.ndarray
