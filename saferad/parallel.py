@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import multiprocessing
 import multiprocessing.connection
+import multiprocessing.context
 import os
 import signal
 import threading
@@ -47,6 +48,9 @@ def _watch_parent(ppid: int) -> None:
 def worker_init() -> None:
     """Pool initializer: one BLAS/OpenMP thread, SIGINT ignored, exit when the parent dies."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # blocked since the worker's start (QuietSpawnProcess); a Ctrl-C pending from its
+    # start-up is now discarded, as ignored
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True,
                      name="saferad-parent-watch").start()
     limit_threads()
@@ -61,12 +65,32 @@ def limit_threads() -> None:
     threadpool_limits(1)
 
 
+class QuietSpawnProcess(multiprocessing.context.SpawnProcess):
+    """A spawned process that starts with SIGINT blocked (the signal mask survives fork and
+    exec), so a Ctrl-C to the process group while the interpreter boots — before
+    :func:`worker_init` ignores SIGINT — is no KeyboardInterrupt traceback in it; the
+    resource tracker is started the same way by the standard library."""
+
+    def start(self) -> None:
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            super().start()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+class QuietSpawnContext(multiprocessing.context.SpawnContext):
+    """The spawn context whose processes are :class:`QuietSpawnProcess`."""
+
+    Process = QuietSpawnProcess
+
+
 class LocalPool(ProcessPoolExecutor):
     """A spawn-context process pool whose workers exit with their parent; see the module
     docstring. :meth:`terminate` is the fast stop for signals."""
 
     def __init__(self, workers: int) -> None:
-        super().__init__(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+        super().__init__(max_workers=workers, mp_context=QuietSpawnContext(),
                          initializer=worker_init)
 
     def __exit__(self, exc_type: object, exc: object, tb: object) -> bool:
