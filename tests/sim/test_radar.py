@@ -324,24 +324,31 @@ def test_near_range_elevation_loss_lowers_reported_rcs(quiet_radar):
     assert median_rcs(1.5) < median_rcs(10.0) - 6.0
 
 
-def test_multipath_ghosts_appear_mirrored_behind_a_wall():
-    # wall along x at y = 6 (20 m long, centred x = 12); a pedestrian walking +x at (12, 2):
-    # its ghost lies mirrored at y = 10, behind the wall, STATIC-labelled, and its Doppler
-    # is that of the mirrored motion (same along-wall velocity)
-    wall = StaticObject(WALL, 12.0, 6.0, 0.0, length=20.0)
+def _ghosts_behind(mirror: StaticObject, y_min: float) -> dict:
+    """Per ghost probability 0 and 1: for every scan of 20 steps of a pedestrian walking +x
+    at y = 2 from x = 8 past ``mirror`` (one noise cell, no ground clutter), its detections
+    beyond ``y_min`` that are on no actor, as (x, y, vr_comp, label, scan time)."""
     ped = VRU.walking(PEDESTRIAN, [(8.0, 2.0), (30.0, 2.0)], 1.4, accel=50.0)
     found = {}
     for prob in (0.0, 1.0):
         rp = RadarParams(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1, ghost_prob=prob,
                          ghost_loss_db=3.0)
-        w = bare_world([ped], radar=rp, seed=3, statics=(wall,))
+        w = bare_world([ped], radar=rp, seed=3, statics=(mirror,))
         ghosts = []
         for _ in range(20):
             for s in w.step(0.0, 0.0).scans:
-                g = (s.actor == -1) & (s.y_seq > 6.5)
+                g = (s.actor == -1) & (s.y_seq > y_min)
                 ghosts.append((s.x_seq[g], s.y_seq[g], s.vr_compensated[g], s.label_id[g],
                                s.time_s))
         found[prob] = ghosts
+    return found
+
+
+def test_multipath_ghosts_appear_mirrored_behind_a_wall():
+    # wall along x at y = 6 (20 m long, centred x = 12); a pedestrian walking +x at (12, 2):
+    # its ghost lies mirrored at y = 10, behind the wall, STATIC-labelled, and its Doppler
+    # is that of the mirrored motion (same along-wall velocity)
+    found = _ghosts_behind(StaticObject(WALL, 12.0, 6.0, 0.0, length=20.0), 6.5)
     assert sum(len(g[0]) for g in found[0.0]) == 0
     n, vrcs = 0, []
     for x, y, vrc, lab, t in found[1.0]:
@@ -364,20 +371,12 @@ def test_parked_vehicle_flank_is_a_multipath_mirror():
     # the flank's face at y = 2 * 5.1 - 2 = 8.2, behind the car, STATIC-labelled (the
     # specular point, about 60 % of the way from a front sensor, is on the flank); without
     # mirrors (prob 0) none
-    car = StaticObject(PARKED_CAR, 8.0, 6.0, 0.0, length=5.0, width=1.8)
-    ped = VRU.walking(PEDESTRIAN, [(8.0, 2.0), (30.0, 2.0)], 1.4, accel=50.0)
+    ghosts = _ghosts_behind(StaticObject(PARKED_CAR, 8.0, 6.0, 0.0, length=5.0, width=1.8), 7.0)
     found = {}
-    for prob in (0.0, 1.0):
-        rp = RadarParams(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1, ghost_prob=prob,
-                         ghost_loss_db=3.0)
-        w = bare_world([ped], radar=rp, seed=3, statics=(car,))
-        ys = []
-        for _ in range(20):
-            for s in w.step(0.0, 0.0).scans:
-                g = (s.actor == -1) & (s.y_seq > 7.0)
-                assert np.all(s.label_id[g] == 11)
-                ys += s.y_seq[g].tolist()
-        found[prob] = np.array(ys)
+    for prob, per_scan in ghosts.items():
+        for _, _, _, lab, _ in per_scan:
+            assert np.all(lab == 11)
+        found[prob] = np.array([v for _, y, _, _, _ in per_scan for v in y.tolist()])
     assert found[0.0].size == 0
     assert found[1.0].size > 5
     assert np.all(np.abs(found[1.0] - 8.2) < 0.8)
