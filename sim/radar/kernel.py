@@ -10,7 +10,21 @@ import numpy as np
 from saferad.frames import wrap_angle_kernel
 from sim.radar.clutter import false_alarms, ghosts, ground_scatterers, lifted_false_alarms
 from sim.radar.measurement import M_COLS, measure
-from sim.radar.params import I_CPI, I_FOV, I_GROUND_RATE, I_MAX_RANGE, I_MICRO, I_SPREAD
+from sim.radar.params import (
+    I_CPI,
+    I_DU,
+    I_FOV,
+    I_GROUND_RATE,
+    I_MAX_RANGE,
+    I_MICRO,
+    I_RANGE_RES,
+    I_RHO_CORNER,
+    I_RHO_FACE,
+    I_RHO_V,
+    I_SPREAD,
+    I_VEH,
+    I_VEH_SURF,
+)
 from sim.radar.receiver import D_COLS, D_GHOST, D_TGT, cell_returns, detect
 from sim.radar.scatterers import (
     N_COLS,
@@ -18,6 +32,7 @@ from sim.radar.scatterers import (
     diffuse_scatterers,
     occluders,
     outline_scatterers,
+    specular_centre,
 )
 
 
@@ -49,7 +64,14 @@ def _scatter(B, boxes, vel, arc, cand, sx, sy, tc, P, rng):
         model = int(tc[m, 0])
         bx = (boxes[m, 0], boxes[m, 1], boxes[m, 2], boxes[m, 3], boxes[m, 4])
         zr = (tc[m, 2], tc[m, 3])
-        if model == 0:
+        if model == 0 and P[I_VEH] != 0.0 and tc[m, 9] != 0.0:
+            v = (vel[m, 0], vel[m, 1])
+            n = specular_centre(B, n, sx, sy, bx, v, zr, P[I_RHO_FACE], P[I_RHO_CORNER],
+                                P[I_RHO_V], spread, float(m), tc[m, 6], rng)
+            n = outline_scatterers(B, n, sx, sy, bx, v, tc[m, 1], zr,
+                                   tc[m, 4] * 10.0 ** (P[I_VEH_SURF] / 10.0), tc[m, 5], spread,
+                                   float(m), tc[m, 6], rng, 0.5 * P[I_RANGE_RES], P[I_DU])
+        elif model == 0:
             n = outline_scatterers(B, n, sx, sy, bx, (vel[m, 0], vel[m, 1]), tc[m, 1], zr,
                                    tc[m, 4], tc[m, 5], spread, float(m), tc[m, 6], rng)
         elif model == 3:
@@ -62,16 +84,20 @@ def _scatter(B, boxes, vel, arc, cand, sx, sy, tc, P, rng):
 
 
 @nb.njit(cache=True)
-def scatterer_bound(tc, boxes, ground_rate):
+def scatterer_bound(tc, boxes, ground_rate, fine=0.0):
     """Buffer rows for the scatterers of one scan: an upper bound over all targets, with
     their largest half sizes over the scans ``boxes`` (S, M, 5), plus the ground's Poisson
-    ``ground_rate`` draw (to 8 standard deviations) and a margin."""
+    ``ground_rate`` draw (to 8 standard deviations) and a margin. ``fine`` > 0: vehicles
+    (``tc[:, 9]``) sampled down to ``fine`` m, plus their specular centre."""
     total = 0.0
     for m in range(tc.shape[0]):
         a = b = -np.inf
         for s in range(boxes.shape[0]):
             a, b = max(a, boxes[s, m, 3]), max(b, boxes[s, m, 4])
         model, sp = int(tc[m, 0]), tc[m, 1]
+        if model == 0 and fine > 0.0 and tc[m, 9] != 0.0:
+            sp = min(sp, fine)
+            total += 1.0
         if model == 0:  # outline: every edge
             total += 2.0 * (np.rint(2.0 * a / sp) + np.rint(2.0 * b / sp)) + 4.0
         elif model == 3:  # diffuse
@@ -95,7 +121,8 @@ def scan_kernel(P, mount, scan_mount, ego, boxes, vel, arc, tc, mirror, extra_d,
     rng = box.rng
     n_scans = scan_mount.shape[0]
     n_tgt = tc.shape[0]
-    cap_b = scatterer_bound(tc, boxes, P[I_GROUND_RATE]) if n_scans else 0
+    fine = 0.5 * P[I_RANGE_RES] if P[I_VEH] != 0.0 else 0.0
+    cap_b = scatterer_bound(tc, boxes, P[I_GROUND_RATE], fine) if n_scans else 0
     cap_d = n_scans * (2 * cap_b + 64 + extra_d)
     B = np.empty((cap_b, N_COLS))
     W = np.empty((cap_b, 11))

@@ -46,6 +46,7 @@ _NON_NEGATIVE = ("cycle_jitter", "min_range", "range_noise_floor", "az_noise_flo
                  "vr_noise", "rcs_noise_db", "interference_db", "ground_rate",
                  "ground_rcs_std", "clutter_vr_max", "doa_dynamic_range_db",
                  "elevation_floor_db", "ghost_loss_db", "scatter_spread_db", "pn_range")
+_POSITIVE += ("vehicle_rho_face", "vehicle_rho_corner", "vehicle_rho_v")
 
 
 @dataclass(frozen=True)
@@ -148,12 +149,18 @@ class RadarParams:
     ghost_loss_db: float = 10.0
     micro_doppler: bool = True
     pn_range: float = 120.0
+    vehicle_centres: bool = False
+    vehicle_rho_face: float = 10.0
+    vehicle_rho_corner: float = 0.5
+    vehicle_rho_v: float = 1.0
+    vehicle_surface_db: float = 0.0
     _mount: np.ndarray = field(init=False, repr=False, compare=False)
     _packed: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            if f.name.startswith("_") or f.name in ("mountings", "micro_doppler"):
+            if f.name.startswith("_") or f.name in ("mountings", "micro_doppler",
+                                                                "vehicle_centres"):
                 continue
             v = getattr(self, f.name)
             want = int if f.type in ("int", int) else float
@@ -182,6 +189,11 @@ class RadarParams:
         _check(self.ground_min_range < self.ground_max_range,
                "ground_min_range must be < ground_max_range")
         _check(self.n_range_cells >= 1 and self.n_doppler_cells >= 1, "cell counts must be >= 1")
+        if not isinstance(self.vehicle_centres, bool):
+            raise TypeError(f"RadarParams.vehicle_centres must be bool, got "
+                            f"{type(self.vehicle_centres).__name__}")
+        _check(self.vehicle_surface_db <= 0.0,
+               f"vehicle_surface_db must be <= 0, got {self.vehicle_surface_db}")
         _check(self.peak_cells >= 0, f"peak_cells must be >= 0, got {self.peak_cells}")
         _check(self.max_peaks_per_cell >= 1,
                f"max_peaks_per_cell must be >= 1, got {self.max_peaks_per_cell}")
@@ -206,8 +218,8 @@ class RadarParams:
             return self.n_cells * self.pfa
         if name == "threshold":
             return -math.log(self.pfa)
-        if name == "micro_doppler":
-            return 1.0 if self.micro_doppler else 0.0
+        if name in ("micro_doppler", "vehicle_centres"):
+            return 1.0 if getattr(self, name) else 0.0
         return float(getattr(self, name))
 
     @property
@@ -228,11 +240,13 @@ P_NAMES: tuple[str, ...] = (
     "interference_db", "sensor_height", "elevation_beam", "elevation_floor_db",
     "scatter_spread_db", "ground_rate", "ground_min_range", "ground_max_range",
     "ground_rcs_mean", "ground_rcs_std", "clutter_vr_max", "ghost_prob", "ghost_loss_db",
-    "micro_doppler", "cpi", "peak_cells", "pn_range")
+    "micro_doppler", "cpi", "peak_cells", "pn_range", "vehicle_centres", "vehicle_rho_face",
+    "vehicle_rho_corner", "vehicle_rho_v", "vehicle_surface_db")
 #: Index of each slot, for the kernels (``P[I_FOV]``).
 _IDX = {n: i for i, n in enumerate(P_NAMES)}
 (I_FOV, I_MAX_RANGE, I_MIN_RANGE, I_RANGE_RES, I_DU, I_AZ_RES_MAX, I_VR_RES, I_VR_MAX,
  I_PEAKS, I_DOA_DR, I_RANGE_NOISE, I_AZ_NOISE, I_VR_NOISE, I_RCS_NOISE, I_THRESH, I_NFA,
  I_SNR_REF, I_RCS_REF, I_RANGE_REF, I_INTERF, I_SENSOR_H, I_EL_BEAM, I_EL_FLOOR, I_SPREAD,
  I_GROUND_RATE, I_GROUND_MIN, I_GROUND_MAX, I_GROUND_MEAN, I_GROUND_STD, I_CLUTTER_VR,
- I_GHOST_P, I_GHOST_LOSS, I_MICRO, I_CPI, I_PEAK_CELLS, I_PN_RANGE) = range(len(P_NAMES))
+ I_GHOST_P, I_GHOST_LOSS, I_MICRO, I_CPI, I_PEAK_CELLS, I_PN_RANGE, I_VEH, I_RHO_FACE,
+ I_RHO_CORNER, I_RHO_V, I_VEH_SURF) = range(len(P_NAMES))

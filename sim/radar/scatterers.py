@@ -40,11 +40,16 @@ def _put(B, n, x, y, z, sig, vx, vy, tgt, sw, dvx=0.0, dvy=0.0):
 
 @nb.njit(cache=True)
 def outline_scatterers(B, n, sx, sy, box, vel, spacing, zr, sig, aspect_db, spread, tgt, sw,
-                       rng):
+                       rng, fine=0.0, du=0.0):
     """Scatterers along the edges of ``box = (cx, cy, h, a, b)`` that face the sensor at
     ``(sx, sy)``: one per ``spacing`` m, jittered, with the edge's share of ``sig`` (m²)
     ``L cos(incidence) / (2a + 2b)``, an aspect loss ``aspect_db sin²`` and a log-normal
-    spread; heights uniform in ``zr``. Returns the new row count."""
+    spread; heights uniform in ``zr``. ``fine`` > 0 (vehicles, ``vehicle_centres``): an
+    edge is sampled once per resolution cell where the cells are shorter than ``spacing``,
+    i.e. every ``max(fine, r du)`` m with ``r`` the edge's nearest distance from the sensor
+    and ``du`` the azimuth cell (rad), so that each cell the surface crosses returns its
+    share (the edge's RCS is the same, split over more scatterers). Returns the new row
+    count."""
     cx, cy, h, a, b = box
     c, s = math.cos(h), math.sin(h)
     ux, uy = c * (sx - cx) + s * (sy - cy), -s * (sx - cx) + c * (sy - cy)
@@ -58,7 +63,15 @@ def outline_scatterers(B, n, sx, sy, box, vel, spacing, zr, sig, aspect_db, spre
         cos_e = (nx * dx + ny * dy) / max(d, 1e-9)
         if cos_e <= 0.0:
             continue
-        k = max(1, int(round(2.0 * half / spacing)))
+        sp = spacing
+        if fine > 0.0:
+            # the edge's point nearest the sensor: its distance sets the cell length
+            if nx != 0.0:
+                r_near = math.hypot(dx, uy - min(max(uy, -b), b))
+            else:
+                r_near = math.hypot(ux - min(max(ux, -a), a), dy)
+            sp = min(spacing, max(fine, r_near * du))
+        k = max(1, int(round(2.0 * half / sp)))
         share = sig * 2.0 * half * cos_e / (2.0 * a + 2.0 * b) / k
         share *= 10.0 ** (-aspect_db * (1.0 - cos_e * cos_e) / 10.0)
         for j in range(k):
@@ -70,6 +83,34 @@ def outline_scatterers(B, n, sx, sy, box, vel, spacing, zr, sig, aspect_db, spre
             n = _put(B, n, cx + c * lx - s * ly, cy + s * lx + c * ly, z, share * f,
                      vel[0], vel[1], tgt, sw)
     return n
+
+
+@nb.njit(cache=True)
+def specular_centre(B, n, sx, sy, box, vel, zr, rho_face, rho_corner, rho_v, spread, tgt, sw,
+                    rng):
+    """The specular point of a vehicle's rounded body (``vehicle_centres``): the outline
+    point of ``box`` nearest the sensor at ``(sx, sy)``, where the surface's normal points
+    at the sensor. Its RCS is geometrical optics' for a doubly curved surface lit by the
+    sensor's spherical wave from the distance ``r``: ``pi rho1 rho2 r² / ((r + rho1)(r +
+    rho2))`` (plane-wave limit ``pi rho1 rho2``, Knott, Shaeffer & Tuley, *Radar Cross
+    Section*, ch. 5; the divergence of the wave reflected by a convex mirror), with the
+    vertical radius ``rho_v`` and the horizontal one ``rho_face`` on a side (a gently
+    curved panel: the return grows about as ``pi rho_v r``, the Fresnel-zone-limited
+    cylinder) or ``rho_corner`` on a rounded corner. Height mid ``zr``; none when the
+    sensor is inside the box. Returns the new row count."""
+    cx, cy, h, a, b = box
+    c, s = math.cos(h), math.sin(h)
+    ux, uy = c * (sx - cx) + s * (sy - cy), -s * (sx - cx) + c * (sy - cy)
+    if abs(ux) <= a and abs(uy) <= b:
+        return n
+    lx, ly = min(max(ux, -a), a), min(max(uy, -b), b)
+    r = math.hypot(ux - lx, uy - ly)
+    rho_h = rho_corner if (abs(ux) > a and abs(uy) > b) else rho_face
+    sig = math.pi * rho_h * rho_v * r * r / ((r + rho_h) * (r + rho_v))
+    norm = math.exp(-0.5 * (spread * math.log(10.0) / 10.0) ** 2)
+    f = 10.0 ** (spread * rng.standard_normal() / 10.0) * norm
+    return _put(B, n, cx + c * lx - s * ly, cy + s * lx + c * ly, 0.5 * (zr[0] + zr[1]),
+                sig * f, vel[0], vel[1], tgt, sw)
 
 
 @nb.njit(cache=True)
