@@ -70,7 +70,7 @@ def _scatter(B, boxes, vel, arc, cand, sx, sy, tc, P, rng):
                                 P[I_RHO_V], spread, float(m), tc[m, 6], rng)
             n = outline_scatterers(B, n, sx, sy, bx, v, tc[m, 1], zr,
                                    tc[m, 4] * 10.0 ** (P[I_VEH_SURF] / 10.0), tc[m, 5], spread,
-                                   float(m), tc[m, 6], rng, 0.5 * P[I_RANGE_RES], P[I_DU])
+                                   float(m), tc[m, 6], rng, P[I_RANGE_RES], P[I_DU])
         elif model == 0:
             n = outline_scatterers(B, n, sx, sy, bx, (vel[m, 0], vel[m, 1]), tc[m, 1], zr,
                                    tc[m, 4], tc[m, 5], spread, float(m), tc[m, 6], rng)
@@ -121,7 +121,7 @@ def scan_kernel(P, mount, scan_mount, ego, boxes, vel, arc, tc, mirror, extra_d,
     rng = box.rng
     n_scans = scan_mount.shape[0]
     n_tgt = tc.shape[0]
-    fine = 0.5 * P[I_RANGE_RES] if P[I_VEH] != 0.0 else 0.0
+    fine = P[I_RANGE_RES] if P[I_VEH] != 0.0 else 0.0
     cap_b = scatterer_bound(tc, boxes, P[I_GROUND_RATE], fine) if n_scans else 0
     cap_d = n_scans * (2 * cap_b + 64 + extra_d)
     B = np.empty((cap_b, N_COLS))

@@ -149,6 +149,7 @@ class RadarParams:
     ghost_loss_db: float = 10.0
     micro_doppler: bool = True
     pn_range: float = 120.0
+    peak_merge: bool = False
     vehicle_centres: bool = False
     vehicle_rho_face: float = 10.0
     vehicle_rho_corner: float = 0.5
@@ -160,7 +161,7 @@ class RadarParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             if f.name.startswith("_") or f.name in ("mountings", "micro_doppler",
-                                                                "vehicle_centres"):
+                                                                "vehicle_centres", "peak_merge"):
                 continue
             v = getattr(self, f.name)
             want = int if f.type in ("int", int) else float
@@ -189,9 +190,10 @@ class RadarParams:
         _check(self.ground_min_range < self.ground_max_range,
                "ground_min_range must be < ground_max_range")
         _check(self.n_range_cells >= 1 and self.n_doppler_cells >= 1, "cell counts must be >= 1")
-        if not isinstance(self.vehicle_centres, bool):
-            raise TypeError(f"RadarParams.vehicle_centres must be bool, got "
-                            f"{type(self.vehicle_centres).__name__}")
+        for name in ("micro_doppler", "vehicle_centres", "peak_merge"):
+            if not isinstance(getattr(self, name), bool):
+                raise TypeError(f"RadarParams.{name} must be bool, got "
+                                f"{type(getattr(self, name)).__name__}")
         _check(self.vehicle_surface_db <= 0.0,
                f"vehicle_surface_db must be <= 0, got {self.vehicle_surface_db}")
         _check(self.peak_cells >= 0, f"peak_cells must be >= 0, got {self.peak_cells}")
@@ -218,7 +220,7 @@ class RadarParams:
             return self.n_cells * self.pfa
         if name == "threshold":
             return -math.log(self.pfa)
-        if name in ("micro_doppler", "vehicle_centres"):
+        if name in ("micro_doppler", "vehicle_centres", "peak_merge"):
             return 1.0 if getattr(self, name) else 0.0
         return float(getattr(self, name))
 
@@ -241,7 +243,7 @@ P_NAMES: tuple[str, ...] = (
     "scatter_spread_db", "ground_rate", "ground_min_range", "ground_max_range",
     "ground_rcs_mean", "ground_rcs_std", "clutter_vr_max", "ghost_prob", "ghost_loss_db",
     "micro_doppler", "cpi", "peak_cells", "pn_range", "vehicle_centres", "vehicle_rho_face",
-    "vehicle_rho_corner", "vehicle_rho_v", "vehicle_surface_db")
+    "vehicle_rho_corner", "vehicle_rho_v", "vehicle_surface_db", "peak_merge")
 #: Index of each slot, for the kernels (``P[I_FOV]``).
 _IDX = {n: i for i, n in enumerate(P_NAMES)}
 (I_FOV, I_MAX_RANGE, I_MIN_RANGE, I_RANGE_RES, I_DU, I_AZ_RES_MAX, I_VR_RES, I_VR_MAX,
@@ -249,4 +251,4 @@ _IDX = {n: i for i, n in enumerate(P_NAMES)}
  I_SNR_REF, I_RCS_REF, I_RANGE_REF, I_INTERF, I_SENSOR_H, I_EL_BEAM, I_EL_FLOOR, I_SPREAD,
  I_GROUND_RATE, I_GROUND_MIN, I_GROUND_MAX, I_GROUND_MEAN, I_GROUND_STD, I_CLUTTER_VR,
  I_GHOST_P, I_GHOST_LOSS, I_MICRO, I_CPI, I_PEAK_CELLS, I_PN_RANGE, I_VEH, I_RHO_FACE,
- I_RHO_CORNER, I_RHO_V, I_VEH_SURF) = range(len(P_NAMES))
+ I_RHO_CORNER, I_RHO_V, I_VEH_SURF, I_PEAK_MERGE) = range(len(P_NAMES))

@@ -34,6 +34,7 @@ from sim.radar.params import (
     I_MAX_RANGE,
     I_MIN_RANGE,
     I_PEAK_CELLS,
+    I_PEAK_MERGE,
     I_PEAKS,
     I_PN_RANGE,
     I_RANGE_REF,
@@ -272,6 +273,38 @@ def local_peaks(cell, level, ok, w):
 
 
 @nb.njit(cache=True)
+def peak_parents(cell, level, ok, w):
+    """For every return of ``ok`` that :func:`local_peaks` clears, the return of the
+    strongest range-Doppler cell (highest ``level``) among the stronger ones within its
+    window (the one whose main lobe it lies in); -1 for the local maxima and for returns
+    not ``ok``. Following parents climbs strictly in ``level`` to a local maximum."""
+    n = cell.shape[0]
+    order = _by_range(cell)
+    parent = np.full(n, -1, dtype=np.int64)
+    for a in range(n):
+        i = order[a]
+        if not ok[i]:
+            continue
+        b = a + 1
+        while b < n and cell[order[b], 0] <= cell[i, 0] + w:
+            j = order[b]
+            b += 1
+            if not ok[j] or cell[j, 1] == cell[i, 1]:
+                continue
+            gap = max(cell[j, 2] - cell[i, 3], cell[i, 2] - cell[j, 3])
+            if gap <= w:
+                if level[j] > level[i]:
+                    if parent[i] < 0 or level[j] > level[parent[i]] or (
+                            level[j] == level[parent[i]] and j < parent[i]):
+                        parent[i] = j
+                elif level[i] > level[j]:
+                    if parent[j] < 0 or level[i] > level[parent[j]] or (
+                            level[i] == level[parent[j]] and i < parent[j]):
+                        parent[j] = i
+    return parent
+
+
+@nb.njit(cache=True)
 def detect(W, nc, scan, P, D, nd, rng, discs, factor):
     """Receiver draw and threshold for the ``nc`` cell returns of ``W``, local maxima, then
     the angle estimator's limit per range-Doppler cell; appends detections to ``D``. A
@@ -311,6 +344,10 @@ def detect(W, nc, scan, P, D, nd, rng, discs, factor):
             if not above[k] and power[k] > factor * thr and in_discs(W[k, 5], W[k, 6], discs):
                 above[k] = True
     ok = local_peaks(cell, level, above, int(P[I_PEAK_CELLS]))
+    merge = P[I_PEAK_MERGE] != 0.0
+    row = np.full(nc, -1, dtype=np.int64)  # each return's detection row (merge only)
+    first = np.empty(nc, dtype=np.int64)  # its range-Doppler cell's span in ``order``
+    last = np.empty(nc, dtype=np.int64)
     j = 0
     while j < nc:
         e = j
@@ -320,9 +357,11 @@ def detect(W, nc, scan, P, D, nd, rng, discs, factor):
         kept = 0
         for q in range(j, e):
             k = order[q]
+            first[k], last[k] = j, e
             if not ok[k] or kept >= peaks or power[k] < floor * top:
                 continue
             if nd < D.shape[0]:
+                row[k] = nd
                 D[nd, D_R], D[nd, D_AZ], D[nd, D_VR] = W[k, 0], W[k, 1], W[k, 2]
                 D[nd, D_POW], D[nd, D_TGT] = power[k], W[k, 4]
                 D[nd, D_X], D[nd, D_Y], D[nd, D_VX], D[nd, D_VY] = (W[k, 5], W[k, 6],
@@ -331,4 +370,33 @@ def detect(W, nc, scan, P, D, nd, rng, discs, factor):
                 nd += 1
             kept += 1
         j = e
+    if merge:
+        _merge_unresolved(W, power, above, ok, row, first, last, order,
+                          peak_parents(cell, level, above, int(P[I_PEAK_CELLS])), D)
     return nd
+
+
+@nb.njit(cache=True)
+def _merge_unresolved(W, power, above, ok, row, first, last, order, parent, D):
+    """``peak_merge``: the signal power (drawn power less the unit noise) of every return
+    above the threshold that is not reported, in the main lobe of a stronger range-Doppler
+    cell (``parent``) or beyond the angle estimator's limit in its own cell, adds to the
+    reported return nearest in azimuth of the local maximum it belongs to: the radar
+    cannot resolve it, and its energy is in that peak (the reported RCS is the blob's)."""
+    for k in range(power.shape[0]):
+        if not above[k] or row[k] >= 0:
+            continue
+        p = k
+        while not ok[p]:
+            p = parent[p]
+            if p < 0:
+                break
+        if p < 0:
+            continue
+        best, gap = -1, 1e9
+        for q in range(first[p], last[p]):
+            o = order[q]
+            if row[o] >= 0 and abs(W[o, 1] - W[k, 1]) < gap:
+                best, gap = o, abs(W[o, 1] - W[k, 1])
+        if best >= 0:
+            D[row[best], D_POW] += max(power[k] - 1.0, 0.0)
