@@ -11,8 +11,8 @@ from saferad.frames import wrap_angle_kernel
 from sim.radar.clutter import false_alarms, ghosts, ground_scatterers, lifted_false_alarms
 from sim.radar.measurement import M_COLS, measure
 from sim.radar.params import (
+    I_ARRAY_BEAM,
     I_CPI,
-    I_DU,
     I_FOV,
     I_GROUND_RATE,
     I_MAX_RANGE,
@@ -70,7 +70,7 @@ def _scatter(B, boxes, vel, arc, cand, sx, sy, tc, P, rng):
                                 P[I_RHO_V], spread, float(m), tc[m, 6], rng)
             n = outline_scatterers(B, n, sx, sy, bx, v, tc[m, 1], zr,
                                    tc[m, 4] * 10.0 ** (P[I_VEH_SURF] / 10.0), tc[m, 5], spread,
-                                   float(m), tc[m, 6], rng, P[I_RANGE_RES], P[I_DU])
+                                   float(m), tc[m, 6], rng, P[I_RANGE_RES], P[I_ARRAY_BEAM])
         elif model == 0:
             n = outline_scatterers(B, n, sx, sy, bx, (vel[m, 0], vel[m, 1]), tc[m, 1], zr,
                                    tc[m, 4], tc[m, 5], spread, float(m), tc[m, 6], rng)

@@ -46,7 +46,7 @@ _NON_NEGATIVE = ("cycle_jitter", "min_range", "range_noise_floor", "az_noise_flo
                  "vr_noise", "rcs_noise_db", "interference_db", "ground_rate",
                  "ground_rcs_std", "clutter_vr_max", "doa_dynamic_range_db",
                  "elevation_floor_db", "ghost_loss_db", "scatter_spread_db", "pn_range")
-_POSITIVE += ("vehicle_rho_face", "vehicle_rho_corner", "vehicle_rho_v")
+_POSITIVE += ("vehicle_rho_face", "vehicle_rho_corner", "vehicle_rho_v", "array_beam_deg")
 
 
 @dataclass(frozen=True)
@@ -155,6 +155,7 @@ class RadarParams:
     vehicle_rho_corner: float = 0.5
     vehicle_rho_v: float = 1.0
     vehicle_surface_db: float = 0.0
+    array_beam_deg: float = 9.5
     _mount: np.ndarray = field(init=False, repr=False, compare=False)
     _packed: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -214,6 +215,8 @@ class RadarParams:
             return math.radians(self.az_res_max_deg)
         if name == "az_noise_floor":
             return math.radians(self.az_noise_floor_deg)
+        if name == "array_beam":
+            return math.radians(self.array_beam_deg)
         if name == "elevation_beam":
             return math.radians(self.elevation_beam_deg)
         if name == "n_fa":
@@ -243,7 +246,7 @@ P_NAMES: tuple[str, ...] = (
     "scatter_spread_db", "ground_rate", "ground_min_range", "ground_max_range",
     "ground_rcs_mean", "ground_rcs_std", "clutter_vr_max", "ghost_prob", "ghost_loss_db",
     "micro_doppler", "cpi", "peak_cells", "pn_range", "vehicle_centres", "vehicle_rho_face",
-    "vehicle_rho_corner", "vehicle_rho_v", "vehicle_surface_db", "peak_merge")
+    "vehicle_rho_corner", "vehicle_rho_v", "vehicle_surface_db", "peak_merge", "array_beam")
 #: Index of each slot, for the kernels (``P[I_FOV]``).
 _IDX = {n: i for i, n in enumerate(P_NAMES)}
 (I_FOV, I_MAX_RANGE, I_MIN_RANGE, I_RANGE_RES, I_DU, I_AZ_RES_MAX, I_VR_RES, I_VR_MAX,
@@ -251,4 +254,4 @@ _IDX = {n: i for i, n in enumerate(P_NAMES)}
  I_SNR_REF, I_RCS_REF, I_RANGE_REF, I_INTERF, I_SENSOR_H, I_EL_BEAM, I_EL_FLOOR, I_SPREAD,
  I_GROUND_RATE, I_GROUND_MIN, I_GROUND_MAX, I_GROUND_MEAN, I_GROUND_STD, I_CLUTTER_VR,
  I_GHOST_P, I_GHOST_LOSS, I_MICRO, I_CPI, I_PEAK_CELLS, I_PN_RANGE, I_VEH, I_RHO_FACE,
- I_RHO_CORNER, I_RHO_V, I_VEH_SURF, I_PEAK_MERGE) = range(len(P_NAMES))
+ I_RHO_CORNER, I_RHO_V, I_VEH_SURF, I_PEAK_MERGE, I_ARRAY_BEAM) = range(len(P_NAMES))
