@@ -119,16 +119,23 @@ def measure_dbscan(n: int, clouds: int, repeats: int) -> dict:
     ones = np.ones(n, dtype=np.int64)
     ours_t, kern_t, base_t, agree = [], [], [], 0
     for _ in range(repeats):
-        for x, y in data:
+        for k, (x, y) in enumerate(data):
+            # the call right after scikit-learn's finds cold caches: alternate which goes first
             t0 = time.perf_counter_ns()
-            labels = dbscan(x, y, 1.0, 4)
+            if k % 2:
+                dbscan_kernel(x, y, 1.0, ones, 4)
+            else:
+                labels = dbscan(x, y, 1.0, 4)
             t1 = time.perf_counter_ns()
-            dbscan_kernel(x, y, 1.0, ones, 4)
+            if k % 2:
+                labels = dbscan(x, y, 1.0, 4)
+            else:
+                dbscan_kernel(x, y, 1.0, ones, 4)
             t2 = time.perf_counter_ns()
             ref = model.fit(np.column_stack((x, y))).labels_
             t3 = time.perf_counter_ns()
-            ours_t.append(t1 - t0)
-            kern_t.append(t2 - t1)
+            ours_t.append(t2 - t1 if k % 2 else t1 - t0)
+            kern_t.append(t1 - t0 if k % 2 else t2 - t1)
             base_t.append(t3 - t2)
             agree += int(np.array_equal(labels, ref))
     return dict(ours=np.median(ours_t) / 1e3, kernel=np.median(kern_t) / 1e3,

@@ -22,6 +22,7 @@ all neighbour mixes); from 8 on, float rounding can make scikit-learn miss an ex
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numba
@@ -49,13 +50,15 @@ def dbscan(x: np.ndarray, y: np.ndarray, eps: float = 1.0, min_pts: int = 4, *,
     y = check.float_array("y", y)
     if x.shape != y.shape:
         raise ValueError(f"x and y must have the same shape, got {x.shape} and {y.shape}")
-    check.require_finite("x", x)
-    check.require_finite("y", y)
+    bad_x, bad_y, span = finite_span(x, y)
+    if bad_x or bad_y:
+        name, bad = ("x", bad_x) if bad_x else ("y", bad_y)
+        raise ValueError(f"{name} has {bad} non-finite value(s) (NaN or inf) of {x.size}")
     eps = check.positive_float("eps", eps)
     min_pts = check.positive_int("min_pts", min_pts)
     if (critical is None) != (min_pts_critical is None):
         raise ValueError("critical and min_pts_critical go together (both or neither)")
-    if x.shape[0] and max(x.max() - x.min(), y.max() - y.min()) / eps > MAX_SPAN_CELLS:
+    if span / eps > MAX_SPAN_CELLS:
         raise ValueError(f"points span more than {MAX_SPAN_CELLS:.0e} eps; use a larger eps "
                          "or split the cloud")
     if critical is None:
@@ -66,6 +69,26 @@ def dbscan(x: np.ndarray, y: np.ndarray, eps: float = 1.0, min_pts: int = 4, *,
         raise ValueError(f"critical must be a boolean mask of shape {x.shape}")
     weights, need = critical_weights(critical, min_pts, m)
     return dbscan_kernel(x, y, eps, weights, need)
+
+
+@numba.njit(cache=True, nogil=True)
+def finite_span(x, y):
+    """One pass over the points: the number of non-finite values of ``x`` and of ``y``, and
+    the larger side of the bounding box (0 for no points; NaN-free only when both are 0)."""
+    bad_x = bad_y = 0
+    x_lo = y_lo = math.inf
+    x_hi = y_hi = -math.inf
+    for i in range(x.shape[0]):
+        xi, yi = x[i], y[i]
+        if not math.isfinite(xi):
+            bad_x += 1
+        if not math.isfinite(yi):
+            bad_y += 1
+        x_lo, x_hi = min(x_lo, xi), max(x_hi, xi)
+        y_lo, y_hi = min(y_lo, yi), max(y_hi, yi)
+    if x.shape[0] == 0:
+        return bad_x, bad_y, 0.0
+    return bad_x, bad_y, max(x_hi - x_lo, y_hi - y_lo)
 
 
 @numba.njit(cache=True, nogil=True)

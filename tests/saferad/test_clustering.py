@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from sklearn.cluster import DBSCAN
 
 from saferad import dbscan
-from saferad.clustering import counting_sort, summarize_clusters
+from saferad.clustering import counting_sort, finite_span, summarize_clusters
 
 
 def sk_labels(x, y, eps, min_pts):
@@ -93,6 +93,25 @@ def test_bad_input():
         dbscan(np.zeros(2), np.zeros(2), eps=-1.0)
     with pytest.raises(ValueError, match="same shape"):
         dbscan(np.zeros(2), np.zeros(3))
+    with pytest.raises(ValueError, match="y has 2 non-finite"):
+        dbscan(np.zeros(3), np.array([np.inf, 0.0, -np.inf]))
+    with pytest.raises(ValueError, match="span more than"):
+        dbscan(np.array([0.0, 2e8]), np.zeros(2), eps=1.0)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.floats(allow_nan=True, allow_infinity=True, width=64),
+                          st.floats(-1e6, 1e6)), max_size=30))
+def test_finite_span_matches_numpy(pts):
+    x = np.array([p[0] for p in pts], dtype=float)
+    y = np.array([p[1] for p in pts], dtype=float)
+    bad_x, bad_y, span = finite_span(x, y)
+    assert bad_x == np.count_nonzero(~np.isfinite(x))
+    assert bad_y == np.count_nonzero(~np.isfinite(y))
+    if len(pts) == 0:
+        assert span == 0.0
+    elif bad_x == 0:
+        assert span == max(np.ptp(x), np.ptp(y))
 
 
 def test_cluster_summaries_by_hand():
