@@ -7,7 +7,12 @@ workers' CPU time per episode and the load average are printed too: on a machine
 other work the wall-clock speed-up says little, while equal CPU per episode shows the pool
 adds no per-episode cost.
 
-Run: ``.venv/bin/python benchmarks/bench_campaign.py [--seeds 6]``
+The campaign has 20 episodes per seed; the default 18 seeds (360 episodes, ≈ 15 s on one
+worker) keep the work long against each worker's one-off cost of loading the compiled
+kernels from the numba cache with its first episode (≈ 0.4 s, paid in parallel by the two
+workers): with 6 seeds (120 episodes of ≈ 45 ms) that cost alone caps the speed-up near 1.85x.
+
+Run: ``.venv/bin/python benchmarks/bench_campaign.py [--seeds 18]``
 """
 
 from __future__ import annotations
@@ -60,7 +65,7 @@ def measure(workers: int, seeds: int, folder: Path, tag: str = ""
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=6)
+    ap.add_argument("--seeds", type=int, default=18)
     ap.add_argument("--rounds", type=int, default=2,
                     help="rounds, alternating which worker count goes first (default 2)")
     args = ap.parse_args()
