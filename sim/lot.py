@@ -15,7 +15,9 @@ inside the long walls with a 0.6 m planted strip behind it, lamp poles between b
 back-to-back line every 10 m, and poles at the aisle ends [K]; trees in the planted strips
 every 8 m, a steel bollard at each end of every parking row, and a metal downpipe on the long
 façades at every segment joint (the wall's own structure) [K]; ``LotLayout.pillars``: pillars
-on the back-to-back line every ``pillar_every`` bays.
+on the back-to-back line every ``pillar_every`` bays. Behind the walls, across a street
+(``BUILDING_GAP``), the façades of the buildings around the lot (:data:`~sim.actors.BUILDING`),
+whose upper storeys the sensors see above the wall [K].
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import numpy as np
 
 from sim.actors import (
     BOLLARD,
+    BUILDING,
     KERB,
     LARGE_VEHICLE,
     PARKED_CAR,
@@ -44,6 +47,9 @@ VAN_SHARE = 0.1  # share of parked vehicles that are vans [K]
 VAN_SIZE = (4.9, 2.0)  # m, a short-wheelbase van that fits a 5 m bay [K]
 FACADE_PITCH = 2.5  # m between window / door reveals along a façade [K]
 TREE_PITCH = 8.0  # m between trees in a planted strip [K]
+#: m from the boundary wall's outer face to the façades of the buildings around the lot: a
+#: street of two 3.25 m lanes and a 2.5 m footway [K]
+BUILDING_GAP = 9.0
 
 
 @dataclass
@@ -97,8 +103,9 @@ def parked_cars(sc: Scenario, rng: np.random.Generator):
 
 
 def structure(sc: Scenario):
-    """Boxes and kinds of walls with their façade reveals, kerbs, planted strips, trees,
-    poles (lamps, aisle ends, downpipes), row-end bollards and pillars."""
+    """Boxes and kinds of walls with their façade reveals, the buildings behind them, kerbs,
+    planted strips, trees, poles (lamps, aisle ends, downpipes), row-end bollards and
+    pillars."""
     lay = sc.layout
     hl = lay.spots_per_row * lay.spot_width / 2 + 1.0
     hd = lay.half_depth + 1.0
@@ -120,6 +127,15 @@ def structure(sc: Scenario):
             parts.append((np.full(ys.size, x - np.sign(x) * inset), ys,
                           np.full(ys.size, math.pi / 2), np.full(ys.size, REVEAL.length / 2),
                           REVEAL.width / 2, REVEAL))
+        # the buildings around the lot, across a street: their façades (segments of 10 m or
+        # less) face the lot, seen above the boundary wall
+        out = WALL.width / 2 + BUILDING_GAP + BUILDING.width / 2
+        for y in (-hd, hd):
+            parts.append((*_segments(-hl - out, hl + out, y + math.copysign(out, y),
+                                     BUILDING.length, True), BUILDING.width / 2, BUILDING))
+        for x in (-hl, hl):
+            parts.append((*_segments(-hd - out, hd + out, x + math.copysign(out, x),
+                                     BUILDING.length, False), BUILDING.width / 2, BUILDING))
     if lay.furniture and lay.walls:  # an open lot (no walls) has no street furniture
         edge = lay.half_depth
         for side in (-1.0, 1.0):
