@@ -115,12 +115,19 @@ LARGE_VEHICLE = TargetClass("large_vehicle", Label.TRUCK, 7.0, 2.4, 3.0, 25.0, 5
 WALL = TargetClass("wall", Label.STATIC, 10.0, 0.3, 2.5, 15.0, 3.0, (0.0, 25.0), 3,
                    spacing=0.15, z_range=(0.1, 2.5), aspect_db=10.0)
 #: Building façade behind the lot's boundary wall (10 m segment, 10 m tall: three storeys of
-#: about 3.3 m [K]): the wall's reflectivity per unit area, +15 dBsm per 10 m x 2.5 m, over
-#: four times the height, +21 +- 3 dBsm; scatterers 0.1-10 m, the part under the lot wall's
-#: shadow hidden by the wall's height-aware occlusion, the part above the elevation beam
-#: faded by it. Not a multipath mirror: paths from the lot's low targets to it cross the wall.
-BUILDING = TargetClass("building", Label.STATIC, 10.0, 0.3, 10.0, 21.0, 3.0, (6.0, 31.0), 3,
-                       spacing=0.15, z_range=(0.1, 10.0), aspect_db=10.0)
+#: about 3.3 m [K]), seen from inside the lot only above the wall's top (a ray from the
+#: sensor at 0.5 m to a point below it crosses the wall lower still): scatterers over
+#: 2.5-10 m, with the wall's reflectivity per unit area (+15 dBsm per 10 m x 2.5 m) over
+#: that 7.5 m, +19.8 +- 3 dBsm; the wall's shadow and the elevation beam thin them further.
+#: Scatterers every 0.3 m [K] (every 0.15 m, as the wall's, gives the same scene within 3 %
+#: at 15 % more radar time). Not a multipath mirror: paths from the lot's low targets to it
+#: cross the wall.
+_BUILDING_H = 10.0
+_BUILDING_DB = 10.0 * math.log10((_BUILDING_H - WALL.height) / WALL.height)
+BUILDING = TargetClass("building", Label.STATIC, 10.0, 0.3, _BUILDING_H,
+                       WALL.rcs_mean + _BUILDING_DB, 3.0,
+                       (WALL.rcs_clip[0] + _BUILDING_DB, WALL.rcs_clip[1] + _BUILDING_DB), 3,
+                       spacing=0.3, z_range=(WALL.height, _BUILDING_H), aspect_db=10.0)
 #: Concrete pillar 0.6 x 0.6 m [K]: +8 +- 3 dBsm.
 PILLAR = TargetClass("pillar", Label.STATIC, 0.6, 0.6, 2.5, 8.0, 3.0, (0.0, 15.0), 3,
                      spacing=0.3, z_range=(0.1, 2.5), aspect_db=3.0)

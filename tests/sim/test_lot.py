@@ -9,7 +9,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from sim.actors import BOLLARD, REVEAL, TREE
+from sim.actors import BOLLARD, BUILDING, REVEAL, TREE, WALL
 from sim.lot import structure
 from sim.scenario import LotLayout, Scenario
 
@@ -26,9 +26,12 @@ def test_default_lot_structure_counts():
     got = Counter(k.name for k in kinds)
     # reveals every 2.5 m: 17 along each long wall (x = -20 .. 20), 12 along each short
     # one (y = -13.75 .. 13.75); poles: 4 lamp poles per side, 4 at the aisle ends and a
-    # downpipe at each of the 4 joints of the 5 façade segments per long wall
+    # downpipe at each of the 4 joints of the 5 façade segments per long wall; building
+    # façades 9.3 m beyond the walls' centre lines, in segments of at most 10 m: along the
+    # long sides |x| <= 21 + 9.3 (60.6 m: 7 segments), along the short ones |y| <= 14.5 + 9.3
+    # (47.6 m: 5 segments)
     assert got == {"wall": 16, "reveal": 2 * 17 + 2 * 12, "kerb": 18, "vegetation": 18,
-                   "pole": 8 + 4 + 8, "tree": 10, "bollard": 8}
+                   "pole": 8 + 4 + 8, "tree": 10, "bollard": 8, "building": 2 * 7 + 2 * 5}
 
 
 def test_new_structure_positions():
@@ -46,9 +49,19 @@ def test_new_structure_positions():
     np.testing.assert_allclose(np.abs(rev[~long, 0]), 21.0 - 0.15 - 0.05 - 0.01)
     pipes = k["pole"][np.abs(k["pole"][:, 1]) > 14.0]
     np.testing.assert_allclose(np.sort(pipes[pipes[:, 1] > 0, 0]), [-12.6, -4.2, 4.2, 12.6])
+    bld = k["building"]
+    long = bld[:, 2] == 0.0
+    # façades (0.3 m thick) whose faces stand 9 m beyond the walls' outer faces (14.65 and
+    # 21.15 m): centres at 23.8 and 30.3 m; segments 60.6 / 7 and 47.6 / 5 m long
+    np.testing.assert_allclose(np.abs(bld[long, 1]), 14.5 + 0.15 + 9.0 + 0.15)
+    np.testing.assert_allclose(np.abs(bld[~long, 0]), 21.0 + 0.15 + 9.0 + 0.15)
+    np.testing.assert_allclose(2 * bld[long, 3], 60.6 / 7)
+    np.testing.assert_allclose(2 * bld[~long, 3], 47.6 / 5)
+    np.testing.assert_allclose(np.sort(bld[long & (bld[:, 1] > 0), 0]),
+                               -30.3 + 60.6 / 7 * (np.arange(7) + 0.5))
 
 
-@pytest.mark.parametrize("kind", [TREE, BOLLARD, REVEAL])
+@pytest.mark.parametrize("kind", [TREE, BOLLARD, REVEAL, BUILDING])
 def test_new_structure_stays_off_the_aisle_and_the_bays(kind):
     lay = LotLayout()
     boxes = _by_kind(Scenario())[kind.name]
@@ -66,4 +79,13 @@ def test_open_lot_has_no_structure():
     boxes, kinds = structure(Scenario(layout=LotLayout(walls=False, furniture=False)))
     assert kinds == []
     walls_only = {k.name for k in structure(Scenario(layout=LotLayout(furniture=False)))[1]}
-    assert walls_only == {"wall", "reveal"}  # a façade's reveals come with the wall
+    # a façade's reveals and the buildings behind the wall come with the wall
+    assert walls_only == {"wall", "reveal", "building"}
+
+
+def test_building_reflectivity_is_the_walls_per_area():
+    # the same mean RCS per m² of façade: the 10 m x 7.5 m above the 2.5 m wall (+19.77
+    # dBsm) against the wall's 10 m x 2.5 m (+15)
+    assert BUILDING.length == WALL.length
+    assert BUILDING.rcs_mean == pytest.approx(15.0 + 10 * np.log10(3.0), abs=1e-9)
+    assert BUILDING.z_range == (2.5, 10.0) and BUILDING.height == 10.0
