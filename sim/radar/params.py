@@ -45,7 +45,8 @@ _POSITIVE = ("cycle_time", "max_range", "range_res", "az_res_deg", "az_res_max_d
 _NON_NEGATIVE = ("cycle_jitter", "min_range", "range_noise_floor", "az_noise_floor_deg",
                  "vr_noise", "rcs_noise_db", "interference_db", "ground_rate",
                  "ground_rcs_std", "clutter_vr_max", "doa_dynamic_range_db",
-                 "elevation_floor_db", "ghost_loss_db", "scatter_spread_db", "pn_range")
+                 "elevation_floor_db", "ghost_loss_db", "scatter_spread_db", "pn_range",
+                 "peak_lobe_db")
 
 
 @dataclass(frozen=True)
@@ -93,6 +94,14 @@ class RadarParams:
     power's, so it does not move. It removes weak limb returns near the sensor, and also
     diffuse ground patches, so the scene is sparser and the noise false-alarm share above
     its band (README, radar calibration).
+
+    Main-lobe masking (``peak_lobe_db``, 0 = off, the default): a stronger range-Doppler
+    cell in the peak window masks a weaker one only where the weaker lies inside its main
+    lobe, i.e. is more than ``peak_lobe_db`` (dr² + dv²) dB below it at dr range cells and
+    dv Doppler bins: a Hann window's main lobe falls by about 6 dB one bin off its peak
+    (Harris 1978, Proc. IEEE 66(1)), and a local maximum of the summed spectrum is a
+    target of its own. At 6 dB the driving scene reaches its band but every vehicle and
+    group count rises far out of it (docs/experiments/README.md).
 
     Noise: range ``max(range_noise_floor 0.05, range_res/sqrt(2 SNR))``, azimuth likewise with
     floor 0.25 deg (Skolnik; floors [K]); ``vr_noise`` 0.05 m/s; ``rcs_noise_db`` 1 dB [K].
@@ -148,6 +157,7 @@ class RadarParams:
     ghost_loss_db: float = 10.0
     micro_doppler: bool = True
     pn_range: float = 120.0
+    peak_lobe_db: float = 0.0
     _mount: np.ndarray = field(init=False, repr=False, compare=False)
     _packed: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -228,11 +238,12 @@ P_NAMES: tuple[str, ...] = (
     "interference_db", "sensor_height", "elevation_beam", "elevation_floor_db",
     "scatter_spread_db", "ground_rate", "ground_min_range", "ground_max_range",
     "ground_rcs_mean", "ground_rcs_std", "clutter_vr_max", "ghost_prob", "ghost_loss_db",
-    "micro_doppler", "cpi", "peak_cells", "pn_range")
+    "micro_doppler", "cpi", "peak_cells", "pn_range", "peak_lobe_db")
 #: Index of each slot, for the kernels (``P[I_FOV]``).
 _IDX = {n: i for i, n in enumerate(P_NAMES)}
 (I_FOV, I_MAX_RANGE, I_MIN_RANGE, I_RANGE_RES, I_DU, I_AZ_RES_MAX, I_VR_RES, I_VR_MAX,
  I_PEAKS, I_DOA_DR, I_RANGE_NOISE, I_AZ_NOISE, I_VR_NOISE, I_RCS_NOISE, I_THRESH, I_NFA,
  I_SNR_REF, I_RCS_REF, I_RANGE_REF, I_INTERF, I_SENSOR_H, I_EL_BEAM, I_EL_FLOOR, I_SPREAD,
  I_GROUND_RATE, I_GROUND_MIN, I_GROUND_MAX, I_GROUND_MEAN, I_GROUND_STD, I_CLUTTER_VR,
- I_GHOST_P, I_GHOST_LOSS, I_MICRO, I_CPI, I_PEAK_CELLS, I_PN_RANGE) = range(len(P_NAMES))
+ I_GHOST_P, I_GHOST_LOSS, I_MICRO, I_CPI, I_PEAK_CELLS, I_PN_RANGE,
+ I_PEAK_LOBE) = range(len(P_NAMES))

@@ -34,6 +34,7 @@ from sim.radar.params import (
     I_MAX_RANGE,
     I_MIN_RANGE,
     I_PEAK_CELLS,
+    I_PEAK_LOBE,
     I_PEAKS,
     I_PN_RANGE,
     I_RANGE_REF,
@@ -243,12 +244,15 @@ def _by_range(cell):
 
 
 @nb.njit(cache=True)
-def local_peaks(cell, level, ok, w):
+def local_peaks(cell, level, ok, w, lobe_db=0.0):
     """Clear ``ok`` of every return whose range-Doppler cell is not a local maximum of the
     range-Doppler map: a cell with a stronger ``level`` (summed power) lies within ``w``
     range cells and ``w`` Doppler cells (Doppler extents ``cell[:, 2:4]`` include the
     smear). The angle is estimated afterwards, per peak. ``cell`` (n, 4) integer range,
-    RD-cell id, Doppler low and high bin."""
+    RD-cell id, Doppler low and high bin. ``lobe_db`` > 0: the stronger cell masks the
+    weaker one only if the weaker is below the stronger's main lobe there, which falls by
+    ``lobe_db`` (dr² + dv²) dB at dr range and dv Doppler cells (dv the gap of the Doppler
+    extents, 0 when they overlap); 0: any weaker cell in the window is masked."""
     n = cell.shape[0]
     order = _by_range(cell)
     peak = ok.copy()
@@ -264,10 +268,16 @@ def local_peaks(cell, level, ok, w):
                 continue
             gap = max(cell[j, 2] - cell[i, 3], cell[i, 2] - cell[j, 3])
             if gap <= w:
+                lobe = 1.0
+                if lobe_db > 0.0:
+                    dr, dv = cell[j, 0] - cell[i, 0], max(gap, 0)
+                    lobe = 10.0 ** (-0.1 * lobe_db * (dr * dr + dv * dv))
                 if level[j] > level[i]:
-                    peak[i] = False
+                    if level[i] < lobe * level[j]:
+                        peak[i] = False
                 elif level[i] > level[j]:
-                    peak[j] = False
+                    if level[j] < lobe * level[i]:
+                        peak[j] = False
     return peak
 
 
@@ -310,7 +320,7 @@ def detect(W, nc, scan, P, D, nd, rng, discs, factor):
         for k in range(nc):
             if not above[k] and power[k] > factor * thr and in_discs(W[k, 5], W[k, 6], discs):
                 above[k] = True
-    ok = local_peaks(cell, level, above, int(P[I_PEAK_CELLS]))
+    ok = local_peaks(cell, level, above, int(P[I_PEAK_CELLS]), P[I_PEAK_LOBE])
     j = 0
     while j < nc:
         e = j

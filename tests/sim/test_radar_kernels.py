@@ -58,21 +58,41 @@ def test_cell_merge_matches_a_numpy_groupby():
     np.testing.assert_allclose(np.sort(W[:nc, 0]), np.sort(ref_r), rtol=1e-9)
 
 
-def _peaks_reference(cell, level, ok, w):
+def _peaks_reference(cell, level, ok, w, lobe_db=0.0):
     keep = ok.copy()
     for i in range(len(cell)):
         for j in range(len(cell)):
             if i == j or not (ok[i] and ok[j]) or cell[i, 1] == cell[j, 1]:
                 continue
             gap = max(cell[j, 2] - cell[i, 3], cell[i, 2] - cell[j, 3])
-            if abs(cell[i, 0] - cell[j, 0]) <= w and gap <= w and level[j] > level[i]:
+            # the stronger cell's main lobe at the weaker one (1 without the lobe model)
+            d2 = (cell[i, 0] - cell[j, 0]) ** 2 + max(gap, 0) ** 2
+            lobe = 10.0 ** (-lobe_db * d2 / 10.0) if lobe_db > 0 else 1.0
+            if abs(cell[i, 0] - cell[j, 0]) <= w and gap <= w and level[j] > level[i] \
+                    and level[i] < lobe * level[j]:
                 keep[i] = False
     return keep
 
 
+def test_main_lobe_masks_only_what_it_covers():
+    # two returns one range cell apart in the same Doppler bin; a Hann main lobe is 6 dB
+    # down one bin off its peak (10^-0.6 = 0.251): 0.3 of the stronger is a peak of its
+    # own, 0.2 is inside the lobe; without the lobe model any weaker cell is masked
+    cell = np.array([[10, 1000, 5, 5], [11, 1100, 5, 5]], dtype=np.int64)
+    ok = np.ones(2, dtype=np.bool_)
+    for weak, kept in ((0.3, True), (0.2, False)):
+        level = np.array([1.0, weak])
+        assert local_peaks(cell, level, ok, 2, 6.0).tolist() == [True, kept]
+        assert local_peaks(cell, level, ok, 2).tolist() == [True, False]
+    # one range cell and one Doppler bin apart: 12 dB down (0.063)
+    cell[1, 2:] = 6
+    assert local_peaks(cell, np.array([1.0, 0.1]), ok, 2, 6.0).tolist() == [True, True]
+    assert local_peaks(cell, np.array([1.0, 0.05]), ok, 2, 6.0).tolist() == [True, False]
+
+
 @settings(max_examples=30, deadline=None)
-@given(st.integers(0, 2**31 - 1), st.integers(0, 3))
-def test_local_peaks_match_a_brute_force_reference(seed, w):
+@given(st.integers(0, 2**31 - 1), st.integers(0, 3), st.sampled_from([0.0, 3.0, 6.0]))
+def test_local_peaks_match_a_brute_force_reference(seed, w, lobe_db):
     rng = np.random.default_rng(seed)
     n = 40
     ir = rng.integers(0, 12, n)
@@ -85,8 +105,8 @@ def test_local_peaks_match_a_brute_force_reference(seed, w):
     lv = dict(zip(cell[first, 1].tolist(), level[first].tolist(), strict=True))
     level = np.array([lv[c] for c in cell[:, 1]])
     ok = rng.random(n) < 0.8
-    np.testing.assert_array_equal(local_peaks(cell, level, ok, w),
-                                  _peaks_reference(cell, level, ok, w))
+    np.testing.assert_array_equal(local_peaks(cell, level, ok, w, lobe_db),
+                                  _peaks_reference(cell, level, ok, w, lobe_db))
 
 
 @settings(max_examples=60, deadline=None)
