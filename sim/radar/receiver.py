@@ -34,7 +34,7 @@ from sim.radar.params import (
     I_MAX_RANGE,
     I_MIN_RANGE,
     I_PEAK_CELLS,
-    I_PEAK_MERGE,
+    I_PEAK_LOBE,
     I_PEAKS,
     I_PN_RANGE,
     I_RANGE_REF,
@@ -244,12 +244,15 @@ def _by_range(cell):
 
 
 @nb.njit(cache=True)
-def local_peaks(cell, level, ok, w):
+def local_peaks(cell, level, ok, w, lobe_db=0.0):
     """Clear ``ok`` of every return whose range-Doppler cell is not a local maximum of the
     range-Doppler map: a cell with a stronger ``level`` (summed power) lies within ``w``
     range cells and ``w`` Doppler cells (Doppler extents ``cell[:, 2:4]`` include the
     smear). The angle is estimated afterwards, per peak. ``cell`` (n, 4) integer range,
-    RD-cell id, Doppler low and high bin."""
+    RD-cell id, Doppler low and high bin. ``lobe_db`` > 0: the stronger cell masks the
+    weaker one only if the weaker is below the stronger's main lobe there, which falls by
+    ``lobe_db`` (dr² + dv²) dB at dr range and dv Doppler cells (dv the gap of the Doppler
+    extents, 0 when they overlap); 0: any weaker cell in the window is masked."""
     n = cell.shape[0]
     order = _by_range(cell)
     peak = ok.copy()
@@ -265,43 +268,17 @@ def local_peaks(cell, level, ok, w):
                 continue
             gap = max(cell[j, 2] - cell[i, 3], cell[i, 2] - cell[j, 3])
             if gap <= w:
+                lobe = 1.0
+                if lobe_db > 0.0:
+                    dr, dv = cell[j, 0] - cell[i, 0], max(gap, 0)
+                    lobe = 10.0 ** (-0.1 * lobe_db * (dr * dr + dv * dv))
                 if level[j] > level[i]:
-                    peak[i] = False
+                    if level[i] < lobe * level[j]:
+                        peak[i] = False
                 elif level[i] > level[j]:
-                    peak[j] = False
+                    if level[j] < lobe * level[i]:
+                        peak[j] = False
     return peak
-
-
-@nb.njit(cache=True)
-def peak_parents(cell, level, ok, w):
-    """For every return of ``ok`` that :func:`local_peaks` clears, the return of the
-    strongest range-Doppler cell (highest ``level``) among the stronger ones within its
-    window (the one whose main lobe it lies in); -1 for the local maxima and for returns
-    not ``ok``. Following parents climbs strictly in ``level`` to a local maximum."""
-    n = cell.shape[0]
-    order = _by_range(cell)
-    parent = np.full(n, -1, dtype=np.int64)
-    for a in range(n):
-        i = order[a]
-        if not ok[i]:
-            continue
-        b = a + 1
-        while b < n and cell[order[b], 0] <= cell[i, 0] + w:
-            j = order[b]
-            b += 1
-            if not ok[j] or cell[j, 1] == cell[i, 1]:
-                continue
-            gap = max(cell[j, 2] - cell[i, 3], cell[i, 2] - cell[j, 3])
-            if gap <= w:
-                if level[j] > level[i]:
-                    if parent[i] < 0 or level[j] > level[parent[i]] or (
-                            level[j] == level[parent[i]] and j < parent[i]):
-                        parent[i] = j
-                elif level[i] > level[j]:
-                    if parent[j] < 0 or level[i] > level[parent[j]] or (
-                            level[i] == level[parent[j]] and i < parent[j]):
-                        parent[j] = i
-    return parent
 
 
 @nb.njit(cache=True)
@@ -343,11 +320,7 @@ def detect(W, nc, scan, P, D, nd, rng, discs, factor):
         for k in range(nc):
             if not above[k] and power[k] > factor * thr and in_discs(W[k, 5], W[k, 6], discs):
                 above[k] = True
-    ok = local_peaks(cell, level, above, int(P[I_PEAK_CELLS]))
-    merge = P[I_PEAK_MERGE] != 0.0
-    row = np.full(nc, -1, dtype=np.int64)  # each return's detection row (merge only)
-    first = np.empty(nc, dtype=np.int64)  # its range-Doppler cell's span in ``order``
-    last = np.empty(nc, dtype=np.int64)
+    ok = local_peaks(cell, level, above, int(P[I_PEAK_CELLS]), P[I_PEAK_LOBE])
     j = 0
     while j < nc:
         e = j
@@ -357,11 +330,9 @@ def detect(W, nc, scan, P, D, nd, rng, discs, factor):
         kept = 0
         for q in range(j, e):
             k = order[q]
-            first[k], last[k] = j, e
             if not ok[k] or kept >= peaks or power[k] < floor * top:
                 continue
             if nd < D.shape[0]:
-                row[k] = nd
                 D[nd, D_R], D[nd, D_AZ], D[nd, D_VR] = W[k, 0], W[k, 1], W[k, 2]
                 D[nd, D_POW], D[nd, D_TGT] = power[k], W[k, 4]
                 D[nd, D_X], D[nd, D_Y], D[nd, D_VX], D[nd, D_VY] = (W[k, 5], W[k, 6],
@@ -370,33 +341,4 @@ def detect(W, nc, scan, P, D, nd, rng, discs, factor):
                 nd += 1
             kept += 1
         j = e
-    if merge:
-        _merge_unresolved(W, power, above, ok, row, first, last, order,
-                          peak_parents(cell, level, above, int(P[I_PEAK_CELLS])), D)
     return nd
-
-
-@nb.njit(cache=True)
-def _merge_unresolved(W, power, above, ok, row, first, last, order, parent, D):
-    """``peak_merge``: the signal power (drawn power less the unit noise) of every return
-    above the threshold that is not reported, in the main lobe of a stronger range-Doppler
-    cell (``parent``) or beyond the angle estimator's limit in its own cell, adds to the
-    reported return nearest in azimuth of the local maximum it belongs to: the radar
-    cannot resolve it, and its energy is in that peak (the reported RCS is the blob's)."""
-    for k in range(power.shape[0]):
-        if not above[k] or row[k] >= 0:
-            continue
-        p = k
-        while not ok[p]:
-            p = parent[p]
-            if p < 0:
-                break
-        if p < 0:
-            continue
-        best, gap = -1, 1e9
-        for q in range(first[p], last[p]):
-            o = order[q]
-            if row[o] >= 0 and abs(W[o, 1] - W[k, 1]) < gap:
-                best, gap = o, abs(W[o, 1] - W[k, 1])
-        if best >= 0:
-            D[row[best], D_POW] += max(power[k] - 1.0, 0.0)
