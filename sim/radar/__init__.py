@@ -82,11 +82,14 @@ class Targets:
         return self.rcs_db.shape[0]
 
     def constants(self) -> np.ndarray:
-        """The kernel's per-target table, shape (M, 9) (see ``kernel._scatter``)."""
+        """The kernel's per-target table, shape (M, 10) (see ``kernel._scatter``); the last
+        column flags the vehicles (outline targets labelled CAR or TRUCK), whose outline
+        ``RadarParams.vehicle_cells`` samples per resolution cell."""
+        vehicle = (np.asarray(self.model) == 0) & np.isin(self.label, _VEHICLE_LABELS)
         return np.column_stack([
             self.model.astype(float), self.spacing, self.z_lo, self.z_hi,
             10.0 ** (self.rcs_db / 10.0), self.aspect_db, self.swerling.astype(float),
-            self.height, self.phase]) if len(self) else np.zeros((0, 9))
+            self.height, self.phase, vehicle.astype(float)]) if len(self) else np.zeros((0, 10))
 
     def tables(self) -> TargetTables:
         """What :func:`simulate_scans` derives from the targets, to build once per world."""
@@ -103,7 +106,7 @@ class Targets:
 
 @dataclass(frozen=True)
 class TargetTables:
-    """:meth:`Targets.tables`: the kernel's per-target ``constants`` (M, 9) and ``mirror``
+    """:meth:`Targets.tables`: the kernel's per-target ``constants`` (M, 10) and ``mirror``
     flags (M,; walls and parked vehicles), and the detections' ``label`` (uint8), ``actor``
     (int32) and ``track_id`` (S36) per target, shape (M + 1,): the last row is the one of
     ghosts, ground returns and noise (static, no actor, no track)."""

@@ -10,7 +10,17 @@ import numpy as np
 from saferad.frames import wrap_angle_kernel
 from sim.radar.clutter import false_alarms, ghosts, ground_scatterers, lifted_false_alarms
 from sim.radar.measurement import M_COLS, measure
-from sim.radar.params import I_CPI, I_FOV, I_GROUND_RATE, I_MAX_RANGE, I_MICRO, I_SPREAD
+from sim.radar.params import (
+    I_ARRAY_BEAM,
+    I_CPI,
+    I_FOV,
+    I_GROUND_RATE,
+    I_MAX_RANGE,
+    I_MICRO,
+    I_RANGE_RES,
+    I_SPREAD,
+    I_VEH_CELLS,
+)
 from sim.radar.receiver import D_COLS, D_GHOST, D_TGT, cell_returns, detect
 from sim.radar.scatterers import (
     N_COLS,
@@ -42,16 +52,18 @@ def _seen(boxes, sx, sy, syaw, P):
 @nb.njit(cache=True)
 def _scatter(B, boxes, vel, arc, cand, sx, sy, tc, P, rng):
     """Scatterers of every candidate target into ``B``; ``tc`` per-target constants
-    (model, spacing, z_lo, z_hi, sigma m², aspect dB, swerling, height, phase)."""
+    (model, spacing, z_lo, z_hi, sigma m², aspect dB, swerling, height, phase, vehicle)."""
     n = 0
     spread = P[I_SPREAD]
+    fine = P[I_RANGE_RES] if P[I_VEH_CELLS] != 0.0 else 0.0
     for m in cand:
         model = int(tc[m, 0])
         bx = (boxes[m, 0], boxes[m, 1], boxes[m, 2], boxes[m, 3], boxes[m, 4])
         zr = (tc[m, 2], tc[m, 3])
         if model == 0:
             n = outline_scatterers(B, n, sx, sy, bx, (vel[m, 0], vel[m, 1]), tc[m, 1], zr,
-                                   tc[m, 4], tc[m, 5], spread, float(m), tc[m, 6], rng)
+                                   tc[m, 4], tc[m, 5], spread, float(m), tc[m, 6], rng,
+                                   fine if tc[m, 9] != 0.0 else 0.0, P[I_ARRAY_BEAM])
         elif model == 3:
             n = diffuse_scatterers(B, n, bx, tc[m, 1], zr, tc[m, 4], spread, float(m), rng)
         else:
@@ -62,16 +74,19 @@ def _scatter(B, boxes, vel, arc, cand, sx, sy, tc, P, rng):
 
 
 @nb.njit(cache=True)
-def scatterer_bound(tc, boxes, ground_rate):
+def scatterer_bound(tc, boxes, ground_rate, fine=0.0):
     """Buffer rows for the scatterers of one scan: an upper bound over all targets, with
     their largest half sizes over the scans ``boxes`` (S, M, 5), plus the ground's Poisson
-    ``ground_rate`` draw (to 8 standard deviations) and a margin."""
+    ``ground_rate`` draw (to 8 standard deviations) and a margin. ``fine`` > 0: vehicles
+    (``tc[:, 9]``) sampled down to ``fine`` m (``RadarParams.vehicle_cells``)."""
     total = 0.0
     for m in range(tc.shape[0]):
         a = b = -np.inf
         for s in range(boxes.shape[0]):
             a, b = max(a, boxes[s, m, 3]), max(b, boxes[s, m, 4])
         model, sp = int(tc[m, 0]), tc[m, 1]
+        if model == 0 and fine > 0.0 and tc[m, 9] != 0.0:
+            sp = min(sp, fine)
         if model == 0:  # outline: every edge
             total += 2.0 * (np.rint(2.0 * a / sp) + np.rint(2.0 * b / sp)) + 4.0
         elif model == 3:  # diffuse
@@ -95,10 +110,11 @@ def scan_kernel(P, mount, scan_mount, ego, boxes, vel, arc, tc, mirror, extra_d,
     rng = box.rng
     n_scans = scan_mount.shape[0]
     n_tgt = tc.shape[0]
-    cap_b = scatterer_bound(tc, boxes, P[I_GROUND_RATE]) if n_scans else 0
+    fine = P[I_RANGE_RES] if P[I_VEH_CELLS] != 0.0 else 0.0
+    cap_b = scatterer_bound(tc, boxes, P[I_GROUND_RATE], fine) if n_scans else 0
     cap_d = n_scans * (2 * cap_b + 64 + extra_d)
     B = np.empty((cap_b, N_COLS))
-    W = np.empty((cap_b, 11))
+    W = np.empty((cap_b, 12))
     D = np.empty((cap_d, D_COLS))
     M = np.empty((M_COLS, cap_d))
     counts = np.zeros(n_scans, dtype=np.int64)

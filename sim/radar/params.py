@@ -41,12 +41,15 @@ def _check(cond: bool, msg: str) -> None:
 
 _POSITIVE = ("cycle_time", "max_range", "range_res", "az_res_deg", "az_res_max_deg", "vr_res",
              "range_ref", "sensor_height", "elevation_beam_deg", "ground_max_range",
-             "vr_max", "cpi")
+             "vr_max", "cpi", "array_beam_deg")
 _NON_NEGATIVE = ("cycle_jitter", "min_range", "range_noise_floor", "az_noise_floor_deg",
                  "vr_noise", "rcs_noise_db", "interference_db", "ground_rate",
                  "ground_rcs_std", "clutter_vr_max", "doa_dynamic_range_db",
                  "elevation_floor_db", "ghost_loss_db", "scatter_spread_db", "pn_range",
                  "peak_lobe_db")
+
+#: The switches (bool fields), packed as 1.0 / 0.0.
+_SWITCHES = ("micro_doppler", "vehicle_cells", "range_migration", "peak_merge")
 
 
 @dataclass(frozen=True)
@@ -103,6 +106,29 @@ class RadarParams:
     target of its own. At 6 dB the driving scene reaches its band but every vehicle and
     group count rises far out of it (docs/experiments/README.md).
 
+    Experiments of issue 10 (all off by default; figures in docs/experiments/README.md):
+
+    - ``vehicle_cells``: a vehicle's outline (outline targets labelled CAR or TRUCK) is
+      sampled once per resolution cell where the cells are shorter than its ``spacing``:
+      every ``max(range_res, r * array_beam_deg)`` m along an edge whose nearest point is
+      ``r`` from the sensor (``array_beam_deg`` 9.5 = 2/N rad, the beam of N = 12 virtual
+      channels, radar-model notes section 6: returns closer than a beam in one range cell
+      are not resolved). The edge's RCS is the same, split over more scatterers: near the
+      sensor (r below spacing / beam, 1.8 m for a car) each range cell the body crosses
+      returns its share of the surface.
+    - ``range_migration``: a return moving at radial speed ``vr`` walks ``|vr| cpi`` m
+      during the CPI (range migration of a chirp sequence: 0.2-0.6 m, 1-4 range cells, for
+      a car at 3-8 m/s); its range-Doppler extent spans the cells walked, and peaks compete
+      over the whole extent (the peak window ``peak_cells`` from its ends). The return's
+      power is not lowered by the walk: with ``peak_merge`` the detection stands for the
+      smeared blob.
+    - ``peak_merge``: the signal power (drawn power less the unit noise) of every return
+      above the threshold that is not reported — masked by a stronger range-Doppler cell
+      in the peak window, or beyond the angle estimator's limit in its own cell — adds to
+      the reported return nearest in azimuth of the local maximum it climbs to: the radar
+      cannot resolve it, and its energy is in that peak, so the RCS reported is the
+      unresolved blob's (power conservation of the point-spread function).
+
     Noise: range ``max(range_noise_floor 0.05, range_res/sqrt(2 SNR))``, azimuth likewise with
     floor 0.25 deg (Skolnik; floors [K]); ``vr_noise`` 0.05 m/s; ``rcs_noise_db`` 1 dB [K].
     False alarms: Poisson ``n_range_cells * n_doppler_cells * pfa`` per scan, uniform in
@@ -158,12 +184,21 @@ class RadarParams:
     micro_doppler: bool = True
     pn_range: float = 120.0
     peak_lobe_db: float = 0.0
+    vehicle_cells: bool = False
+    array_beam_deg: float = 9.5
+    range_migration: bool = False
+    peak_merge: bool = False
     _mount: np.ndarray = field(init=False, repr=False, compare=False)
     _packed: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            if f.name.startswith("_") or f.name in ("mountings", "micro_doppler"):
+            if f.name.startswith("_") or f.name == "mountings":
+                continue
+            if f.name in _SWITCHES:
+                if not isinstance(getattr(self, f.name), bool):
+                    raise TypeError(f"RadarParams.{f.name} must be bool, got "
+                                    f"{type(getattr(self, f.name)).__name__}")
                 continue
             v = getattr(self, f.name)
             want = int if f.type in ("int", int) else float
@@ -216,8 +251,10 @@ class RadarParams:
             return self.n_cells * self.pfa
         if name == "threshold":
             return -math.log(self.pfa)
-        if name == "micro_doppler":
-            return 1.0 if self.micro_doppler else 0.0
+        if name in _SWITCHES:
+            return 1.0 if getattr(self, name) else 0.0
+        if name == "array_beam":
+            return math.radians(self.array_beam_deg)
         return float(getattr(self, name))
 
     @property
@@ -238,7 +275,8 @@ P_NAMES: tuple[str, ...] = (
     "interference_db", "sensor_height", "elevation_beam", "elevation_floor_db",
     "scatter_spread_db", "ground_rate", "ground_min_range", "ground_max_range",
     "ground_rcs_mean", "ground_rcs_std", "clutter_vr_max", "ghost_prob", "ghost_loss_db",
-    "micro_doppler", "cpi", "peak_cells", "pn_range", "peak_lobe_db")
+    "micro_doppler", "cpi", "peak_cells", "pn_range", "peak_lobe_db", "vehicle_cells",
+    "array_beam", "range_migration", "peak_merge")
 #: Index of each slot, for the kernels (``P[I_FOV]``).
 _IDX = {n: i for i, n in enumerate(P_NAMES)}
 (I_FOV, I_MAX_RANGE, I_MIN_RANGE, I_RANGE_RES, I_DU, I_AZ_RES_MAX, I_VR_RES, I_VR_MAX,
@@ -246,4 +284,4 @@ _IDX = {n: i for i, n in enumerate(P_NAMES)}
  I_SNR_REF, I_RCS_REF, I_RANGE_REF, I_INTERF, I_SENSOR_H, I_EL_BEAM, I_EL_FLOOR, I_SPREAD,
  I_GROUND_RATE, I_GROUND_MIN, I_GROUND_MAX, I_GROUND_MEAN, I_GROUND_STD, I_CLUTTER_VR,
  I_GHOST_P, I_GHOST_LOSS, I_MICRO, I_CPI, I_PEAK_CELLS, I_PN_RANGE,
- I_PEAK_LOBE) = range(len(P_NAMES))
+ I_PEAK_LOBE, I_VEH_CELLS, I_ARRAY_BEAM, I_RANGE_MIG, I_PEAK_MERGE) = range(len(P_NAMES))

@@ -25,6 +25,7 @@ from saferad.clustering import counting_sort
 from saferad.frames import wrap_angle_kernel
 from sim.radar.lift import in_discs
 from sim.radar.params import (
+    I_CPI,
     I_DOA_DR,
     I_DU,
     I_EL_BEAM,
@@ -35,8 +36,10 @@ from sim.radar.params import (
     I_MIN_RANGE,
     I_PEAK_CELLS,
     I_PEAK_LOBE,
+    I_PEAK_MERGE,
     I_PEAKS,
     I_PN_RANGE,
+    I_RANGE_MIG,
     I_RANGE_REF,
     I_RANGE_RES,
     I_RCS_REF,
@@ -138,8 +141,8 @@ def draw_power(snr, sw, rng):
 @nb.njit(cache=True)
 def cell_returns(B, n, sx, sy, syaw, svx, svy, P, W, boxes, occ):
     """Merge the scatterers ``B[:n]`` of one scan per resolution cell into ``W`` (rows:
-    r, az, vr, mean SNR, target, x, y, vx, vy, swerling, Doppler smear in m/s); returns the
-    number of cells. Scatterers outside range or field of view are skipped, and so are
+    r, az, vr, mean SNR, target, x, y, vx, vy, swerling, Doppler smear in m/s, range walk
+    in m: ``|vr| cpi`` with ``range_migration``, else 0); returns the number of cells. Scatterers outside range or field of view are skipped, and so are
     those hidden by a box of the occluder table ``occ`` (:func:`~sim.radar.scatterers.
     occluders` of ``boxes``; no rows: no occlusion). A scatterer whose radial velocity
     changes by ``dv`` within the CPI spreads over ``|dv| / vr_res`` Doppler bins and its
@@ -147,6 +150,7 @@ def cell_returns(B, n, sx, sy, syaw, svx, svy, P, W, boxes, occ):
     key = np.empty(n, dtype=np.int64)
     snr = np.empty(n)
     smear = np.empty(n)
+    walk = np.empty(n)
     rr, aa, vv = np.empty(n), np.empty(n), np.empty(n)
     nu = int(1.0 / P[I_DU]) + 2
     nvr = int(P[I_VR_MAX] / P[I_VR_RES]) + 2
@@ -171,6 +175,7 @@ def cell_returns(B, n, sx, sy, syaw, svx, svy, P, W, boxes, occ):
         g = elevation_gain_db(B[i, C_Z], r, P)
         sm = abs(B[i, C_DVX] * dx + B[i, C_DVY] * dy) / r
         smear[m] = sm
+        walk[m] = abs(vr) * P[I_CPI] if P[I_RANGE_MIG] != 0.0 else 0.0
         snr[m] = (base * B[i, C_SIG] * 10.0 ** (g / 10.0) * (P[I_RANGE_REF] / r) ** 4
                   / max(1.0, sm / P[I_VR_RES]))
         if P[I_PN_RANGE] > 0.0:
@@ -198,6 +203,7 @@ def cell_returns(B, n, sx, sy, syaw, svx, svy, P, W, boxes, occ):
             best = 0.0
             W[c, 4] = B[i, C_TGT]
             W[c, 10] = smear[o]
+            W[c, 11] = walk[o]
         else:
             W[c, 9] = 1.0  # merged: a sum of phasors fluctuates as Swerling I
         W[c, 0] += s * rr[o]
@@ -212,6 +218,7 @@ def cell_returns(B, n, sx, sy, syaw, svx, svy, P, W, boxes, occ):
             best = s
             W[c, 4] = B[i, C_TGT]
             W[c, 10] = smear[o]
+            W[c, 11] = walk[o]
     for k in range(c + 1):
         for col in (0, 1, 2, 5, 6, 7, 8):
             W[k, col] /= W[k, 3]
@@ -248,20 +255,30 @@ def local_peaks(cell, level, ok, w, lobe_db=0.0):
     """Clear ``ok`` of every return whose range-Doppler cell is not a local maximum of the
     range-Doppler map: a cell with a stronger ``level`` (summed power) lies within ``w``
     range cells and ``w`` Doppler cells (Doppler extents ``cell[:, 2:4]`` include the
-    smear). The angle is estimated afterwards, per peak. ``cell`` (n, 4) integer range,
-    RD-cell id, Doppler low and high bin. ``lobe_db`` > 0: the stronger cell masks the
+    smear, range extents ``cell[:, 0]`` to ``cell[:, 4]`` the range walk). The angle is
+    estimated afterwards, per peak. ``cell`` (n, 5) integer range low bin, RD-cell id,
+    Doppler low and high bin, range high bin. ``lobe_db`` > 0: the stronger cell masks the
     weaker one only if the weaker is below the stronger's main lobe there, which falls by
-    ``lobe_db`` (dr² + dv²) dB at dr range and dv Doppler cells (dv the gap of the Doppler
+    ``lobe_db`` (dr² + dv²) dB at dr range and dv Doppler cells (dr, dv the gaps of the
     extents, 0 when they overlap); 0: any weaker cell in the window is masked."""
+    return _peaks(cell, level, ok, w, lobe_db)[0]
+
+
+@nb.njit(cache=True)
+def _peaks(cell, level, ok, w, lobe_db):
+    """:func:`local_peaks`, and per masked return the one that masks it from the
+    strongest cell (highest level, then lowest index; -1 for peaks and returns not
+    ``ok``): following it climbs strictly in level to a local maximum."""
     n = cell.shape[0]
     order = _by_range(cell)
     peak = ok.copy()
+    parent = np.full(n, -1, dtype=np.int64)
     for a in range(n):
         i = order[a]
         if not ok[i]:
             continue
         b = a + 1
-        while b < n and cell[order[b], 0] <= cell[i, 0] + w:
+        while b < n and cell[order[b], 0] <= cell[i, 4] + w:
             j = order[b]
             b += 1
             if not ok[j] or cell[j, 1] == cell[i, 1]:
@@ -270,15 +287,27 @@ def local_peaks(cell, level, ok, w, lobe_db=0.0):
             if gap <= w:
                 lobe = 1.0
                 if lobe_db > 0.0:
-                    dr, dv = cell[j, 0] - cell[i, 0], max(gap, 0)
+                    dr = max(cell[j, 0] - cell[i, 4], cell[i, 0] - cell[j, 4], 0)
+                    dv = max(gap, 0)
                     lobe = 10.0 ** (-0.1 * lobe_db * (dr * dr + dv * dv))
                 if level[j] > level[i]:
                     if level[i] < lobe * level[j]:
                         peak[i] = False
+                        parent[i] = _stronger(parent[i], j, level)
                 elif level[i] > level[j]:
                     if level[j] < lobe * level[i]:
                         peak[j] = False
-    return peak
+                        parent[j] = _stronger(parent[j], i, level)
+    return peak, parent
+
+
+@nb.njit(cache=True)
+def _stronger(p, j, level):
+    """The masking return to keep of ``p`` (-1: none yet) and ``j``: higher level, then
+    lower index (an order-free choice)."""
+    if p < 0 or level[j] > level[p] or (level[j] == level[p] and j < p):
+        return j
+    return p
 
 
 @nb.njit(cache=True)
@@ -294,13 +323,14 @@ def detect(W, nc, scan, P, D, nd, rng, discs, factor):
     nvr = int(P[I_VR_MAX] / P[I_VR_RES]) + 2
     power = np.empty(nc)
     rd = np.empty(nc, dtype=np.int64)
-    cell = np.empty((nc, 4), dtype=np.int64)
+    cell = np.empty((nc, 5), dtype=np.int64)
     for k in range(nc):
         power[k] = draw_power(W[k, 3], int(W[k, 9]), rng)
         ir, iu, iv = _cell_index(W, k, P, nu, nvr)
         half = 0.5 * W[k, 10] / P[I_VR_RES]
         rd[k] = ir * (2 * nvr + 1) + iv
-        cell[k, 0], cell[k, 1] = ir, rd[k]
+        hr = int(0.5 * W[k, 11] / P[I_RANGE_RES])  # range walk: half its cells each side
+        cell[k, 0], cell[k, 1], cell[k, 4] = ir - hr, rd[k], ir + hr
         cell[k, 2], cell[k, 3] = iv - int(half), iv + int(half)
     # strongest first within each range-Doppler cell; the cell's level is its summed power
     order = _rd_power_order(rd, power)
@@ -320,7 +350,10 @@ def detect(W, nc, scan, P, D, nd, rng, discs, factor):
         for k in range(nc):
             if not above[k] and power[k] > factor * thr and in_discs(W[k, 5], W[k, 6], discs):
                 above[k] = True
-    ok = local_peaks(cell, level, above, int(P[I_PEAK_CELLS]), P[I_PEAK_LOBE])
+    ok, parent = _peaks(cell, level, above, int(P[I_PEAK_CELLS]), P[I_PEAK_LOBE])
+    row = np.full(nc, -1, dtype=np.int64)  # each return's detection row, -1 none
+    first = np.empty(nc, dtype=np.int64)  # its range-Doppler cell's span in ``order``
+    last = np.empty(nc, dtype=np.int64)
     j = 0
     while j < nc:
         e = j
@@ -330,9 +363,11 @@ def detect(W, nc, scan, P, D, nd, rng, discs, factor):
         kept = 0
         for q in range(j, e):
             k = order[q]
+            first[k], last[k] = j, e
             if not ok[k] or kept >= peaks or power[k] < floor * top:
                 continue
             if nd < D.shape[0]:
+                row[k] = nd
                 D[nd, D_R], D[nd, D_AZ], D[nd, D_VR] = W[k, 0], W[k, 1], W[k, 2]
                 D[nd, D_POW], D[nd, D_TGT] = power[k], W[k, 4]
                 D[nd, D_X], D[nd, D_Y], D[nd, D_VX], D[nd, D_VY] = (W[k, 5], W[k, 6],
@@ -341,4 +376,31 @@ def detect(W, nc, scan, P, D, nd, rng, discs, factor):
                 nd += 1
             kept += 1
         j = e
+    if P[I_PEAK_MERGE] != 0.0:
+        merge_unresolved(W, power, above, ok, parent, row, first, last, order, D)
     return nd
+
+
+@nb.njit(cache=True)
+def merge_unresolved(W, power, above, ok, parent, row, first, last, order, D):
+    """``peak_merge``: the signal power (drawn power less the unit noise mean) of every
+    return ``above`` the threshold without a detection row (``row`` -1) adds to the
+    detection of its local maximum nearest in azimuth: a masked return climbs its
+    ``parent`` chain to the local maximum (``ok``), a peak beyond the angle estimator's
+    limit stays in its own cell; ``first``, ``last`` are each return's range-Doppler cell
+    span in ``order``."""
+    for k in range(power.shape[0]):
+        if not above[k] or row[k] >= 0:
+            continue
+        p = k
+        while p >= 0 and not ok[p]:
+            p = parent[p]
+        if p < 0:
+            continue
+        best, gap = -1, math.inf
+        for q in range(first[p], last[p]):
+            o = order[q]
+            if row[o] >= 0 and abs(W[o, 1] - W[k, 1]) < gap:
+                best, gap = o, abs(W[o, 1] - W[k, 1])
+        if best >= 0:
+            D[row[best], D_POW] += max(power[k] - 1.0, 0.0)

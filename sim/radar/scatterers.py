@@ -40,11 +40,15 @@ def _put(B, n, x, y, z, sig, vx, vy, tgt, sw, dvx=0.0, dvy=0.0):
 
 @nb.njit(cache=True)
 def outline_scatterers(B, n, sx, sy, box, vel, spacing, zr, sig, aspect_db, spread, tgt, sw,
-                       rng):
+                       rng, fine=0.0, beam=0.0):
     """Scatterers along the edges of ``box = (cx, cy, h, a, b)`` that face the sensor at
     ``(sx, sy)``: one per ``spacing`` m, jittered, with the edge's share of ``sig`` (m²)
     ``L cos(incidence) / (2a + 2b)``, an aspect loss ``aspect_db sin²`` and a log-normal
-    spread; heights uniform in ``zr``. Returns the new row count."""
+    spread; heights uniform in ``zr``. ``fine`` > 0 (``RadarParams.vehicle_cells``): an
+    edge whose nearest point is ``r`` from the sensor is sampled every
+    ``min(spacing, max(fine, r beam))`` m (one scatterer per resolution cell of range
+    ``fine`` and angle ``beam`` rad where those cells are shorter than ``spacing``; the
+    edge's share of ``sig`` is the same). Returns the new row count."""
     cx, cy, h, a, b = box
     c, s = math.cos(h), math.sin(h)
     ux, uy = c * (sx - cx) + s * (sy - cy), -s * (sx - cx) + c * (sy - cy)
@@ -58,7 +62,14 @@ def outline_scatterers(B, n, sx, sy, box, vel, spacing, zr, sig, aspect_db, spre
         cos_e = (nx * dx + ny * dy) / max(d, 1e-9)
         if cos_e <= 0.0:
             continue
-        k = max(1, int(round(2.0 * half / spacing)))
+        sp = spacing
+        if fine > 0.0:  # the edge's point nearest the sensor sets the cell length
+            if nx != 0.0:
+                r_near = math.hypot(dx, uy - min(max(uy, -b), b))
+            else:
+                r_near = math.hypot(ux - min(max(ux, -a), a), dy)
+            sp = min(spacing, max(fine, r_near * beam))
+        k = max(1, int(round(2.0 * half / sp)))
         share = sig * 2.0 * half * cos_e / (2.0 * a + 2.0 * b) / k
         share *= 10.0 ** (-aspect_db * (1.0 - cos_e * cos_e) / 10.0)
         for j in range(k):

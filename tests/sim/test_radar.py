@@ -38,6 +38,11 @@ def test_radar_params_validation():
         RadarParams(pn_range=-1.0)
     with pytest.raises(TypeError, match="max_peaks_per_cell must be int, got float"):
         RadarParams(max_peaks_per_cell=2.5)
+    for switch in ("vehicle_cells", "range_migration", "peak_merge", "micro_doppler"):
+        with pytest.raises(TypeError, match=f"^RadarParams.{switch} must be bool, got int$"):
+            RadarParams(**{switch: 1})
+    with pytest.raises(ValueError, match="^array_beam_deg must be > 0, got 0.0$"):
+        RadarParams(array_beam_deg=0.0)
     from sim import TargetClass
 
     with pytest.raises(ValueError, match="model must be one of"):
@@ -427,3 +432,33 @@ def test_interference_lowers_snr_not_the_reported_rcs(floor):
                 rcs.append(s.rcs[on_car])
         medians.append(float(np.median(np.concatenate(rcs))))
     assert abs(medians[1] - medians[0]) < 1.5, medians
+
+
+def _scans(radar, vrus=(), statics=(), steps=4):
+    w = bare_world(vrus, radar=radar, statics=statics, seed=3)
+    return [s for _ in range(steps) for s in w.step(0.0, 0.0).scans]
+
+
+def test_experiment_switches_act_only_where_their_physics_does(quiet_radar):
+    from dataclasses import replace
+
+    car = (StaticObject(PARKED_CAR, 6.0, 1.5, 0.3),)
+    ped = (VRU.walking(PEDESTRIAN, [(5.0, -1.0), (5.0, 3.0)], 1.4),)
+    base = _scans(quiet_radar, ped, car)
+
+    def same(a, b, fields=("range_sc", "azimuth_sc", "rcs", "vr", "x_seq", "y_seq")):
+        assert len(a) == len(b)
+        for sa, sb in zip(a, b, strict=True):
+            for f in fields:
+                np.testing.assert_array_equal(getattr(sa, f), getattr(sb, f))
+
+    # no moving vehicle: sampling a vehicle per cell changes the car's returns only
+    same(_scans(quiet_radar, ped), _scans(replace(quiet_radar, vehicle_cells=True), ped))
+    # the ego and the car stand still and the pedestrian walks 1.4 m/s * 70 ms = 0.1 m,
+    # under half a range cell each side: no return walks a cell
+    same(base, _scans(replace(quiet_radar, range_migration=True), ped, car))
+    # merging unresolved power changes reported powers only, and only upwards
+    merged = _scans(replace(quiet_radar, peak_merge=True), ped, car)
+    same(base, merged, fields=("range_sc", "azimuth_sc", "vr", "x_seq", "y_seq"))
+    up = np.concatenate([m.rcs - b.rcs for m, b in zip(merged, base, strict=True)])
+    assert up.min() >= 0.0 and (up > 0.0).any()

@@ -14,12 +14,24 @@ from sim.radar import RadarParams
 from sim.radar.gait import STRIDE, cyclist_segments, pedestrian_segments
 from sim.radar.kernel import scatterer_bound
 from sim.radar.receiver import (
+    D_COLS,
+    D_POW,
+    _peaks,
     _rd_power_order,
     cell_returns,
     local_peaks,
+    merge_unresolved,
     stable_order,
 )
-from sim.radar.scatterers import MODELS, N_COLS, hidden, occluders, ray_blocked
+from sim.radar.scatterers import (
+    C_SIG,
+    MODELS,
+    N_COLS,
+    hidden,
+    occluders,
+    outline_scatterers,
+    ray_blocked,
+)
 
 
 def test_cell_merge_matches_a_numpy_groupby():
@@ -38,7 +50,7 @@ def test_cell_merge_matches_a_numpy_groupby():
     B[:, 4] = rng.choice([0.0, 1.0], n)  # two velocities along x
     B[:, 6] = np.arange(n)
     B[:, 7] = 1.0
-    W = np.zeros((n, 11))
+    W = np.zeros((n, 12))
     nc = cell_returns(B, n, 0.0, 0.0, 0.0, 0.0, 0.0, p._packed, W, np.zeros((0, 5)),
                       np.zeros((0, 6)))
     rr = np.hypot(B[:, 0], B[:, 1])
@@ -59,33 +71,39 @@ def test_cell_merge_matches_a_numpy_groupby():
 
 
 def _peaks_reference(cell, level, ok, w, lobe_db=0.0):
+    """Every pair: masks and, per masked return, its strongest masker (lowest index on a
+    tie); range extents cell[:, 0] .. cell[:, 4]."""
     keep = ok.copy()
+    parent = np.full(len(cell), -1)
     for i in range(len(cell)):
         for j in range(len(cell)):
             if i == j or not (ok[i] and ok[j]) or cell[i, 1] == cell[j, 1]:
                 continue
             gap = max(cell[j, 2] - cell[i, 3], cell[i, 2] - cell[j, 3])
+            gap_r = max(cell[j, 0] - cell[i, 4], cell[i, 0] - cell[j, 4])
             # the stronger cell's main lobe at the weaker one (1 without the lobe model)
-            d2 = (cell[i, 0] - cell[j, 0]) ** 2 + max(gap, 0) ** 2
+            d2 = max(gap_r, 0) ** 2 + max(gap, 0) ** 2
             lobe = 10.0 ** (-lobe_db * d2 / 10.0) if lobe_db > 0 else 1.0
-            if abs(cell[i, 0] - cell[j, 0]) <= w and gap <= w and level[j] > level[i] \
-                    and level[i] < lobe * level[j]:
+            if gap_r <= w and gap <= w and level[j] > level[i] and level[i] < lobe * level[j]:
                 keep[i] = False
-    return keep
+                p = parent[i]
+                if p < 0 or level[j] > level[p] or (level[j] == level[p] and j < p):
+                    parent[i] = j
+    return keep, parent
 
 
 def test_main_lobe_masks_only_what_it_covers():
     # two returns one range cell apart in the same Doppler bin; a Hann main lobe is 6 dB
     # down one bin off its peak (10^-0.6 = 0.251): 0.3 of the stronger is a peak of its
     # own, 0.2 is inside the lobe; without the lobe model any weaker cell is masked
-    cell = np.array([[10, 1000, 5, 5], [11, 1100, 5, 5]], dtype=np.int64)
+    cell = np.array([[10, 1000, 5, 5, 10], [11, 1100, 5, 5, 11]], dtype=np.int64)
     ok = np.ones(2, dtype=np.bool_)
     for weak, kept in ((0.3, True), (0.2, False)):
         level = np.array([1.0, weak])
         assert local_peaks(cell, level, ok, 2, 6.0).tolist() == [True, kept]
         assert local_peaks(cell, level, ok, 2).tolist() == [True, False]
     # one range cell and one Doppler bin apart: 12 dB down (0.063)
-    cell[1, 2:] = 6
+    cell[1, 2:4] = 6
     assert local_peaks(cell, np.array([1.0, 0.1]), ok, 2, 6.0).tolist() == [True, True]
     assert local_peaks(cell, np.array([1.0, 0.05]), ok, 2, 6.0).tolist() == [True, False]
 
@@ -98,15 +116,73 @@ def test_local_peaks_match_a_brute_force_reference(seed, w, lobe_db):
     ir = rng.integers(0, 12, n)
     iv = rng.integers(0, 12, n)
     half = rng.integers(0, 3, n)
-    cell = np.stack([ir, ir * 100 + iv, iv - half, iv + half], axis=1).astype(np.int64)
+    walk = rng.integers(0, 3, n) * (rng.random(n) < 0.5)  # range walk on half of them
+    cell = np.stack([ir - walk, ir * 100 + iv, iv - half, iv + half, ir + walk],
+                    axis=1).astype(np.int64)
     level = rng.random(n)
     # returns sharing a range-Doppler cell share its level
     _, first = np.unique(cell[:, 1], return_index=True)
     lv = dict(zip(cell[first, 1].tolist(), level[first].tolist(), strict=True))
     level = np.array([lv[c] for c in cell[:, 1]])
     ok = rng.random(n) < 0.8
-    np.testing.assert_array_equal(local_peaks(cell, level, ok, w, lobe_db),
-                                  _peaks_reference(cell, level, ok, w, lobe_db))
+    keep, parent = _peaks_reference(cell, level, ok, w, lobe_db)
+    np.testing.assert_array_equal(local_peaks(cell, level, ok, w, lobe_db), keep)
+    np.testing.assert_array_equal(_peaks(cell, level, ok, w, lobe_db)[1], parent)
+
+
+def test_range_walk_makes_peaks_compete_over_the_cells_walked():
+    # same Doppler bin, 4 range cells apart: separate peaks in a +-2 cell window; walking
+    # +-1 cell each (range migration) brings their extents within 2 cells: the weaker one
+    # is masked, and its masker is the stronger
+    cell = np.array([[10, 1000, 5, 5, 10], [14, 1400, 5, 5, 14]], dtype=np.int64)
+    level, ok = np.array([1.0, 0.5]), np.ones(2, dtype=np.bool_)
+    assert local_peaks(cell, level, ok, 2).tolist() == [True, True]
+    cell[:, 0] -= 1
+    cell[:, 4] += 1
+    peak, parent = _peaks(cell, level, ok, 2, 0.0)
+    assert peak.tolist() == [True, False] and parent.tolist() == [-1, 0]
+
+
+def test_unresolved_power_joins_the_nearest_detection_of_its_peak():
+    # returns 0, 1 share the peak's range-Doppler cell (both reported); 2 is a third angle
+    # of that cell beyond the estimator's limit (a peak, no row); 3 is masked by 4, which
+    # is masked by 0 (a chain); 5 is below the threshold (not merged). Azimuths: 2 and 3
+    # lie nearest to 1, 4 nearest to 0.
+    W = np.zeros((6, 12))
+    W[:, 1] = 0.00, 0.10, 0.09, 0.12, 0.01, 0.10
+    power = np.array([100.0, 50.0, 11.0, 21.0, 31.0, 0.5])
+    above = np.array([True, True, True, True, True, False])
+    ok = np.array([True, True, True, False, False, False])
+    parent = np.array([-1, -1, -1, 4, 0, -1])
+    row = np.array([0, 1, -1, -1, -1, -1])
+    order = np.array([0, 1, 2, 3, 4, 5])
+    first = np.array([0, 0, 0, 3, 4, 5])
+    last = np.array([3, 3, 3, 4, 5, 6])
+    D = np.zeros((2, D_COLS))
+    D[:, D_POW] = 100.0, 50.0
+    merge_unresolved(W, power, above, ok, parent, row, first, last, order, D)
+    # signal power = drawn power less the unit noise: 0 gets 30 (from 4); 1 gets 10 + 20
+    assert D[:, D_POW].tolist() == [130.0, 80.0]
+
+
+def test_vehicle_cells_sample_a_near_flank_per_range_cell_and_beam():
+    # a car's left flank 1.0 m from the sensor, seen broadside: every
+    # min(0.3, max(0.15, 1.0 * 9.5 deg)) = 0.1658 m -> rint(4.5 / 0.1658) = 27 scatterers
+    # (15 at 0.3 m); the flank keeps its share sig L / (2a + 2b) = 12.6 * 4.5 / 6.3 = 9
+    # (cos 1, no spread, no aspect loss), however many scatterers carry it
+    box = (0.0, 0.0, 0.0, 2.25, 0.9)
+    beam = math.radians(9.5)
+    for fine, k in ((0.0, 15), (0.15, 27)):
+        B = np.zeros((64, N_COLS))
+        n = outline_scatterers(B, 0, 0.0, 1.9, box, (0.0, 0.0), 0.3, (0.2, 1.0), 12.6, 6.0,
+                               0.0, 0.0, 3.0, np.random.default_rng(1), fine, beam)
+        assert n == k
+        assert B[:n, C_SIG].sum() == pytest.approx(9.0)
+    # 5 m away the cell (0.83 m) is longer than the spacing: 0.3 m as without it
+    B = np.zeros((64, N_COLS))
+    n = outline_scatterers(B, 0, 0.0, 5.9, box, (0.0, 0.0), 0.3, (0.2, 1.0), 12.6, 6.0,
+                           0.0, 0.0, 3.0, np.random.default_rng(1), 0.15, beam)
+    assert n == 15
 
 
 @settings(max_examples=60, deadline=None)
@@ -232,6 +308,14 @@ def test_scatterer_bound_by_hand():
     boxes[0, :, 3:] = (2.0, 1.0), (1.0, 1.0), (0.5, 0.5), (0.2, 0.2)
     boxes[1, 0, 3] = 1.0  # smaller in the other scan: the largest counts
     assert scatterer_bound(tc, boxes, 200.0) == 28 + 17 + 24 + 8 + 333 + 16
+    # vehicle_cells: a vehicle outline (last column) down to 0.25 m: 2 (rint(16) + rint(8))
+    # + 4 = 52; fine > spacing does not coarsen it
+    tc = np.zeros((4, 10))
+    tc[:, 0] = MODELS["outline"], MODELS["diffuse"], MODELS["group"], MODELS["pedestrian"]
+    tc[:, 1] = 0.5
+    tc[0, 9] = 1.0
+    assert scatterer_bound(tc, boxes, 200.0, 0.25) == 52 + 17 + 24 + 8 + 333 + 16
+    assert scatterer_bound(tc, boxes, 200.0, 0.6) == 28 + 17 + 24 + 8 + 333 + 16
 def test_cyclist_segments_share_the_body_and_move_as_stated():
     # 8 segments: hubs at +-0.55 m and the bottom bracket with the rider at the body speed,
     # the wheel tops at twice it, the feet about it by the crank speed; shares sum to 1
