@@ -142,9 +142,10 @@ def draw_power(snr, sw, rng):
 def cell_returns(B, n, sx, sy, syaw, svx, svy, P, W, boxes, occ):
     """Merge the scatterers ``B[:n]`` of one scan per resolution cell into ``W`` (rows:
     r, az, vr, mean SNR, target, x, y, vx, vy, swerling, Doppler smear in m/s, range walk
-    in m: ``|vr| cpi`` with ``range_migration``, else 0); returns the number of cells. Scatterers outside range or field of view are skipped, and so are
-    those hidden by a box of the occluder table ``occ`` (:func:`~sim.radar.scatterers.
-    occluders` of ``boxes``; no rows: no occlusion). A scatterer whose radial velocity
+    in m: ``|vr| cpi`` with ``range_migration``, else 0); returns the number of cells.
+    Scatterers outside range or field of view are skipped, and so are those hidden by a
+    box of the occluder table ``occ`` (:func:`~sim.radar.scatterers.occluders` of
+    ``boxes``; no rows: no occlusion). A scatterer whose radial velocity
     changes by ``dv`` within the CPI spreads over ``|dv| / vr_res`` Doppler bins and its
     peak SNR drops by that factor."""
     key = np.empty(n, dtype=np.int64)
