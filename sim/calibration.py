@@ -1,5 +1,5 @@
 """Radar calibration against RadarScenes:
-``python -m sim.calibration [--reduced] [--seed K] [--worlds N]``.
+``python -m sim.calibration [--reduced] [--seed K] [--worlds N] [--radar FIELD=VALUE ...]``.
 
 Prints every row of the target table of ``research/radar-calibration.md`` (detections per
 object per scan and RCS per detection by class and radial distance; whole-scene detections
@@ -21,7 +21,9 @@ detections per scan over the measured detections per scan (moving ego).
 Sampling: a full run draws 120 object worlds per class (20 per range bin, 20-400 scans per
 row); ``--seed K`` draws them from the generators ``K + class index`` instead of the class
 index (the README's alternative worlds are ``--seed 100``) and ``--worlds N`` draws ``N``
-per class, so a row's PASS or FAIL can be told from its sampling noise.
+per class, so a row's PASS or FAIL can be told from its sampling noise. ``--radar
+FIELD=VALUE`` (repeatable) runs with that :class:`~sim.radar.RadarParams` field changed,
+e.g. an experiment's switch (docs/experiments/README.md).
 """
 
 from __future__ import annotations
@@ -216,6 +218,33 @@ def calibration_rows(reduced: bool = False, radar: RadarParams | None = None, se
             + doppler_rows(3 if reduced else 8, radar))
 
 
+def radar_params(settings: list[str]) -> RadarParams | None:
+    """:class:`RadarParams` with the ``FIELD=VALUE`` settings (bool fields ``True`` /
+    ``False``, int and float fields as numbers); None for no settings (the default radar).
+    ValueError for an unknown field or a value that does not parse."""
+    if not settings:
+        return None
+    from dataclasses import fields
+
+    types = {f.name: str(f.type) for f in fields(RadarParams) if not f.name.startswith("_")}
+    kw: dict[str, bool | int | float] = {}
+    for item in settings:
+        name, sep, value = item.partition("=")
+        if not sep or name not in types or name == "mountings":
+            raise ValueError(f"--radar wants FIELD=VALUE with a RadarParams number or switch, "
+                             f"got {item!r}")
+        try:
+            if types[name] == "bool":
+                if value not in ("True", "False"):
+                    raise ValueError
+                kw[name] = value == "True"
+            else:
+                kw[name] = int(value) if types[name] == "int" else float(value)
+        except ValueError:
+            raise ValueError(f"--radar {name} wants a {types[name]}, got {value!r}") from None
+    return RadarParams(**kw)
+
+
 def _fmt(v) -> str:
     if isinstance(v, tuple):
         return f"{v[0]:g}-{v[1]:g}"
@@ -232,10 +261,14 @@ def main(argv: list[str] | None = None) -> int:
                     help="object worlds from generators seed + class index (default 0)")
     ap.add_argument("--worlds", type=int, default=None,
                     help="object worlds per class (default 120, reduced 24)")
+    ap.add_argument("--radar", action="append", default=[], metavar="FIELD=VALUE",
+                    help="a RadarParams field for this run (repeatable), e.g. "
+                         "peak_merge=True")
     args = ap.parse_args(sys.argv[1:] if argv is None else argv)
     try:
-        rows = calibration_rows(reduced=args.reduced, seed=args.seed, worlds=args.worlds)
-    except ValueError as e:
+        rows = calibration_rows(reduced=args.reduced, seed=args.seed, worlds=args.worlds,
+                                radar=radar_params(args.radar))
+    except (ValueError, TypeError) as e:
         ap.error(str(e))
     print(f"{'row':52s} {'simulated':>10s} {'target':>10s} {'band':>14s} {'n':>6s}  result")
     for r in rows:

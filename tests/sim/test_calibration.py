@@ -13,6 +13,7 @@ from sim.calibration import (
     main,
     object_rows,
     object_samples,
+    radar_params,
 )
 
 _ROWS: list[Row] = []
@@ -73,6 +74,17 @@ def test_object_rows_draw_from_seed_plus_class_index():
 def test_calibration_rows_reject_bad_sampling_options(kw):
     with pytest.raises(ValueError, match="must be an int"):
         calibration_rows(reduced=True, **kw)
+
+
+def test_radar_settings_parse_by_field_type():
+    assert radar_params([]) is None
+    rp = radar_params(["peak_merge=True", "peak_cells=3", "snr_ref_db=9", "micro_doppler=False"])
+    assert (rp.peak_merge, rp.peak_cells, rp.snr_ref_db, rp.micro_doppler) == (True, 3, 9.0,
+                                                                               False)
+    assert isinstance(rp.peak_cells, int) and isinstance(rp.snr_ref_db, float)
+    for bad in ("peak_merge=1", "peak_cells=2.5", "nope=1", "peak_merge", "mountings=()"):
+        with pytest.raises(ValueError, match="--radar"):
+            radar_params([bad])
 
 
 def test_cli_rejects_bad_sampling_options(capsys):
