@@ -262,18 +262,19 @@ def local_peaks(cell, level, ok, w, lobe_db=0.0):
     weaker one only if the weaker is below the stronger's main lobe there, which falls by
     ``lobe_db`` (dr² + dv²) dB at dr range and dv Doppler cells (dr, dv the gaps of the
     extents, 0 when they overlap); 0: any weaker cell in the window is masked."""
-    return _peaks(cell, level, ok, w, lobe_db)[0]
+    return _peaks(cell, level, ok, w, lobe_db, False)[0]
 
 
 @nb.njit(cache=True)
-def _peaks(cell, level, ok, w, lobe_db):
-    """:func:`local_peaks`, and per masked return the one that masks it from the
-    strongest cell (highest level, then lowest index; -1 for peaks and returns not
-    ``ok``): following it climbs strictly in level to a local maximum."""
+def _peaks(cell, level, ok, w, lobe_db, parents):
+    """:func:`local_peaks`, and with ``parents`` per masked return the one that masks it
+    from the strongest cell (highest level, then lowest index; -1 for peaks and returns
+    not ``ok``): following it climbs strictly in level to a local maximum (no
+    ``parents``: an empty array)."""
     n = cell.shape[0]
     order = _by_range(cell)
     peak = ok.copy()
-    parent = np.full(n, -1, dtype=np.int64)
+    parent = np.full(n if parents else 0, -1, dtype=np.int64)
     for a in range(n):
         i = order[a]
         if not ok[i]:
@@ -294,11 +295,13 @@ def _peaks(cell, level, ok, w, lobe_db):
                 if level[j] > level[i]:
                     if level[i] < lobe * level[j]:
                         peak[i] = False
-                        parent[i] = _stronger(parent[i], j, level)
+                        if parents:
+                            parent[i] = _stronger(parent[i], j, level)
                 elif level[i] > level[j]:
                     if level[j] < lobe * level[i]:
                         peak[j] = False
-                        parent[j] = _stronger(parent[j], i, level)
+                        if parents:
+                            parent[j] = _stronger(parent[j], i, level)
     return peak, parent
 
 
@@ -351,10 +354,12 @@ def detect(W, nc, scan, P, D, nd, rng, discs, factor):
         for k in range(nc):
             if not above[k] and power[k] > factor * thr and in_discs(W[k, 5], W[k, 6], discs):
                 above[k] = True
-    ok, parent = _peaks(cell, level, above, int(P[I_PEAK_CELLS]), P[I_PEAK_LOBE])
-    row = np.full(nc, -1, dtype=np.int64)  # each return's detection row, -1 none
-    first = np.empty(nc, dtype=np.int64)  # its range-Doppler cell's span in ``order``
-    last = np.empty(nc, dtype=np.int64)
+    merge = P[I_PEAK_MERGE] != 0.0
+    ok, parent = _peaks(cell, level, above, int(P[I_PEAK_CELLS]), P[I_PEAK_LOBE], merge)
+    nm = nc if merge else 0
+    row = np.full(nm, -1, dtype=np.int64)  # each return's detection row, -1 none
+    first = np.empty(nm, dtype=np.int64)  # its range-Doppler cell's span in ``order``
+    last = np.empty(nm, dtype=np.int64)
     j = 0
     while j < nc:
         e = j
@@ -364,11 +369,13 @@ def detect(W, nc, scan, P, D, nd, rng, discs, factor):
         kept = 0
         for q in range(j, e):
             k = order[q]
-            first[k], last[k] = j, e
+            if merge:
+                first[k], last[k] = j, e
             if not ok[k] or kept >= peaks or power[k] < floor * top:
                 continue
             if nd < D.shape[0]:
-                row[k] = nd
+                if merge:
+                    row[k] = nd
                 D[nd, D_R], D[nd, D_AZ], D[nd, D_VR] = W[k, 0], W[k, 1], W[k, 2]
                 D[nd, D_POW], D[nd, D_TGT] = power[k], W[k, 4]
                 D[nd, D_X], D[nd, D_Y], D[nd, D_VX], D[nd, D_VY] = (W[k, 5], W[k, 6],
@@ -377,7 +384,7 @@ def detect(W, nc, scan, P, D, nd, rng, discs, factor):
                 nd += 1
             kept += 1
         j = e
-    if P[I_PEAK_MERGE] != 0.0:
+    if merge:
         merge_unresolved(W, power, above, ok, parent, row, first, last, order, D)
     return nd
 

@@ -127,7 +127,7 @@ def test_local_peaks_match_a_brute_force_reference(seed, w, lobe_db):
     ok = rng.random(n) < 0.8
     keep, parent = _peaks_reference(cell, level, ok, w, lobe_db)
     np.testing.assert_array_equal(local_peaks(cell, level, ok, w, lobe_db), keep)
-    np.testing.assert_array_equal(_peaks(cell, level, ok, w, lobe_db)[1], parent)
+    np.testing.assert_array_equal(_peaks(cell, level, ok, w, lobe_db, True)[1], parent)
 
 
 def test_range_walk_makes_peaks_compete_over_the_cells_walked():
@@ -139,7 +139,7 @@ def test_range_walk_makes_peaks_compete_over_the_cells_walked():
     assert local_peaks(cell, level, ok, 2).tolist() == [True, True]
     cell[:, 0] -= 1
     cell[:, 4] += 1
-    peak, parent = _peaks(cell, level, ok, 2, 0.0)
+    peak, parent = _peaks(cell, level, ok, 2, 0.0, True)
     assert peak.tolist() == [True, False] and parent.tolist() == [-1, 0]
 
 
