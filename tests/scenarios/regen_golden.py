@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 
+import scenarios  # noqa: F401, I001  (first: caps numpy's CPU dispatch before numpy loads, as tests/conftest.py)
 from tests.scenarios.test_golden import CASES, GOLDEN, _key, run_case
 
 
