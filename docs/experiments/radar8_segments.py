@@ -21,7 +21,7 @@ from sim.radar import RadarParams
 from sim.radar.clutter import ground_scatterers
 from sim.radar.gait import N_PED
 from sim.radar.measurement import M_COLS, measure
-from sim.radar.params import I_CPI, I_SPREAD
+from sim.radar.params import I_CPI, I_SEG_EXTENT, I_SPREAD
 from sim.radar.receiver import D_COLS, D_TGT, cell_returns, detect
 from sim.radar.scatterers import C_TGT, N_COLS, body_scatterers
 
@@ -57,7 +57,8 @@ def run(worlds: int, seed: int, params: RadarParams, steps: int = 12, names=None
             y = cy + (s_arc - 0.5 * v * 0.0735 * steps) * math.sin(h)
             box = (x, y, h, 0.5 * kind.length, 0.5 * kind.width)
             n = body_scatterers(B, 0, 1, box, v, s_arc, phase, kind.height, sig, P[I_SPREAD],
-                                1.0, 0.0, float(kind.swerling), P[I_CPI], nrng)
+                                1.0, 0.0, float(kind.swerling), P[I_CPI], nrng,
+                                P[I_SEG_EXTENT])
             B[:n, C_TGT] = np.arange(n)
             n = ground_scatterers(B, n, SENSOR[0], SENSOR[1], SENSOR[2], P, nrng)
             nc = cell_returns(B, n, SENSOR[0], SENSOR[1], SENSOR[2], 0.0, 0.0, P, W, boxes,
@@ -96,5 +97,7 @@ if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--worlds", type=int, default=40)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--extent", type=float, default=None, help="RadarParams.segment_extent")
     a = ap.parse_args()
-    run(a.worlds, a.seed, RadarParams())
+    rp = RadarParams() if a.extent is None else RadarParams(segment_extent=a.extent)
+    run(a.worlds, a.seed, rp, names=["torso", "head", "arm L", "leg L", "arm R", "leg R"])

@@ -1,8 +1,8 @@
 """Segment models of walking pedestrians, groups and cyclists (compiled).
 
-Each function returns the segments of one body, shape (K, 5): position along the heading
-and to its left relative to the body centre (m), height (m), share of the body's RCS and
-velocity along the heading (m/s). Only the along-heading velocity varies, so the Doppler
+Each function returns the segments of one body, shape (K, 6): position along the heading
+and to its left relative to the body centre (m), height (m), share of the body's RCS,
+velocity along the heading (m/s) and half the segment's vertical extent (m; 0: a point). Only the along-heading velocity varies, so the Doppler
 spread of the limbs scales with the cosine between walking direction and line of sight,
 as in radar-calibration notes section 4.
 
@@ -12,7 +12,14 @@ walked so the phase follows speed changes); torso and head at body speed; arms s
 ±0.6 v about it in anti-phase with the legs; each lower leg (shin and foot, one return at
 0.3 m) stands still for 60 % of the cycle and swings at up to 2.5 v (half-sine) for 40 %.
 RCS shares: torso 0.60, head 0.10, arms 0.04 each, lower legs 0.11 each [K].
-Heights scale with the body height (1.75 m adult).
+Heights scale with the body height (1.75 m adult). Vertical extents (a segment's RCS spread
+uniformly over its height, so that the elevation beam weights every part of it, not only
+its centre): the anthropometric segment lengths as fractions of the body height H (Winter
+2009, *Biomechanics and Motor Control of Human Movement*, 4th ed., fig. 4.1; Drillis &
+Contini 1966): the torso from the hip joint (0.530 H) to the shoulder (0.818 H), half
+extent 0.144 H; the head from the chin (0.870 H) to the crown, 0.065 H; the whole arm from
+the shoulder to the fingertips (0.818 H − 0.377 H), 0.22 H; the lower leg with the foot
+from the knee (0.285 H) to the ground, 0.143 H.
 
 Cyclist (after MathWorks ``backscatterBicyclist``, 114 scatterers, reduced to 8 segments
 [K]): the frame spread over both hubs (0.20 each) and the bottom bracket (0.13), and the
@@ -41,11 +48,13 @@ def _foot_speed(v, phi):
 
 #: Segments per pedestrian (torso, head, arm and lower leg per side).
 N_PED = 6
+#: Half vertical extents / body height: torso, head, arm, lower leg (module docstring).
+_EXTENT = (0.144, 0.065, 0.22, 0.143)
 
 
 @nb.njit(cache=True)
 def pedestrian_segments(speed, s_arc, phase, height):
-    seg = np.empty((N_PED, 5))
+    seg = np.empty((N_PED, 6))
     k = height / 1.75
     walk = speed > _STANDING
     phi = (s_arc / STRIDE + phase) % 1.0 if walk else 0.5
@@ -53,6 +62,7 @@ def pedestrian_segments(speed, s_arc, phase, height):
     # torso, head
     seg[0, 0], seg[0, 1], seg[0, 2], seg[0, 3], seg[0, 4] = 0.0, 0.0, 1.15 * k, 0.60, v
     seg[1, 0], seg[1, 1], seg[1, 2], seg[1, 3], seg[1, 4] = 0.0, 0.0, 1.62 * k, 0.10, v
+    seg[0, 5], seg[1, 5] = _EXTENT[0] * height, _EXTENT[1] * height
     for side in range(2):
         ph = (phi + 0.5 * side) % 1.0  # this leg's phase; the arm on this side is opposite
         sgn = 1.0 if side == 0 else -1.0
@@ -64,13 +74,14 @@ def pedestrian_segments(speed, s_arc, phase, height):
             -0.25 * swing * k, 0.22 * sgn * k, 1.05 * k, 0.04, arm)
         seg[r + 1, 0], seg[r + 1, 1], seg[r + 1, 2], seg[r + 1, 3], seg[r + 1, 4] = (
             0.3 * swing * k, 0.1 * sgn * k, 0.3 * k, 0.11, vf)
+        seg[r, 5], seg[r + 1, 5] = _EXTENT[2] * height, _EXTENT[3] * height
     return seg
 
 
 @nb.njit(cache=True)
 def group_segments(speed, s_arc, phase, height, a, b):
     """Three pedestrians spread over the group's box (half sizes ``a, b``), own phases."""
-    out = np.empty((3 * N_PED, 5))
+    out = np.empty((3 * N_PED, 6))
     offs = ((0.3 * a, -0.6 * b), (-0.3 * a, 0.0), (0.2 * a, 0.6 * b))
     for m in range(3):
         seg = pedestrian_segments(speed, s_arc, (phase + 0.37 * m) % 1.0, height)
@@ -88,7 +99,7 @@ N_CYC = 8
 
 @nb.njit(cache=True)
 def cyclist_segments(speed, s_arc, phase, height):
-    seg = np.empty((N_CYC, 5))
+    seg = np.zeros((N_CYC, 6))  # points: no vertical extents
     k = height / 1.7
     v = speed
     crank = 2.0 * math.pi * (s_arc / 2.2 + phase)

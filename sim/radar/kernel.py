@@ -10,7 +10,15 @@ import numpy as np
 from saferad.frames import wrap_angle_kernel
 from sim.radar.clutter import false_alarms, ghosts, ground_scatterers, lifted_false_alarms
 from sim.radar.measurement import M_COLS, measure
-from sim.radar.params import I_CPI, I_FOV, I_GROUND_RATE, I_MAX_RANGE, I_MICRO, I_SPREAD
+from sim.radar.params import (
+    I_CPI,
+    I_FOV,
+    I_GROUND_RATE,
+    I_MAX_RANGE,
+    I_MICRO,
+    I_SEG_EXTENT,
+    I_SPREAD,
+)
 from sim.radar.receiver import D_COLS, D_GHOST, D_TGT, cell_returns, detect
 from sim.radar.scatterers import (
     N_COLS,
@@ -57,7 +65,8 @@ def _scatter(B, boxes, vel, arc, cand, sx, sy, tc, P, rng):
         else:
             speed = math.hypot(vel[m, 0], vel[m, 1])
             n = body_scatterers(B, n, model, bx, speed, arc[m], tc[m, 8], tc[m, 7], tc[m, 4],
-                                spread, P[I_MICRO], float(m), tc[m, 6], P[I_CPI], rng)
+                                spread, P[I_MICRO], float(m), tc[m, 6], P[I_CPI], rng,
+                                P[I_SEG_EXTENT])
     return n
 
 

@@ -46,7 +46,7 @@ _NON_NEGATIVE = ("cycle_jitter", "min_range", "range_noise_floor", "az_noise_flo
                  "vr_noise", "rcs_noise_db", "interference_db", "ground_rate",
                  "ground_rcs_std", "clutter_vr_max", "doa_dynamic_range_db",
                  "elevation_floor_db", "ghost_loss_db", "scatter_spread_db", "pn_range",
-                 "peak_lobe_db")
+                 "peak_lobe_db", "segment_extent")
 
 
 @dataclass(frozen=True)
@@ -158,6 +158,7 @@ class RadarParams:
     micro_doppler: bool = True
     pn_range: float = 120.0
     peak_lobe_db: float = 0.0
+    segment_extent: float = 0.0
     _mount: np.ndarray = field(init=False, repr=False, compare=False)
     _packed: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -238,7 +239,7 @@ P_NAMES: tuple[str, ...] = (
     "interference_db", "sensor_height", "elevation_beam", "elevation_floor_db",
     "scatter_spread_db", "ground_rate", "ground_min_range", "ground_max_range",
     "ground_rcs_mean", "ground_rcs_std", "clutter_vr_max", "ghost_prob", "ghost_loss_db",
-    "micro_doppler", "cpi", "peak_cells", "pn_range", "peak_lobe_db")
+    "micro_doppler", "cpi", "peak_cells", "pn_range", "peak_lobe_db", "segment_extent")
 #: Index of each slot, for the kernels (``P[I_FOV]``).
 _IDX = {n: i for i, n in enumerate(P_NAMES)}
 (I_FOV, I_MAX_RANGE, I_MIN_RANGE, I_RANGE_RES, I_DU, I_AZ_RES_MAX, I_VR_RES, I_VR_MAX,
@@ -246,4 +247,4 @@ _IDX = {n: i for i, n in enumerate(P_NAMES)}
  I_SNR_REF, I_RCS_REF, I_RANGE_REF, I_INTERF, I_SENSOR_H, I_EL_BEAM, I_EL_FLOOR, I_SPREAD,
  I_GROUND_RATE, I_GROUND_MIN, I_GROUND_MAX, I_GROUND_MEAN, I_GROUND_STD, I_CLUTTER_VR,
  I_GHOST_P, I_GHOST_LOSS, I_MICRO, I_CPI, I_PEAK_CELLS, I_PN_RANGE,
- I_PEAK_LOBE) = range(len(P_NAMES))
+ I_PEAK_LOBE, I_SEG_EXTENT) = range(len(P_NAMES))

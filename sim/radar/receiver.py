@@ -49,6 +49,7 @@ from sim.radar.params import (
 from sim.radar.scatterers import (
     C_DVX,
     C_DVY,
+    C_DZ,
     C_SIG,
     C_SW,
     C_TGT,
@@ -112,6 +113,26 @@ def elevation_gain_db(z, r, P):
     return max(-24.0 * (phi / P[I_EL_BEAM]) ** 2, -P[I_EL_FLOOR])
 
 
+#: Points of the midpoint rule over a scatterer's vertical extent.
+_N_DZ = 8
+
+
+@nb.njit(cache=True)
+def extent_gain_db(z, dz, r, P):
+    """Elevation gain (dB) of a scatterer whose RCS is spread uniformly over the heights
+    ``z ± dz`` (clipped at the ground): the mean of the linear two-way gain over them
+    (parts at different heights add in power), by the midpoint rule; ``dz`` 0: the gain
+    at ``z`` (:func:`elevation_gain_db`)."""
+    if dz <= 0.0:
+        return elevation_gain_db(z, r, P)
+    lo, hi = max(z - dz, 0.0), z + dz
+    step = (hi - lo) / _N_DZ
+    acc = 0.0
+    for q in range(_N_DZ):
+        acc += 10.0 ** (0.1 * elevation_gain_db(lo + (q + 0.5) * step, r, P))
+    return 10.0 * math.log10(acc / _N_DZ)
+
+
 @nb.njit(cache=True)
 def noise_floor(r, P):
     """Noise floor at range ``r`` (m) over the thermal floor, linear and >= 1: the
@@ -168,7 +189,7 @@ def cell_returns(B, n, sx, sy, syaw, svx, svy, P, W, boxes, occ):
             continue
         vr = ((B[i, C_VX] - svx) * dx + (B[i, C_VY] - svy) * dy) / r
         vr = min(max(vr, -P[I_VR_MAX]), P[I_VR_MAX])
-        g = elevation_gain_db(B[i, C_Z], r, P)
+        g = extent_gain_db(B[i, C_Z], B[i, C_DZ], r, P)
         sm = abs(B[i, C_DVX] * dx + B[i, C_DVY] * dy) / r
         smear[m] = sm
         snr[m] = (base * B[i, C_SIG] * 10.0 ** (g / 10.0) * (P[I_RANGE_REF] / r) ** 4

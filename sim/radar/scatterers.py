@@ -17,9 +17,10 @@ import numpy as np
 
 from sim.radar.gait import cyclist_segments, group_segments, pedestrian_segments
 
-#: Columns of the scatterer buffer.
-C_X, C_Y, C_Z, C_SIG, C_VX, C_VY, C_TGT, C_SW, C_DVX, C_DVY = range(10)
-N_COLS = 10
+#: Columns of the scatterer buffer (``C_DZ``: half the vertical extent over which the
+#: scatterer's RCS is spread, m; 0 a point).
+C_X, C_Y, C_Z, C_SIG, C_VX, C_VY, C_TGT, C_SW, C_DVX, C_DVY, C_DZ = range(11)
+N_COLS = 11
 #: Scattering models of :class:`sim.TargetClass` (``model``).
 MODELS = {"outline": 0, "pedestrian": 1, "cyclist": 2, "diffuse": 3, "group": 4}
 # edges of a box in its own frame: normal (nx, ny); front, rear, left, right
@@ -28,12 +29,13 @@ _NY = np.array([0.0, 0.0, 1.0, -1.0])
 
 
 @nb.njit(cache=True)
-def _put(B, n, x, y, z, sig, vx, vy, tgt, sw, dvx=0.0, dvy=0.0):
-    """Append one scatterer; ``dvx, dvy`` its velocity change within the CPI (m/s)."""
+def _put(B, n, x, y, z, sig, vx, vy, tgt, sw, dvx=0.0, dvy=0.0, dz=0.0):
+    """Append one scatterer; ``dvx, dvy`` its velocity change within the CPI (m/s), ``dz``
+    its vertical half extent (m)."""
     if n < B.shape[0]:
         B[n, C_X], B[n, C_Y], B[n, C_Z], B[n, C_SIG] = x, y, z, sig
         B[n, C_VX], B[n, C_VY], B[n, C_TGT], B[n, C_SW] = vx, vy, tgt, sw
-        B[n, C_DVX], B[n, C_DVY] = dvx, dvy
+        B[n, C_DVX], B[n, C_DVY], B[n, C_DZ] = dvx, dvy, dz
         return n + 1
     return n
 
@@ -100,11 +102,12 @@ def _segments(model, speed, s_arc, phase, height, a, b):
 
 @nb.njit(cache=True)
 def body_scatterers(B, n, model, box, speed, s_arc, phase, height, sig, spread, micro, tgt,
-                    sw, cpi, rng):
+                    sw, cpi, rng, extent=0.0):
     """Segments of a pedestrian (1), cyclist (2) or group (4) at arc length ``s_arc`` (m)
     along its path, heading ``box[2]``, walking at ``speed`` (m/s). ``micro`` 0 moves every
     segment with the body (no micro-Doppler). Each segment carries its velocity change
-    within the coherent processing interval ``cpi`` (s): its Doppler smear."""
+    within the coherent processing interval ``cpi`` (s): its Doppler smear, and ``extent``
+    times its vertical half extent (:mod:`sim.radar.gait`; 0: points)."""
     seg = _segments(model, speed, s_arc, phase, height, box[3], box[4])
     later = _segments(model, speed, s_arc + speed * cpi, phase, height, box[3], box[4])
     cx, cy, h = box[0], box[1], box[2]
@@ -119,7 +122,7 @@ def body_scatterers(B, n, model, box, speed, s_arc, phase, height, sig, spread, 
             dv = later[i, 4] - v_along
         f = 10.0 ** (spread * rng.standard_normal() / 10.0) * norm
         n = _put(B, n, cx + c * along - s * lat, cy + s * along + c * lat, z, sig * share * f,
-                 v_along * c, v_along * s, tgt, sw, dv * c, dv * s)
+                 v_along * c, v_along * s, tgt, sw, dv * c, dv * s, extent * seg[i, 5])
     return n
 
 
