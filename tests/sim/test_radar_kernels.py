@@ -16,6 +16,8 @@ from sim.radar.kernel import scatterer_bound
 from sim.radar.receiver import (
     _rd_power_order,
     cell_returns,
+    elevation_gain_db,
+    extent_gain_db,
     local_peaks,
     stable_order,
 )
@@ -130,7 +132,7 @@ def test_pedestrian_gait_by_hand():
     v = 1.4
     # body: torso and head at v; one stride per 1.4 m
     seg = pedestrian_segments(v, 0.0, 0.0, 1.75)
-    assert seg.shape == (6, 5) and abs(seg[:, 3].sum() - 1.0) < 1e-12
+    assert seg.shape == (6, 6) and abs(seg[:, 3].sum() - 1.0) < 1e-12
     np.testing.assert_allclose(seg[:2, 4], v)
     # lower leg 1 at phase 0.2: mid-swing, 2.5 v; the other (phase 0.7) planted
     seg = pedestrian_segments(v, 0.2 * STRIDE, 0.0, 1.75)
@@ -145,6 +147,35 @@ def test_pedestrian_gait_by_hand():
     # a standing body has no limb motion
     seg = pedestrian_segments(0.0, 3.0, 0.3, 1.75)
     np.testing.assert_allclose(seg[:, 4], 0.0)
+
+
+def test_pedestrian_segment_extents_are_winters_segment_lengths():
+    # half extents as fractions of the body height (Winter 2009, fig. 4.1): torso hip to
+    # shoulder (0.818 - 0.530) / 2, head (1 - 0.870) / 2, arm shoulder to fingertip
+    # (0.818 - 0.377) / 2, lower leg knee to ground 0.285 / 2, all within 1 % of H
+    seg = pedestrian_segments(1.4, 0.3, 0.0, 1.6)
+    want = np.array([0.144, 0.065, 0.2205, 0.1425, 0.2205, 0.1425]) * 1.6
+    np.testing.assert_allclose(seg[:, 5], want, atol=0.01 * 1.6)
+
+
+def test_extent_gain_is_the_mean_linear_gain_over_the_extent():
+    # a point (dz 0) is the plain gain; an extent averages the two-way Gaussian beam
+    # 10^(-2.4 (phi / 30 deg)^2) in linear power over z +- dz (a fine numpy quadrature),
+    # clipped at the ground and floored at -30 dB
+    p = RadarParams()
+    P = p._packed
+    assert extent_gain_db(1.15, 0.0, 1.2, P) == elevation_gain_db(1.15, 1.2, P)
+    for z, dz, r in ((1.15, 0.252, 1.2), (0.3, 0.25, 1.0), (1.15, 0.252, 10.0), (0.2, 0.4, 2)):
+        zz = np.linspace(max(z - dz, 0.0), z + dz, 200001)
+        phi = np.degrees(np.arctan2(zz - p.sensor_height, r))
+        g = np.maximum(-24.0 * (phi / p.elevation_beam_deg) ** 2, -p.elevation_floor_db)
+        ref = 10 * np.log10(np.mean(10 ** (g / 10)))
+        assert extent_gain_db(z, dz, r, P) == pytest.approx(ref, abs=0.15)
+    # the torso at 1.2 m: its centre 28 deg up is -21.6 dB, its lower edge (0.90 m) 18 deg up
+    # -9 dB:
+    # spread over its height it is lit far better than its centre (the mean of a convex
+    # loss in dB is above the loss at the mean)
+    assert extent_gain_db(1.15, 0.252, 1.2, P) > elevation_gain_db(1.15, 1.2, P) + 5.0
 
 
 # -- the kernel's fast paths against their plain definitions ------------------------------
@@ -237,7 +268,7 @@ def test_cyclist_segments_share_the_body_and_move_as_stated():
     # the wheel tops at twice it, the feet about it by the crank speed; shares sum to 1
     v = 4.0
     seg = cyclist_segments(v, 0.7, 0.0, 1.7)
-    assert seg.shape == (8, 5)
+    assert seg.shape == (8, 6) and not seg[:, 5].any()  # points
     assert seg[:, 3].sum() == pytest.approx(1.0)
     np.testing.assert_allclose(seg[:2, 0], [0.55, -0.55])
     np.testing.assert_allclose(seg[:4, 4], v)
