@@ -3,8 +3,8 @@
 Each function returns the segments of one body, shape (K, 6): position along the heading
 and to its left relative to the body centre (m), height (m), share of the body's RCS,
 velocity along the heading (m/s) and half the segment's vertical extent (m; 0: a point).
-Only the along-heading velocity varies, so the Doppler spread of the limbs scales with the cosine between walking direction and line of sight,
-as in radar-calibration notes section 4.
+Only the along-heading velocity varies, so the Doppler spread of the limbs scales with the
+cosine between walking direction and line of sight, as in radar-calibration notes section 4.
 
 Pedestrian (after Boulic 1990 and MathWorks ``backscatterPedestrian``, reduced to 6
 segments [K]): gait cycle of stride ``1.4 m`` (period ≈ 1 s at 5 km/h, from the arc length
