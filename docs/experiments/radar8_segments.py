@@ -87,8 +87,9 @@ def run(worlds: int, seed: int, params: RadarParams, steps: int = 12, names=None
             m = seg == i
             if m.any():
                 parts.append(f"{names[i]} {m.mean():.2f}@{rcs[m].mean():+.1f}")
-        print(f"{bb:4g} m: {np.mean(counts[bb]):.2f}/scan, RCS mean {rcs.mean():+.1f} "
-              f"({len(rows)} det): " + ", ".join(parts))
+        print(f"{bb:4g} m: {np.mean(counts[bb]):.2f}/scan, RCS {rcs.mean():+.1f} ± "
+              f"{rcs.std():.1f}, below -10: {np.mean(rcs < -10):.2f} ({len(rows)} det): "
+              + ", ".join(parts))
 
 
 N_PED_X = N_PED
@@ -98,6 +99,10 @@ if __name__ == "__main__":
     ap.add_argument("--worlds", type=int, default=40)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--extent", type=float, default=None, help="RadarParams.segment_extent")
+    ap.add_argument("--set", default="", help="RadarParams fields, e.g. 'body_spread_db=0.0'")
     a = ap.parse_args()
-    rp = RadarParams() if a.extent is None else RadarParams(segment_extent=a.extent)
+    kw = eval(f"dict({a.set})")  # a diagnostic's command line, not an interface
+    if a.extent is not None:
+        kw["segment_extent"] = a.extent
+    rp = RadarParams(**kw)
     run(a.worlds, a.seed, rp, names=["torso", "head", "arm L", "leg L", "arm R", "leg R"])
