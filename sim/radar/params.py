@@ -46,7 +46,8 @@ _NON_NEGATIVE = ("cycle_jitter", "min_range", "range_noise_floor", "az_noise_flo
                  "vr_noise", "rcs_noise_db", "interference_db", "ground_rate",
                  "ground_rcs_std", "clutter_vr_max", "doa_dynamic_range_db",
                  "elevation_floor_db", "ghost_loss_db", "scatter_spread_db", "pn_range",
-                 "peak_lobe_db", "segment_extent")
+                 "peak_lobe_db", "segment_extent",
+                 "pn_flicker_range")
 
 
 @dataclass(frozen=True)
@@ -93,7 +94,17 @@ class RadarParams:
     ``snr_ref_db`` against the calibration table); the reported RCS is the absolute
     power's, so it does not move. It removes weak limb returns near the sensor, and also
     diffuse ground patches, so the scene is sparser and the noise false-alarm share above
-    its band (README, radar calibration).
+    its band (README, radar calibration). ``pn_flicker_range`` (m; 0 = off, the default)
+    adds the oscillator's flicker region to that floor, ``1 + (pn_range / r)² (1 +
+    pn_flicker_range / r)``: Leeson's phase-noise law ``L(f) ∝ f⁻² (1 + f_c / f)`` (Leeson
+    1966, Proc. IEEE 54(2)) with the 1/f³ corner ``f_c`` at the beat frequency of that range
+    [K]; at 10 m it lifts the pedestrian RCS rows at 1-10 m into band but costs groups and
+    two-wheelers near the sensor (docs/experiments/README.md, radar8).
+
+    Body segments' vertical extent (``segment_extent``, 0 = off, the default; 1 = the
+    anthropometric extents of :mod:`sim.radar.gait`): a segment's RCS is spread uniformly
+    over its height and the elevation gain averaged over it in power, instead of taken at
+    its centre; it lifts a pedestrian's torso at 1-1.5 m by about 5 dB (docs/experiments).
 
     Main-lobe masking (``peak_lobe_db``, 0 = off, the default): a stronger range-Doppler
     cell in the peak window masks a weaker one only where the weaker lies inside its main
@@ -159,6 +170,7 @@ class RadarParams:
     pn_range: float = 120.0
     peak_lobe_db: float = 0.0
     segment_extent: float = 0.0
+    pn_flicker_range: float = 0.0
     _mount: np.ndarray = field(init=False, repr=False, compare=False)
     _packed: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -239,7 +251,8 @@ P_NAMES: tuple[str, ...] = (
     "interference_db", "sensor_height", "elevation_beam", "elevation_floor_db",
     "scatter_spread_db", "ground_rate", "ground_min_range", "ground_max_range",
     "ground_rcs_mean", "ground_rcs_std", "clutter_vr_max", "ghost_prob", "ghost_loss_db",
-    "micro_doppler", "cpi", "peak_cells", "pn_range", "peak_lobe_db", "segment_extent")
+    "micro_doppler", "cpi", "peak_cells", "pn_range", "peak_lobe_db", "segment_extent",
+    "pn_flicker_range")
 #: Index of each slot, for the kernels (``P[I_FOV]``).
 _IDX = {n: i for i, n in enumerate(P_NAMES)}
 (I_FOV, I_MAX_RANGE, I_MIN_RANGE, I_RANGE_RES, I_DU, I_AZ_RES_MAX, I_VR_RES, I_VR_MAX,
@@ -247,4 +260,4 @@ _IDX = {n: i for i, n in enumerate(P_NAMES)}
  I_SNR_REF, I_RCS_REF, I_RANGE_REF, I_INTERF, I_SENSOR_H, I_EL_BEAM, I_EL_FLOOR, I_SPREAD,
  I_GROUND_RATE, I_GROUND_MIN, I_GROUND_MAX, I_GROUND_MEAN, I_GROUND_STD, I_CLUTTER_VR,
  I_GHOST_P, I_GHOST_LOSS, I_MICRO, I_CPI, I_PEAK_CELLS, I_PN_RANGE,
- I_PEAK_LOBE, I_SEG_EXTENT) = range(len(P_NAMES))
+ I_PEAK_LOBE, I_SEG_EXTENT, I_PN_FLICKER) = range(len(P_NAMES))

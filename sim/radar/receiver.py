@@ -36,6 +36,7 @@ from sim.radar.params import (
     I_PEAK_CELLS,
     I_PEAK_LOBE,
     I_PEAKS,
+    I_PN_FLICKER,
     I_PN_RANGE,
     I_RANGE_REF,
     I_RANGE_RES,
@@ -136,9 +137,10 @@ def extent_gain_db(z, dz, r, P):
 @nb.njit(cache=True)
 def noise_floor(r, P):
     """Noise floor at range ``r`` (m) over the thermal floor, linear and >= 1: the
-    short-range leakage's phase noise ``1 + (pn_range / r)²`` (``pn_range`` 0: exactly 1)."""
+    short-range leakage's phase noise ``1 + (pn_range / r)² (1 + pn_flicker_range / r)``
+    (``pn_range`` 0: exactly 1; ``pn_flicker_range`` 0: the 1/f² law alone)."""
     q = P[I_PN_RANGE] / max(r, 1e-6)
-    return 1.0 + q * q
+    return 1.0 + q * q * (1.0 + P[I_PN_FLICKER] / max(r, 1e-6))
 
 
 @nb.njit(cache=True)

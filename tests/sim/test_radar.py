@@ -279,15 +279,17 @@ def test_vru_detections_lie_on_their_actor_and_in_sight_checked_with_shapely():
     assert n_crossed < 0.1 * n_checked
 
 
-@pytest.mark.parametrize(("swerling", "interference", "pn_range"),
-                         [(1, 0.0, 0.0), (1, 10.0, 0.0), (3, 10.0, 0.0),
-                          (1, 0.0, 15.0 * math.sqrt(3.0))])
-def test_whole_radar_chain_detects_at_the_closed_form_rate(swerling, interference, pn_range):
+@pytest.mark.parametrize(("swerling", "interference", "pn_range", "flicker"),
+                         [(1, 0.0, 0.0, 0.0), (1, 10.0, 0.0, 0.0), (3, 10.0, 0.0, 0.0),
+                          (1, 0.0, 15.0 * math.sqrt(3.0), 0.0), (1, 0.0, 15.0, 30.0)])
+def test_whole_radar_chain_detects_at_the_closed_form_rate(swerling, interference, pn_range,
+                                                           flicker):
     # a 0.2 m square facing sensor 2 at 15 m on its boresight, heading along the ray: only
     # its front edge is visible, one scatterer (spacing 1 m > edge) at the sensor's height
     # (no elevation loss) with the edge's share L / (length + width) = 0.2 / 0.4 of -8 dBsm,
     # no spread: SNR = snr_ref - 8 - 3.01 + 40 log10(100 / 15) - L; the short-range
-    # leakage floor at 15 m with pn_range = 15 sqrt(3) m is 1 + 3 = 4 times thermal: -6.02 dB
+    # leakage floor at 15 m with pn_range = 15 sqrt(3) m is 1 + 3 = 4 times thermal: -6.02 dB,
+    # and so it is with pn_range = 15 m and the flicker corner at 30 m: 1 + 1 (1 + 30 / 15)
     from sim import TargetClass
 
     dot = TargetClass("dot", 7, 0.2, 0.2, 0.5, -8.0, 0.0, (-8.0, -8.0), swerling,
@@ -296,7 +298,7 @@ def test_whole_radar_chain_detects_at_the_closed_form_rate(swerling, interferenc
     x, y = 3.86 + 15 * math.cos(yaw), -0.70 + 15 * math.sin(yaw)
     rp = RadarParams(ground_rate=0.0, n_range_cells=1, n_doppler_cells=1,
                      interference_db=interference, scatter_spread_db=0.0, ghost_prob=0.0,
-                     pn_range=pn_range)
+                     pn_range=pn_range, pn_flicker_range=flicker)
     w = bare_world([standing(dot, x, y, facing=(math.cos(yaw), math.sin(yaw)))], radar=rp,
                    seed=9)
     hits = []
@@ -409,11 +411,13 @@ def test_scan_invariants_anywhere_in_the_lot(x, y, yaw, v, steer, seed):
                 assert np.all(np.isfinite(getattr(s, f)))
 
 
-@pytest.mark.parametrize("floor", [{"interference_db": 10.0}, {"pn_range": 36.0}])
+@pytest.mark.parametrize("floor", [{"interference_db": 10.0}, {"pn_range": 36.0},
+                                   {"pn_range": 12.0, "pn_flicker_range": 36.0}])
 def test_interference_lowers_snr_not_the_reported_rcs(floor):
     """A strong target's RCS estimate comes from absolute power: 10 dB of interference, or
-    the short-range leakage's floor (1 + (36 / 12)² = 10 times thermal at 12 m), must not
-    shift it (they only raise the noise floor)."""
+    the short-range leakage's floor (1 + (36 / 12)² = 10 times thermal at 12 m; with the
+    flicker term 1 + 1 (1 + 36 / 12) = 5 times), must not shift it (they only raise the
+    noise floor)."""
     from sim import PARKED_CAR, RadarParams, StaticObject
 
     medians = []
