@@ -7,6 +7,11 @@ boresight) run through the radar's own compiled stages (``body_scatterers``, gro
 index so that a detection names the segment that dominates its resolution cell.
 
     PYTHONPATH=$PWD python docs/experiments/radar8_segments.py [--worlds 60] [--seed 0]
+        [--set "pn_flicker_range=10.0, segment_extent=1.0"]
+
+Prints per range bin the detections per scan, the per-detection RCS mean ± standard
+deviation, the share below -10 dBsm and, per segment, its share of the detections @ their
+mean RCS. One sensor and 12 scans per world: close to, not the same as, ``sim.calibration``.
 """
 
 from __future__ import annotations
