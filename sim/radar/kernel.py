@@ -18,6 +18,7 @@ from sim.radar.params import (
     I_MAX_RANGE,
     I_MICRO,
     I_RANGE_RES,
+    I_SEG_EXTENT,
     I_SPREAD,
     I_VEH_CELLS,
 )
@@ -69,7 +70,8 @@ def _scatter(B, boxes, vel, arc, cand, sx, sy, tc, P, rng):
         else:
             speed = math.hypot(vel[m, 0], vel[m, 1])
             n = body_scatterers(B, n, model, bx, speed, arc[m], tc[m, 8], tc[m, 7], tc[m, 4],
-                                spread, P[I_MICRO], float(m), tc[m, 6], P[I_CPI], rng)
+                                spread, P[I_MICRO], float(m), tc[m, 6], P[I_CPI], rng,
+                                P[I_SEG_EXTENT])
     return n
 
 
