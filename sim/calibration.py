@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -138,20 +138,25 @@ def object_rows(worlds: int, steps: int, radar=None, seed: int = 0) -> list[Row]
     return rows
 
 
+def scene_world(seed: int, mode: str, radar: RadarParams | None = None) -> World:
+    """The whole-scene protocol's world: the default lively lot of ``seed`` (20 parked
+    cars), the ego driving its aisle (``mode`` "moving") or standing 15 m further in
+    ("standing"); ``radar`` replaces the scenario's radar parameters."""
+    sc = lively_lot(np.random.default_rng(seed), n_parked=20)
+    if radar is not None:
+        sc = replace(sc, radar=radar)
+    if mode == "standing":
+        x, y, yaw, _ = sc.ego_start
+        sc = replace(sc, ego_start=(x + 15.0, y, yaw, 0.0))
+    return World(sc, seed=seed)
+
+
 def scene_rows(seeds: int, steps: int, radar=None) -> list[Row]:
     rows, per_scan = [], {}
     for mode in ("standing", "moving"):
         counts = []
         for seed in range(seeds):
-            sc = lively_lot(np.random.default_rng(seed), n_parked=20)
-            if radar is not None:
-                from dataclasses import replace
-                sc = replace(sc, radar=radar)
-            if mode == "standing":
-                x, y, yaw, _ = sc.ego_start
-                from dataclasses import replace
-                sc = replace(sc, ego_start=(x + 15.0, y, yaw, 0.0))
-            w = World(sc, seed=seed)
+            w = scene_world(seed, mode, radar)
             for _ in range(steps):
                 counts += [len(s) for s in w.step(0.0, 0.0).scans]
         per_scan[mode] = float(np.mean(counts))

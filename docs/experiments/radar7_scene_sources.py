@@ -25,18 +25,18 @@ from __future__ import annotations
 import argparse
 import math
 from collections import Counter
-from dataclasses import fields, replace
+from dataclasses import fields
 
 import numpy as np
 
 import sim.world as world_mod
+from sim.calibration import scene_world
 from sim.radar import RadarParams
 from sim.radar.clutter import false_alarms, ghosts, ground_scatterers
 from sim.radar.kernel import _scatter, _seen, scatterer_bound
 from sim.radar.params import I_GROUND_RATE
 from sim.radar.receiver import D_COLS, D_GHOST, D_R, D_TGT, cell_returns, detect
 from sim.radar.scatterers import N_COLS, occluders
-from sim.scenario import lively_lot
 
 BIN_M = 5.0
 LAST_BIN = 40.0
@@ -99,14 +99,9 @@ def run(mode: str, seeds: int, steps: int, radar: RadarParams | None) -> Tally:
     world_mod.simulate_scans = tally.simulate
     try:
         for seed in range(seeds):
-            sc = lively_lot(np.random.default_rng(seed), n_parked=20)
-            if radar is not None:
-                sc = replace(sc, radar=radar)
-            if mode == "standing":
-                x, y, yaw, _ = sc.ego_start
-                sc = replace(sc, ego_start=(x + 15.0, y, yaw, 0.0))
-            w = world_mod.World(sc, seed=seed)
-            tally.kinds = [v.kind.name for v in sc.vrus] + [k.name for k in w.statics.kinds]
+            w = scene_world(seed, mode, radar)
+            tally.kinds = [v.kind.name for v in w.scenario.vrus] + [
+                k.name for k in w.statics.kinds]
             for _ in range(steps):
                 w.step(0.0, 0.0)
     finally:
