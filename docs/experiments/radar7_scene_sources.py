@@ -23,7 +23,6 @@ full run 47.6 / 82.5 over 3 seeds x 40 steps).
 from __future__ import annotations
 
 import argparse
-import math
 from collections import Counter
 from dataclasses import fields
 
@@ -33,7 +32,7 @@ import sim.world as world_mod
 from sim.calibration import scene_world
 from sim.radar import RadarParams
 from sim.radar.clutter import false_alarms, ghosts, ground_scatterers
-from sim.radar.kernel import _scatter, _seen, scatterer_bound
+from sim.radar.kernel import _scatter, _seen, scatterer_bound, sensor_pose
 from sim.radar.params import I_GROUND_RATE
 from sim.radar.receiver import D_COLS, D_GHOST, D_R, D_TGT, cell_returns, detect
 from sim.radar.scatterers import N_COLS, occluders
@@ -67,12 +66,7 @@ class Tally:
         D = np.empty((4 * cap + 256, D_COLS))
         no_discs = np.zeros((0, 3))
         for s in range(n_scans):
-            mt = mount[int(req.mount[s])]
-            ex, ey, eyaw, ev, ew = ego[s]
-            c, sn = math.cos(eyaw), math.sin(eyaw)
-            rxw, ryw = c * mt[0] - sn * mt[1], sn * mt[0] + c * mt[1]
-            sx, sy, syaw = ex + rxw, ey + ryw, eyaw + mt[2]
-            svx, svy = ev * c - ew * ryw, ev * sn + ew * rxw
+            sx, sy, syaw, svx, svy = sensor_pose(mount[int(req.mount[s])], ego[s])
             cand = _seen(boxes[s], sx, sy, syaw, P)
             n = _scatter(B, boxes[s], vel[s], arc[s], cand, sx, sy, tc, P, g)
             n = ground_scatterers(B, n, sx, sy, syaw, P, g)

@@ -33,6 +33,17 @@ from sim.radar.scatterers import (
 
 
 @nb.njit(cache=True)
+def sensor_pose(mt, ego):
+    """World pose and velocity of a sensor mounted at ``mt = (x, y, yaw)`` (car frame) on an
+    ego at ``ego = (x, y, yaw, v, yaw_rate)``: ``sx, sy, syaw, svx, svy`` (rigid body: the
+    ego's speed along its heading plus the yaw rate's lever arm)."""
+    ex, ey, eyaw, ev, ew = ego[0], ego[1], ego[2], ego[3], ego[4]
+    c, sn = math.cos(eyaw), math.sin(eyaw)
+    rxw, ryw = c * mt[0] - sn * mt[1], sn * mt[0] + c * mt[1]
+    return ex + rxw, ey + ryw, eyaw + mt[2], ev * c - ew * ryw, ev * sn + ew * rxw
+
+
+@nb.njit(cache=True)
 def _seen(boxes, sx, sy, syaw, P):
     """Indices of the boxes a sensor at ``(sx, sy, syaw)`` may see (range and field of
     view, widened by each box's half diagonal)."""
@@ -123,11 +134,7 @@ def scan_kernel(P, mount, scan_mount, ego, boxes, vel, arc, tc, mirror, extra_d,
     nd = 0
     for s in range(n_scans):
         mt = mount[scan_mount[s]]
-        ex, ey, eyaw, ev, ew = ego[s, 0], ego[s, 1], ego[s, 2], ego[s, 3], ego[s, 4]
-        c, sn = math.cos(eyaw), math.sin(eyaw)
-        rxw, ryw = c * mt[0] - sn * mt[1], sn * mt[0] + c * mt[1]
-        sx, sy, syaw = ex + rxw, ey + ryw, eyaw + mt[2]
-        svx, svy = ev * c - ew * ryw, ev * sn + ew * rxw
+        sx, sy, syaw, svx, svy = sensor_pose(mt, ego[s])
         cand = _seen(boxes[s], sx, sy, syaw, P)
         n = _scatter(B, boxes[s], vel[s], arc[s], cand, sx, sy, tc, P, rng)
         n = ground_scatterers(B, n, sx, sy, syaw, P, rng)
