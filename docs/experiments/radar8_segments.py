@@ -27,7 +27,7 @@ from sim.radar.clutter import ground_scatterers
 from sim.radar.gait import N_PED
 from sim.radar.measurement import M_COLS, measure
 from sim.radar.params import I_CPI, I_SEG_EXTENT, I_SPREAD
-from sim.radar.receiver import D_COLS, D_TGT, cell_returns, detect
+from sim.radar.receiver import D_COLS, D_TGT, W_COLS, cell_returns, detect
 from sim.radar.scatterers import C_TGT, N_COLS, body_scatterers
 
 BINS = (1.0, 3.0, 5.0, 10.0, 20.0, 40.0)
@@ -39,7 +39,7 @@ def run(worlds: int, seed: int, params: RadarParams, steps: int = 12, names=None
     rng = np.random.default_rng(seed)
     nrng = np.random.default_rng(seed + 1)
     B = np.empty((600, N_COLS))
-    W = np.empty((600, 11))
+    W = np.empty((600, W_COLS))
     D = np.empty((2000, D_COLS))
     M = np.empty((M_COLS, 2000))
     occ = np.zeros((0, 10))

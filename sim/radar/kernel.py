@@ -22,7 +22,7 @@ from sim.radar.params import (
     I_SPREAD,
     I_VEH_CELLS,
 )
-from sim.radar.receiver import D_COLS, D_GHOST, D_TGT, cell_returns, detect
+from sim.radar.receiver import D_COLS, D_GHOST, D_TGT, W_COLS, cell_returns, detect
 from sim.radar.scatterers import (
     N_COLS,
     body_scatterers,
@@ -127,7 +127,7 @@ def scan_kernel(P, mount, scan_mount, ego, boxes, vel, arc, tc, mirror, extra_d,
     cap_b = scatterer_bound(tc, boxes, P[I_GROUND_RATE], fine) if n_scans else 0
     cap_d = n_scans * (2 * cap_b + 64 + extra_d)
     B = np.empty((cap_b, N_COLS))
-    W = np.empty((cap_b, 12))
+    W = np.empty((cap_b, W_COLS))
     D = np.empty((cap_d, D_COLS))
     M = np.empty((M_COLS, cap_d))
     counts = np.zeros(n_scans, dtype=np.int64)

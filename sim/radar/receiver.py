@@ -70,6 +70,8 @@ from sim.radar.scatterers import (
 #: the return, scan index, ghost flag.
 D_R, D_AZ, D_VR, D_POW, D_TGT, D_X, D_Y, D_VX, D_VY, D_SCAN, D_GHOST = range(11)
 D_COLS = 11
+#: Columns of a resolution-cell row of :func:`cell_returns` (its docstring lists them).
+W_COLS = 12
 
 
 @nb.njit(cache=True)

@@ -16,6 +16,7 @@ from sim.radar.kernel import scatterer_bound
 from sim.radar.receiver import (
     D_COLS,
     D_POW,
+    W_COLS,
     _peaks,
     _rd_power_order,
     cell_returns,
@@ -52,7 +53,7 @@ def test_cell_merge_matches_a_numpy_groupby():
     B[:, 4] = rng.choice([0.0, 1.0], n)  # two velocities along x
     B[:, 6] = np.arange(n)
     B[:, 7] = 1.0
-    W = np.zeros((n, 12))
+    W = np.zeros((n, W_COLS))
     nc = cell_returns(B, n, 0.0, 0.0, 0.0, 0.0, 0.0, p._packed, W, np.zeros((0, 5)),
                       np.zeros((0, 6)))
     rr = np.hypot(B[:, 0], B[:, 1])
@@ -150,7 +151,7 @@ def test_unresolved_power_joins_the_nearest_detection_of_its_peak():
     # of that cell beyond the estimator's limit (a peak, no row); 3 is masked by 4, which
     # is masked by 0 (a chain); 5 is below the threshold (not merged). Azimuths: 2 and 3
     # lie nearest to 1, 4 nearest to 0.
-    W = np.zeros((6, 12))
+    W = np.zeros((6, W_COLS))
     W[:, 1] = 0.00, 0.10, 0.09, 0.12, 0.01, 0.10
     power = np.array([100.0, 50.0, 11.0, 21.0, 31.0, 0.5])
     above = np.array([True, True, True, True, True, False])
