@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -229,8 +229,6 @@ def radar_params(settings: list[str]) -> RadarParams | None:
     ValueError for an unknown field or a value that does not parse."""
     if not settings:
         return None
-    from dataclasses import fields
-
     types = {f.name: str(f.type) for f in fields(RadarParams) if not f.name.startswith("_")}
     kw: dict[str, bool | int | float] = {}
     for item in settings:
