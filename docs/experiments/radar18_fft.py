@@ -69,17 +69,19 @@ import numpy as np
 from scipy.ndimage import maximum_filter, uniform_filter
 
 import sim.world as world_mod
-from sim.calibration import BINS, CLASSES, COUNT_TARGET, RCS_TARGET, _bare, _in_bin, _placed
+from sim.calibration import (BINS, CLASSES, COUNT_TARGET, RCS_TARGET, _bare, _in_bin, _placed,
+                             scene_world)
 from sim.radar import RadarParams
-from sim.radar.kernel import _scatter, _seen, sensor_pose
+from sim.radar.clutter import ground_scatterers
+from sim.radar.kernel import _scatter, _seen, scan_bound, sensor_pose
 from sim.radar.measurement import M_COLS, measure
 from sim.radar.params import (I_CPI, I_DOA_DR, I_FOV, I_INTERF, I_MAX_RANGE, I_MIN_RANGE,
                               I_PEAK_CELLS, I_PEAKS, I_PN_RANGE, I_RANGE_REF, I_RANGE_RES,
-                              I_RCS_REF, I_SNR_REF, I_VR_MAX, I_VR_RES)
+                              I_RCS_REF, I_SENSOR_H, I_SNR_REF, I_VR_MAX, I_VR_RES)
 from sim.radar.receiver import D_AZ, D_COLS, D_GHOST, D_POW, D_R, D_VR, extent_gain_db, \
     noise_floor
 from sim.radar.scatterers import (C_DVX, C_DVY, C_DZ, C_SIG, C_SW, C_TGT, C_VX, C_VY, C_X,
-                                  C_Y, C_Z, N_COLS)
+                                  C_Y, C_Z, N_COLS, hidden, occluders)
 
 N_CH = 12
 N_R, N_D = 256, 128
@@ -143,8 +145,8 @@ class Chain:
         ``vr_res``) over the chirps: its response is ``sum_n w_n D_r(dr + nu (n / N_d -
         1/2)) e^{j 2 pi dd n / N_d} / sum w`` (nu the walk in range bins), the range
         PSF's migration across the Doppler FFT; without it ``D_r(dr) D_d(dd)``."""
-        fr = r / self.P[I_RANGE_RES] - 0.5  # bin i's centre at (i + 0.5) range_res
-        fd = vr / self.vr_res - 0.5
+        fr = r / self.P[I_RANGE_RES]  # bin i at i range_res, Doppler bin j at j vr_res (DC 0)
+        fd = vr / self.vr_res
         nu = vr * self.cpi / self.P[I_RANGE_RES] if self.walk else np.zeros_like(vr)
         wide = self.psf + int(math.ceil(0.5 * np.abs(nu).max()))
         pad = wide + GUARD + REACH + 2
@@ -229,8 +231,8 @@ class Chain:
                 kept += 1
                 if ps[k] < 1.0:
                     continue
-                out.append(((i0 + a + 0.5) * self.P[I_RANGE_RES], math.asin(u[k]),
-                            (j0 + b + 0.5) * self.vr_res, p[k]))
+                out.append(((i0 + a) * self.P[I_RANGE_RES], math.asin(u[k]),
+                            (j0 + b) * self.vr_res, p[k]))
         return np.array(out).reshape(-1, 4)
 
 
@@ -273,7 +275,7 @@ def check_psf(chain: Chain) -> list[str]:
     walk, chain.walk = chain.walk, False  # the normalisation: a point at rest in range
     for k_ang in (0, 5, -11):
         u = 2.0 * k_ang / chain.m_ang
-        r, vr = np.array([(100 + 0.5) * dr]), np.array([(3 + 0.5) * vres])
+        r, vr = np.array([100 * dr]), np.array([3 * vres])
         amp = np.array([math.sqrt(s * G_ANG)])
         sig, i0, j0 = chain.cube(r, np.array([math.asin(u)]), vr, amp)
         p = chain.angle_spectrum(sig)
@@ -289,9 +291,9 @@ def check_psf(chain: Chain) -> list[str]:
     assert np.allclose(chain.dd(d), chain.dd.direct(d), atol=1e-12)
     if walk:  # a point walking at 5 m/s radially: its peak loss and energy ratio
         chain.walk = True
-        r = np.array([(100 + 0.5) * dr])
+        r = np.array([100 * dr])
         for v in (5.0, -5.0):
-            fd = round(v / vres) * vres + 0.5 * vres  # on a Doppler bin centre
+            fd = round(v / vres) * vres  # on a Doppler bin centre
             sig = chain.cube(r, np.zeros(1), np.array([fd]), np.ones(1))[0][..., 0]
             chain.walk = False
             still = chain.cube(r, np.zeros(1), np.array([fd]), np.ones(1))[0][..., 0]
@@ -303,8 +305,8 @@ def check_psf(chain: Chain) -> list[str]:
     for off in (0.5, 1.0, 2.0):
         g = abs(chain.dr(np.array([off]))[0]) ** 2
         lines.append(f"range PSF {off:g} bin off: {10 * math.log10(max(g, 1e-30)):.2f} dB")
-    r = np.array([(100 + 0.5) * dr + 0.5 * dr])  # half a range bin off: two equal cells
-    sig, i0, _ = chain.cube(r, np.zeros(1), np.array([0.5 * vres]), np.array([math.sqrt(s * G_ANG)]))
+    r = np.array([100.5 * dr])  # half a range bin off: two equal cells
+    sig = chain.cube(r, np.zeros(1), np.zeros(1), np.array([math.sqrt(s * G_ANG)]))[0]
     p = chain.angle_spectrum(sig)[..., 0]
     top2 = np.sort(p.ravel())[-2:] / s
     assert abs(top2[0] - top2[1]) < 1e-9
@@ -404,7 +406,6 @@ def scatterer_snr(B, sx, sy, syaw, svx, svy, P):
                   / max(1.0, sm / P[I_VR_RES]))
         if P[I_PN_RANGE] > 0.0:
             snr[i] /= noise_floor(r[i], P)
-    assert np.all(B[:, C_TGT] == B[0, C_TGT])
     return r, az, vr, snr, B[:, C_SW].astype(int)
 
 
@@ -442,6 +443,73 @@ def run_class(name: str, worlds: int, seed: int, chains, rng, steps: int = 6):
     return col
 
 
+class SceneCollector(Collector):
+    """The standing scene's scans of one sensor (mount index ``mount``): the kernel's count
+    (every detection: targets, ground, ghosts, noise) and the chain's over every scatterer
+    of the scan (``_scatter`` for every target the sensor may see, ``ground_scatterers``,
+    occlusion by ``hidden`` as in ``cell_returns``); the chain's detections are those whose
+    cell holds at least the noise mean of some scatterer's power (no noise false alarms:
+    the kernel's Poisson ``n_cells pfa`` is added to the chain's count for comparison)."""
+
+    def __init__(self, params, chains, rng, mount: int) -> None:
+        super().__init__(params, chains, rng)
+        self.mount = mount
+        self.kernel_n: list[int] = []
+        self.chain_n: dict = {(c, f): [] for c in chains for f in (False, True)}
+
+    def __call__(self, params, targets, req, rng, *args, **kw):
+        scans = self.real(params, targets, req, rng, *args, **kw)
+        t0 = time.perf_counter()
+        P, mount = params._packed, params._mount
+        tc = targets.tables().constants
+        n_scans, m_t = req.t.shape[0], len(targets)
+        boxes = np.ascontiguousarray(req.box, dtype=float).reshape(n_scans, m_t, 5)
+        vel = np.ascontiguousarray(req.vel, dtype=float).reshape(n_scans, m_t, 2)
+        arc = np.ascontiguousarray(req.arc, dtype=float)
+        ego = np.column_stack([req.ex, req.ey, req.eyaw, req.ev, req.ew]).astype(float)
+        cap = scan_bound(P, tc, boxes)
+        B = np.empty((cap, N_COLS))
+        for s in range(n_scans):
+            if int(req.mount[s]) != self.mount:
+                continue
+            self.kernel_n.append(len(scans[s]))
+            sx, sy, syaw, svx, svy = sensor_pose(mount[int(req.mount[s])], ego[s])
+            cand = _seen(boxes[s], sx, sy, syaw, P)
+            n = _scatter(B, boxes[s], vel[s], arc[s], cand, sx, sy, tc, P, self.rng)
+            n = ground_scatterers(B, n, sx, sy, syaw, P, self.rng)
+            occ = occluders(boxes[s], tc[:, 7], cand, sx, sy)
+            keep = np.ones(n, dtype=bool)
+            hs = P[I_SENSOR_H]
+            for i in range(n):
+                dx, dy = B[i, C_X] - sx, B[i, C_Y] - sy
+                keep[i] = not (occ.shape[0] and hidden(
+                    sx, sy, hs, B[i, C_X], B[i, C_Y], B[i, C_Z], int(B[i, C_TGT]),
+                    math.hypot(dx, dy), math.atan2(dy, dx), boxes[s], occ))
+            sc = scatterer_snr(B[:n][keep], sx, sy, syaw, svx, svy, P)
+            for c in self.chains:
+                for cfar in (False, True):
+                    k = 0 if sc is None else c.detect(*sc, self.rng, cfar).shape[0]
+                    self.chain_n[(c, cfar)].append(k)
+        self.timing += time.perf_counter() - t0
+        return scans
+
+
+def run_scene(lots, steps: int, chains, rng, mount: int = 2):
+    """``sim.calibration.scene_world(seed, "standing")`` for the lot seeds ``lots``,
+    ``steps`` world steps each (the scene rows' loop), scans of mount index ``mount``."""
+    rp = RadarParams()
+    col = SceneCollector(rp, chains, rng, mount)
+    world_mod.simulate_scans = col
+    try:
+        for seed in lots:
+            w = scene_world(seed, "standing")
+            for _ in range(steps):
+                w.step(0.0, 0.0)
+    finally:
+        world_mod.simulate_scans = col.real
+    return col
+
+
 def rows(samples):
     """Per range bin: (detections per scan, mean RCS dBsm, scans)."""
     out = []
@@ -457,13 +525,16 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--worlds", type=int, default=60)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--classes", nargs="+", default=["car", "large vehicle"])
+    ap.add_argument("--classes", nargs="*", default=["car", "large vehicle"])
     ap.add_argument("--map", choices=("sum", "max"), default="sum")
     ap.add_argument("--angle-bins", type=int, default=64)
     ap.add_argument("--vr-res", type=float, nargs="+", default=[0.028, 0.1])
     ap.add_argument("--psf-bins", type=int, default=8)
     ap.add_argument("--walk", action="store_true",
                     help="range migration over the CPI in the chain's PSF")
+    ap.add_argument("--scene", type=int, nargs="*", default=None, metavar="LOT",
+                    help="also the standing scene of these lot seeds (front-left sensor)")
+    ap.add_argument("--scene-steps", type=int, default=20)
     ap.add_argument("--check-only", action="store_true")
     a = ap.parse_args()
     rp = RadarParams()
@@ -493,6 +564,16 @@ def main() -> None:
             tr = RCS_TARGET.get(name, (float("nan"),) * 6)[i]
             cells = " ".join(f"{r[i][0]:5.1f} ({r[i][2]:4d}) {r[i][1]:+6.1f}" for _, r in cols)
             print(f"{b:4g} {tn:5.1f} {tr:+6.1f} " + cells)
+    if a.scene:
+        t0 = time.perf_counter()
+        col = run_scene(a.scene, a.scene_steps, chains, rng)
+        nfa = rp.n_cells * rp.pfa
+        print(f"\nstanding scene, lots {a.scene}, {a.scene_steps} steps, front-left sensor, "
+              f"{len(col.kernel_n)} scans; {time.perf_counter() - t0:.0f} s: detections per "
+              f"scan, kernel {np.mean(col.kernel_n):.1f} (target 95, band >= 71.2)")
+        for (c, cfar), v in col.chain_n.items():
+            print(f"  chain {'b CA' if cfar else 'a'} vr_res {c.vr_res:g}: {np.mean(v):.1f} "
+                  f"+ {nfa:.1f} noise false alarms (the kernel's n_cells pfa)")
 
 
 if __name__ == "__main__":
