@@ -1,6 +1,6 @@
 """Radar calibration against RadarScenes:
 ``python -m sim.calibration [--reduced] [--seed K | --seeds K ...] [--worlds N] [--radar
-FIELD=VALUE ...] [--headings road [--parallel P]]``.
+FIELD=VALUE ...] [--headings road [--parallel P]] [--ego-speed V]``.
 
 Prints every row of the target table of ``research/radar-calibration.md`` (detections per
 object per scan and RCS per detection by class and radial distance; whole-scene detections
@@ -36,6 +36,12 @@ Headings (measurement option, radar13): ``--headings road [--parallel P]`` draws
 and the large vehicle's heading from road traffic (:class:`RoadHeadings`) instead of
 uniformly; the other classes, the positions, speeds and world seeds stay the ones of the
 default ``--headings random`` (the same draws, the heading mapped from the same uniform).
+
+Ego speed (measurement option): ``--ego-speed V`` drives the moving scene's ego at ``V`` m/s
+(at most :data:`MAX_EGO_SPEED`) instead of the lively lot's 2 m/s, the same lots and steps:
+RadarScenes' moving scans come from street driving (> 100 km in > 4 h of recording, about
+25 km/h or 7 m/s on average, stops included; radar-scenes.com statistics), and a faster ego
+spreads the static world over more Doppler bins.
 """
 
 from __future__ import annotations
@@ -73,6 +79,9 @@ SCENE_TARGET = {"standing": 95.0, "moving": 205.0}
 #: standing scene ranges 64.5-76.6 detections per scan over seeds 0-9 (2026-12-24), so the
 #: three lots of the runs before that day put the mean 1.2 above the ten lots' (72.1 / 70.9).
 SCENE_LOTS = 10
+#: Highest ``--ego-speed`` (m/s): a full run's 40 steps of 0.1 s then drive 32 m of the
+#: lively lot's 40 m aisle from its start (x = -18 m), short of its end.
+MAX_EGO_SPEED = 8.0
 FA_BAND = (0.015, 0.035)
 #: Pedestrian limb Doppler half-spread about the torso (m/s), section 4: crossing in front
 #: of the sensor ±0.25-0.7; walking radially ±1-3 (the legs' and feet's full swing).
@@ -208,25 +217,39 @@ def object_rows(worlds: int, steps: int, radar=None, seed: int = 0,
     return rows
 
 
-def scene_world(seed: int, mode: str, radar: RadarParams | None = None) -> World:
+def _check_ego_speed(ego_speed) -> None:
+    if ego_speed is None:
+        return
+    if isinstance(ego_speed, bool) or not isinstance(ego_speed, (int, float)):
+        raise TypeError(f"ego_speed must be a number or None, got {ego_speed!r}")
+    if not 0.0 < ego_speed <= MAX_EGO_SPEED:
+        raise ValueError(f"ego_speed must be in (0, {MAX_EGO_SPEED:g}] m/s, got {ego_speed!r}")
+
+
+def scene_world(seed: int, mode: str, radar: RadarParams | None = None,
+                ego_speed: float | None = None) -> World:
     """The whole-scene protocol's world: the default lively lot of ``seed`` (20 parked
     cars), the ego driving its aisle (``mode`` "moving") or standing 15 m further in
-    ("standing"); ``radar`` replaces the scenario's radar parameters."""
+    ("standing"); ``radar`` replaces the scenario's radar parameters; ``ego_speed`` (m/s,
+    moving only) replaces the lot's aisle speed (None: the lot's 2 m/s)."""
+    _check_ego_speed(ego_speed)
     sc = lively_lot(np.random.default_rng(seed), n_parked=20)
     if radar is not None:
         sc = replace(sc, radar=radar)
+    x, y, yaw, v = sc.ego_start
     if mode == "standing":
-        x, y, yaw, _ = sc.ego_start
         sc = replace(sc, ego_start=(x + 15.0, y, yaw, 0.0))
+    elif ego_speed is not None:
+        sc = replace(sc, ego_start=(x, y, yaw, float(ego_speed)))
     return World(sc, seed=seed)
 
 
-def scene_rows(seeds: int, steps: int, radar=None) -> list[Row]:
+def scene_rows(seeds: int, steps: int, radar=None, ego_speed: float | None = None) -> list[Row]:
     rows, per_scan = [], {}
     for mode in ("standing", "moving"):
         counts = []
         for seed in range(seeds):
-            w = scene_world(seed, mode, radar)
+            w = scene_world(seed, mode, radar, ego_speed)
             for _ in range(steps):
                 counts += [len(s) for s in w.step(0.0, 0.0).scans]
         per_scan[mode] = float(np.mean(counts))
@@ -278,12 +301,14 @@ def doppler_rows(worlds: int, radar=None) -> list[Row]:
 
 def calibration_rows(reduced: bool = False, radar: RadarParams | None = None, seed: int = 0,
                      worlds: int | None = None, road: RoadHeadings | None = None,
-                     shared: list[Row] | None = None) -> list[Row]:
+                     shared: list[Row] | None = None,
+                     ego_speed: float | None = None) -> list[Row]:
     """Every calibration row; ``reduced`` runs fewer worlds (for the test); object worlds
     from the generators ``seed + class index``, ``worlds`` per class (None: 24 reduced, 360
     full); ``road`` the vehicles' road-traffic headings (None: uniform, the protocol);
     ``shared``: the scene and Doppler rows of an earlier call with the same radar, reused
-    (they do not depend on the object seed)."""
+    (they do not depend on the object seed); ``ego_speed`` the moving scene's ego speed in
+    m/s (None: the lively lot's 2 m/s, the protocol)."""
     if road is not None and not isinstance(road, RoadHeadings):
         raise TypeError(f"road must be a RoadHeadings or None, got {road!r}")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -294,19 +319,22 @@ def calibration_rows(reduced: bool = False, radar: RadarParams | None = None, se
     w, st = (24, 4) if reduced else (360, 6)
     w = w if worlds is None else worlds
     if shared is None:
-        shared = _shared_rows(reduced, radar)
+        shared = _shared_rows(reduced, radar, ego_speed)
     return object_rows(w, st, radar, seed, road) + list(shared)
 
 
-def _shared_rows(reduced: bool, radar: RadarParams | None) -> list[Row]:
+def _shared_rows(reduced: bool, radar: RadarParams | None,
+                 ego_speed: float | None = None) -> list[Row]:
     """The rows that do not depend on the object seed: scene and Doppler."""
-    return (scene_rows(1 if reduced else SCENE_LOTS, 15 if reduced else 40, radar)
+    _check_ego_speed(ego_speed)
+    return (scene_rows(1 if reduced else SCENE_LOTS, 15 if reduced else 40, radar, ego_speed)
             + doppler_rows(3 if reduced else 8, radar))
 
 
 def seeds_rows(seeds: list[int], reduced: bool = False, radar: RadarParams | None = None,
                worlds: int | None = None,
-               road: RoadHeadings | None = None) -> list[list[Row]]:
+               road: RoadHeadings | None = None,
+               ego_speed: float | None = None) -> list[list[Row]]:
     """:func:`calibration_rows` for each object seed of ``seeds`` (one list of rows a seed,
     in the rows' order): the object rows drawn per seed, the scene and Doppler rows (which
     do not depend on it) measured once and shared, so each list is what ``--seed`` prints."""
@@ -315,7 +343,7 @@ def seeds_rows(seeds: list[int], reduced: bool = False, radar: RadarParams | Non
     for k in seeds:
         if isinstance(k, bool) or not isinstance(k, int) or k < 0:
             raise ValueError(f"seeds must be ints >= 0, got {k!r}")
-    shared = _shared_rows(reduced, radar)
+    shared = _shared_rows(reduced, radar, ego_speed)
     return [calibration_rows(reduced, radar, k, worlds, road, shared=shared) for k in seeds]
 
 
@@ -370,6 +398,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="vehicle headings: random (the protocol) or road traffic")
     ap.add_argument("--parallel", type=float, default=None, metavar="P",
                     help="with --headings road: share parallel to the ego (default 0.8)")
+    ap.add_argument("--ego-speed", type=float, default=None, metavar="V",
+                    help="the moving scene's ego speed in m/s (default: the lively lot's 2; "
+                         "RadarScenes drove > 100 km in > 4 h, about 7)")
     args = ap.parse_args(sys.argv[1:] if argv is None else argv)
     if args.parallel is not None and args.headings != "road":
         ap.error("--parallel needs --headings road")
@@ -381,11 +412,13 @@ def main(argv: list[str] | None = None) -> int:
             road = RoadHeadings() if args.parallel is None else RoadHeadings(args.parallel)
         if args.seeds is not None:
             table = seeds_rows(args.seeds, reduced=args.reduced, worlds=args.worlds,
-                               radar=radar_params(args.radar), road=road)
+                               radar=radar_params(args.radar), road=road,
+                               ego_speed=args.ego_speed)
         else:
             seed = 0 if args.seed is None else args.seed
             rows = calibration_rows(reduced=args.reduced, seed=seed, worlds=args.worlds,
-                                    radar=radar_params(args.radar), road=road)
+                                    radar=radar_params(args.radar), road=road,
+                                    ego_speed=args.ego_speed)
     except (ValueError, TypeError) as e:
         ap.error(str(e))
     if args.seeds is not None:

@@ -21,6 +21,7 @@ from sim.calibration import (
     object_rows,
     object_samples,
     radar_params,
+    scene_world,
     seeds_rows,
 )
 
@@ -207,3 +208,30 @@ def test_cli_rejects_bad_heading_options(capsys, argv, msg):
     with pytest.raises(SystemExit):
         main(argv)
     assert msg in capsys.readouterr().err
+
+
+def test_ego_speed_drives_the_moving_scene_only():
+    # 10 steps of 0.1 s at constant speed: 5 m at 5 m/s, 2 m at the lot's own 2 m/s
+    for v, dx in ((None, 2.0), (5.0, 5.0)):
+        w = scene_world(0, "moving", ego_speed=v)
+        x0 = w.ego.x
+        for _ in range(10):
+            w.step(0.0, 0.0)
+        assert w.ego.x - x0 == pytest.approx(dx)
+    assert scene_world(0, "standing", ego_speed=5.0).ego.v == 0.0
+
+
+@pytest.mark.parametrize("v, err", [(0.0, ValueError), (-1.0, ValueError), (8.5, ValueError),
+                                    ("7", TypeError), (True, TypeError)])
+def test_ego_speed_is_validated(v, err):
+    with pytest.raises(err, match="ego_speed"):
+        scene_world(0, "moving", ego_speed=v)
+    with pytest.raises(err, match="ego_speed"):
+        calibration_rows(reduced=True, ego_speed=v)
+
+
+def test_cli_rejects_a_bad_ego_speed(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["--reduced", "--ego-speed", "9"])
+    assert e.value.code == 2
+    assert "ego_speed must be in (0, 8] m/s" in capsys.readouterr().err
