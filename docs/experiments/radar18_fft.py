@@ -4,7 +4,12 @@ more for near ones than the kernel's cell model?
 
     PYTHONPATH=$PWD python docs/experiments/radar18_fft.py [--worlds 60] [--seed 0]
         [--classes car "large vehicle"] [--map sum|max] [--angle-bins 64]
-        [--vr-res 0.028 0.1] [--check-only]
+        [--vr-res 0.028 0.1] [--walk] [--psf-bins 8] [--check-only]
+    PYTHONPATH=$PWD python docs/experiments/radar18_fft.py --worlds 0 --classes \
+        --scene 0 1 2 3 4 --scene-steps 40 [--map max]
+
+Figures and what they say: docs/experiments/README.md, radar18 (fed the kernel's scatterers,
+the chain gives about the kernel's vehicle counts, RCS means 1-2 dB lower).
 
 A diagnostic, not a change of the radar. The worlds are the calibration's own
 (``sim.calibration._placed`` and ``_bare``, the draws of ``object_scans``: ``--worlds`` per
@@ -22,7 +27,9 @@ exponential, III the mean of two).
 Signal chain, analytically in the FFT domain (no time-domain samples): scatterer k adds
 ``a_k D_r(dr) D_d(dd) e^{j pi m sin az_k}`` to channel m (12-element lambda/2 ULA) of the
 (range, Doppler) cell whose centre is dr range bins (0.15 m) and dd Doppler bins (the
-kernel's ``vr_res``, or ``--vr-res``) away, over +-``--psf-bins`` cells; ``D`` the DTFT of
+kernel's ``vr_res``, or ``--vr-res``; range bin i at i range_res, Doppler bin j at j vr_res,
+the DC bin at 0 m/s) away, over +-``--psf-bins`` cells (``--walk``: the range PSF migrating
+over the chirps, ``Chain.cube``); ``D`` the DTFT of
 an N-point periodic Hann window normalised to 1 at 0 (N_r 256 range samples, N_d 128
 chirps), ``a_k = sqrt(SNR_k f_k G) e^{j phi_k}`` (f_k the Swerling draw, phi_k uniform).
 Unit-power complex Gaussian noise per channel cell. Angle: a Hann taper over the 12
@@ -52,9 +59,10 @@ measured range with the leakage floor added back, plus its range and 1 dB RCS no
 Output per class and range bin (1 ... 40 m; a scan counts when it has >= 1 detection of the
 object, binned by their mean range): detections per scan and mean RCS (dBsm) for the kernel
 (these very worlds), the chain with (a) and with (b) for each ``--vr-res``, and RadarScenes'
-targets. Not modelled in the chain: range migration during the CPI (the kernel's
-``range_migration`` only widens its peak window), the ground patches, ghosts, the window's
-noise correlation between neighbouring cells.
+targets. ``--scene``: the standing scene (``sim.calibration.scene_world(seed, "standing")``,
+the front-left sensor), every scatterer of the scan (``SceneCollector``). Not modelled in the
+chain: the ground patches in the object worlds, ghosts, the window's noise correlation
+between neighbouring cells; range migration only with ``--walk``.
 """
 
 from __future__ import annotations  # noqa: I001  (scenarios before numpy, below)
