@@ -40,6 +40,12 @@ class TargetClass:
       ``pedestrian``, ``group`` or ``cyclist`` (body segments with gait micro-Doppler).
     - ``z_range``: heights of outline / diffuse scatterers (m).
     - ``aspect_db``: loss when the ray grazes a face, ``aspect_db * sin^2(incidence)`` [K].
+    - ``centres``: share of a box vehicle's RCS (outline model, label CAR or TRUCK) in its
+      dominant scattering centres — the two wheel houses of the flank facing the sensor and
+      the bumper / lamp corner nearest it, or the specular point of a face whose normal slab
+      holds the sensor (Bühren & Yang 2006; ``sim.radar.scatterers.centre_layout``); the
+      outline shares the rest as without it. 0 (every class's default): no centres
+      (radar19's experiment, docs/experiments/README.md).
     """
 
     name: str
@@ -55,6 +61,7 @@ class TargetClass:
     spacing: float = 0.5
     z_range: tuple[float, float] = (0.2, 1.0)
     aspect_db: float = 0.0
+    centres: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("length", "width", "height", "spacing"):
@@ -75,6 +82,14 @@ class TargetClass:
                              f"{self.z_range}")
         if self.label not in set(Label):
             raise ValueError(f"label must be a RadarScenes raw id 0..11, got {self.label}")
+        if isinstance(self.centres, bool) or not isinstance(self.centres, (int, float)):
+            raise TypeError(f"centres must be a number, got {self.centres!r}")
+        if not 0.0 <= self.centres < 1.0:
+            raise ValueError(f"centres must be in [0, 1), got {self.centres!r}")
+        if self.centres > 0.0 and not (self.model == "outline"
+                                       and self.label in (Label.CAR, Label.TRUCK)):
+            raise ValueError(f"centres > 0 needs a box vehicle (outline model, label CAR or "
+                             f"TRUCK), got {self.name!r}")
 
 
 #: Adult pedestrian: Euro NCAP EPTa box 0.60 (along the heading) x 0.50 x 1.80 m (Vector

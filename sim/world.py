@@ -196,6 +196,7 @@ class World:
             actor=np.concatenate([np.arange(a), np.full(len(kinds) - a, -1)]).astype(int),
             track_id=np.array(ids, dtype="S36"),
             mirror=np.array([k is WALL for k in kinds], dtype=bool),
+            centres=np.array([k.centres for k in kinds], dtype=float),
         )
         self._target_tables = self.targets.tables()
 

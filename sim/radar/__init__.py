@@ -61,7 +61,8 @@ class Targets:
     ``z_lo, z_hi`` scatterer heights (m); ``height`` top of the target (m, for occlusion and
     body scaling); ``phase`` gait phase offset in [0, 1); ``actor`` the VRU index or -1;
     ``track_id`` bytes; ``mirror`` walls that make multipath ghosts (parked vehicles,
-    labelled CAR or TRUCK without an actor, are mirrors too).
+    labelled CAR or TRUCK without an actor, are mirrors too); ``centres`` each class's
+    ``TargetClass.centres`` share (None: 0 for every target).
     """
 
     rcs_db: np.ndarray
@@ -77,22 +78,26 @@ class Targets:
     actor: np.ndarray
     track_id: np.ndarray
     mirror: np.ndarray
+    centres: np.ndarray | None = None
 
     def __len__(self) -> int:
         return self.rcs_db.shape[0]
 
     def constants(self) -> np.ndarray:
-        """The kernel's per-target table, shape (M, 10) (see ``kernel._scatter``): column 9
+        """The kernel's per-target table, shape (M, 11) (see ``kernel._scatter``): column 9
         flags the vehicles (outline targets labelled CAR or TRUCK), whose outline
         ``RadarParams.vehicle_cells`` samples per resolution cell and whose scatterers
-        ``RadarParams.vehicle_extent`` spreads in height."""
+        ``RadarParams.vehicle_extent`` spreads in height; column 10 a vehicle's share of
+        its RCS in its dominant centres (``TargetClass.centres``; 0 for other targets)."""
         if not len(self):
-            return np.zeros((0, 10))
+            return np.zeros((0, 11))
         vehicle = (np.asarray(self.model) == 0) & np.isin(self.label, _VEHICLE_LABELS)
+        centres = (np.zeros(len(self)) if self.centres is None
+                   else np.where(vehicle, np.asarray(self.centres, dtype=float), 0.0))
         return np.column_stack([
             self.model.astype(float), self.spacing, self.z_lo, self.z_hi,
             10.0 ** (self.rcs_db / 10.0), self.aspect_db, self.swerling.astype(float),
-            self.height, self.phase, vehicle.astype(float)])
+            self.height, self.phase, vehicle.astype(float), centres])
 
     def tables(self) -> TargetTables:
         """What :func:`simulate_scans` derives from the targets, to build once per world."""
@@ -109,7 +114,7 @@ class Targets:
 
 @dataclass(frozen=True)
 class TargetTables:
-    """:meth:`Targets.tables`: the kernel's per-target ``constants`` (M, 10) and ``mirror``
+    """:meth:`Targets.tables`: the kernel's per-target ``constants`` (M, 11) and ``mirror``
     flags (M,; walls and parked vehicles), and the detections' ``label`` (uint8), ``actor``
     (int32) and ``track_id`` (S36) per target, shape (M + 1,): the last row is the one of
     ghosts, ground returns and noise (static, no actor, no track)."""

@@ -32,6 +32,7 @@ from sim.radar.scatterers import (
     diffuse_scatterers,
     occluders,
     outline_scatterers,
+    vehicle_centres,
 )
 
 
@@ -67,8 +68,8 @@ def _seen(boxes, sx, sy, syaw, P):
 @nb.njit(cache=True)
 def _scatter(B, boxes, vel, arc, cand, sx, sy, tc, P, rng):
     """Scatterers of every candidate target into ``B``; ``tc`` per-target constants
-    (model, spacing, z_lo, z_hi, sigma m², aspect dB, swerling, height, phase, vehicle;
-    :meth:`sim.radar.Targets.constants`)."""
+    (model, spacing, z_lo, z_hi, sigma m², aspect dB, swerling, height, phase, vehicle,
+    centres share; :meth:`sim.radar.Targets.constants`)."""
     n = 0
     spread = P[I_SPREAD]
     fine = P[I_RANGE_RES] if P[I_VEH_CELLS] != 0.0 else 0.0
@@ -78,8 +79,13 @@ def _scatter(B, boxes, vel, arc, cand, sx, sy, tc, P, rng):
         bx = (boxes[m, 0], boxes[m, 1], boxes[m, 2], boxes[m, 3], boxes[m, 4])
         zr = (tc[m, 2], tc[m, 3])
         if model == 0:
+            sig = tc[m, 4]
+            if tc.shape[1] > 10 and tc[m, 10] > 0.0:  # a vehicle's dominant centres
+                n = vehicle_centres(B, n, sx, sy, bx, (vel[m, 0], vel[m, 1]),
+                                    sig * tc[m, 10], spread, float(m), tc[m, 6], rng)
+                sig = sig * (1.0 - tc[m, 10])
             n = outline_scatterers(B, n, sx, sy, bx, (vel[m, 0], vel[m, 1]), tc[m, 1], zr,
-                                   tc[m, 4], tc[m, 5], spread, float(m), tc[m, 6], rng,
+                                   sig, tc[m, 5], spread, float(m), tc[m, 6], rng,
                                    fine if tc[m, 9] != 0.0 else 0.0, P[I_ARRAY_BEAM],
                                    P[I_VEH_EXTENT] if tc[m, 9] != 0.0 else 0.0)
         elif model == 3:
@@ -97,7 +103,8 @@ def scatterer_bound(tc, boxes, ground_rate, fine=0.0, pieces=1):
     """Buffer rows for the scatterers of one scan: an upper bound over all targets, with
     their largest half sizes over the scans ``boxes`` (S, M, 5), plus the ground's Poisson
     ``ground_rate`` draw (to 8 standard deviations) and a margin. ``fine`` > 0: vehicles
-    (``tc[:, 9]``) sampled down to ``fine`` m (``RadarParams.vehicle_cells``)."""
+    (``tc[:, 9]``) sampled down to ``fine`` m (``RadarParams.vehicle_cells``); three rows
+    more for a vehicle with dominant centres (``tc[:, 10]`` > 0)."""
     total = 0.0
     for m in range(tc.shape[0]):
         a = b = -np.inf
@@ -108,6 +115,8 @@ def scatterer_bound(tc, boxes, ground_rate, fine=0.0, pieces=1):
             sp = min(sp, fine)
         if model == 0:  # outline: every edge
             total += 2.0 * (np.rint(2.0 * a / sp) + np.rint(2.0 * b / sp)) + 4.0
+            if tc.shape[1] > 10 and tc[m, 10] > 0.0:  # dominant centres
+                total += 3.0
         elif model == 3:  # diffuse
             total += np.rint(4.0 * a * b / (sp * sp)) + 1.0
         elif model == 4:  # group: three bodies

@@ -90,6 +90,62 @@ def outline_scatterers(B, n, sx, sy, box, vel, spacing, zr, sig, aspect_db, spre
     return n
 
 
+#: Dominant centres of a box vehicle (``TargetClass.centres``, radar19's experiment): the
+#: axles at ``± AXLE_FRACTION`` of the box's length from its centre (a car's 4.5 m: wheelbase
+#: 2.7 m [K]); the wheel houses at the wheel-hub height ``HUB_Z`` (a car's 205/55 R16 tyre,
+#: radius 0.316 m [K]; a bus's 0.478 m), the bumper / lamp corner and a face's specular point
+#: at ``BUMPER_Z`` [K] (m).
+AXLE_FRACTION = 0.3
+HUB_Z = 0.35
+BUMPER_Z = 0.5
+
+
+@nb.njit(cache=True)
+def centre_layout(ux, uy, a, b):
+    """The dominant centres of a box of half sizes ``a`` (along its heading) and ``b`` seen
+    from ``(ux, uy)`` in the box's frame: three rows ``(x, y, z, weight)`` (box frame, the
+    weights of the share summing to 1; rows of weight 0 are unused, all three with the
+    sensor inside the box). A flank faces the
+    sensor (``|uy| > b``): its two wheel houses at ``x = ± AXLE_FRACTION 2a`` and the point
+    of that flank nearest the sensor (its specular point when ``|ux| <= a``, else the
+    corner), a third each; otherwise the front or rear face's specular point ``(± a, uy)``,
+    all of it."""
+    out = np.zeros((3, 4))
+    if abs(uy) > b:
+        side = 1.0 if uy > 0.0 else -1.0
+        wx = AXLE_FRACTION * 2.0 * a
+        out[0, 0], out[0, 1], out[0, 2], out[0, 3] = -wx, side * b, HUB_Z, 1.0 / 3.0
+        out[1, 0], out[1, 1], out[1, 2], out[1, 3] = wx, side * b, HUB_Z, 1.0 / 3.0
+        out[2, 0], out[2, 1] = min(max(ux, -a), a), side * b
+        out[2, 2], out[2, 3] = BUMPER_Z, 1.0 / 3.0
+        return out
+    if abs(ux) > a:
+        out[0, 0], out[0, 1] = (a if ux > 0.0 else -a), uy
+        out[0, 2], out[0, 3] = BUMPER_Z, 1.0
+    return out
+
+
+@nb.njit(cache=True)
+def vehicle_centres(B, n, sx, sy, box, vel, sig, spread, tgt, sw, rng):
+    """The :func:`centre_layout` centres of ``box = (cx, cy, h, a, b)`` seen from the
+    sensor at ``(sx, sy)``: points moving with the body, each its weight of ``sig`` (m²)
+    times a log-normal spread (as an outline scatterer's), Swerling ``sw``. Returns the new
+    row count."""
+    cx, cy, h, a, b = box
+    c, s = math.cos(h), math.sin(h)
+    ux, uy = c * (sx - cx) + s * (sy - cy), -s * (sx - cx) + c * (sy - cy)
+    norm = math.exp(-0.5 * (spread * math.log(10.0) / 10.0) ** 2)
+    lay = centre_layout(ux, uy, a, b)
+    for i in range(lay.shape[0]):
+        if lay[i, 3] == 0.0:
+            continue
+        lx, ly = lay[i, 0], lay[i, 1]
+        f = 10.0 ** (spread * rng.standard_normal() / 10.0) * norm
+        n = _put(B, n, cx + c * lx - s * ly, cy + s * lx + c * ly, lay[i, 2],
+                 sig * lay[i, 3] * f, vel[0], vel[1], tgt, sw)
+    return n
+
+
 @nb.njit(cache=True)
 def diffuse_scatterers(B, n, box, spacing, zr, sig, spread, tgt, rng):
     """Scatterers uniform inside ``box`` (vegetation): ``area / spacing²`` of them sharing
