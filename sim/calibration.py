@@ -1,6 +1,6 @@
 """Radar calibration against RadarScenes:
 ``python -m sim.calibration [--reduced] [--seed K | --seeds K ...] [--worlds N] [--radar
-FIELD=VALUE ...] [--headings road [--parallel P]] [--ego-speed V]``.
+FIELD=VALUE ...] [--headings road [--parallel P]] [--ego-speed V] [--lots N]``.
 
 Prints every row of the target table of ``research/radar-calibration.md`` (detections per
 object per scan and RCS per detection by class and radial distance; whole-scene detections
@@ -16,9 +16,9 @@ boresight. Per scan of any sensor in which the object has at least one detection
 number of its detections, the mean range of them (the radial distance that bins the scan:
 within ±10 % of 1, 3, 5, 10, 20, 40 m, at least ±0.5 m) and the RCS of each. Whole scene:
 the default lively lot (:func:`sim.lively_lot`, 20 parked cars; lot seeds 0-9, 40 steps
-each), ego standing or driving the aisle at about 2 m/s. False-alarm share: the Poisson
-mean ``n_cells * pfa`` of noise detections per scan over the measured detections per scan
-(moving ego).
+each; ``--lots N`` lot seeds 0 to N - 1), ego standing or driving the aisle at about 2 m/s.
+False-alarm share: the Poisson mean ``n_cells * pfa`` of noise detections per scan over the
+measured detections per scan (moving ego).
 
 Sampling: a full run draws 360 object worlds per class (60 per range bin, 60-1500 scans
 per row; with 120, the runs before 2026-12-24, a bin near the sensor gets scans from about
@@ -302,13 +302,14 @@ def doppler_rows(worlds: int, radar=None) -> list[Row]:
 def calibration_rows(reduced: bool = False, radar: RadarParams | None = None, seed: int = 0,
                      worlds: int | None = None, road: RoadHeadings | None = None,
                      shared: list[Row] | None = None,
-                     ego_speed: float | None = None) -> list[Row]:
+                     ego_speed: float | None = None, lots: int | None = None) -> list[Row]:
     """Every calibration row; ``reduced`` runs fewer worlds (for the test); object worlds
     from the generators ``seed + class index``, ``worlds`` per class (None: 24 reduced, 360
     full); ``road`` the vehicles' road-traffic headings (None: uniform, the protocol);
     ``shared``: the scene and Doppler rows of an earlier call with the same radar, reused
     (they do not depend on the object seed); ``ego_speed`` the moving scene's ego speed in
-    m/s (None: the lively lot's 2 m/s, the protocol)."""
+    m/s (None: the lively lot's 2 m/s, the protocol); ``lots`` the scene rows' lively lots,
+    seeds 0 .. lots - 1 (None: :data:`SCENE_LOTS`, reduced 1)."""
     if road is not None and not isinstance(road, RoadHeadings):
         raise TypeError(f"road must be a RoadHeadings or None, got {road!r}")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -319,22 +320,25 @@ def calibration_rows(reduced: bool = False, radar: RadarParams | None = None, se
     w, st = (24, 4) if reduced else (360, 6)
     w = w if worlds is None else worlds
     if shared is None:
-        shared = _shared_rows(reduced, radar, ego_speed)
+        shared = _shared_rows(reduced, radar, ego_speed, lots)
     return object_rows(w, st, radar, seed, road) + list(shared)
 
 
 def _shared_rows(reduced: bool, radar: RadarParams | None,
-                 ego_speed: float | None = None) -> list[Row]:
+                 ego_speed: float | None = None, lots: int | None = None) -> list[Row]:
     """The rows that do not depend on the object seed: scene and Doppler."""
     _check_ego_speed(ego_speed)
-    return (scene_rows(1 if reduced else SCENE_LOTS, 15 if reduced else 40, radar, ego_speed)
+    if lots is not None and (isinstance(lots, bool) or not isinstance(lots, int) or lots < 1):
+        raise ValueError(f"lots must be an int >= 1, got {lots!r}")
+    n = (1 if reduced else SCENE_LOTS) if lots is None else lots
+    return (scene_rows(n, 15 if reduced else 40, radar, ego_speed)
             + doppler_rows(3 if reduced else 8, radar))
 
 
 def seeds_rows(seeds: list[int], reduced: bool = False, radar: RadarParams | None = None,
                worlds: int | None = None,
                road: RoadHeadings | None = None,
-               ego_speed: float | None = None) -> list[list[Row]]:
+               ego_speed: float | None = None, lots: int | None = None) -> list[list[Row]]:
     """:func:`calibration_rows` for each object seed of ``seeds`` (one list of rows a seed,
     in the rows' order): the object rows drawn per seed, the scene and Doppler rows (which
     do not depend on it) measured once and shared, so each list is what ``--seed`` prints."""
@@ -343,7 +347,7 @@ def seeds_rows(seeds: list[int], reduced: bool = False, radar: RadarParams | Non
     for k in seeds:
         if isinstance(k, bool) or not isinstance(k, int) or k < 0:
             raise ValueError(f"seeds must be ints >= 0, got {k!r}")
-    shared = _shared_rows(reduced, radar, ego_speed)
+    shared = _shared_rows(reduced, radar, ego_speed, lots)
     return [calibration_rows(reduced, radar, k, worlds, road, shared=shared) for k in seeds]
 
 
@@ -401,6 +405,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--ego-speed", type=float, default=None, metavar="V",
                     help="the moving scene's ego speed in m/s (default: the lively lot's 2; "
                          "RadarScenes drove > 100 km in > 4 h, about 7)")
+    ap.add_argument("--lots", type=int, default=None, metavar="N",
+                    help=f"the scene rows over lively lots 0 .. N-1 (default {SCENE_LOTS}, "
+                         "reduced 1)")
     args = ap.parse_args(sys.argv[1:] if argv is None else argv)
     if args.parallel is not None and args.headings != "road":
         ap.error("--parallel needs --headings road")
@@ -413,12 +420,12 @@ def main(argv: list[str] | None = None) -> int:
         if args.seeds is not None:
             table = seeds_rows(args.seeds, reduced=args.reduced, worlds=args.worlds,
                                radar=radar_params(args.radar), road=road,
-                               ego_speed=args.ego_speed)
+                               ego_speed=args.ego_speed, lots=args.lots)
         else:
             seed = 0 if args.seed is None else args.seed
             rows = calibration_rows(reduced=args.reduced, seed=seed, worlds=args.worlds,
                                     radar=radar_params(args.radar), road=road,
-                                    ego_speed=args.ego_speed)
+                                    ego_speed=args.ego_speed, lots=args.lots)
     except (ValueError, TypeError) as e:
         ap.error(str(e))
     if args.seeds is not None:

@@ -235,3 +235,19 @@ def test_cli_rejects_a_bad_ego_speed(capsys):
         main(["--reduced", "--ego-speed", "9"])
     assert e.value.code == 2
     assert "ego_speed must be in (0, 8] m/s" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("lots", [0, -2, 1.5, True])
+def test_scene_lots_are_validated(lots):
+    with pytest.raises(ValueError, match="lots must be an int >= 1"):
+        calibration_rows(reduced=True, lots=lots)
+
+
+def test_scene_rows_count_every_scan_of_the_lots_asked_for():
+    # one lot of 15 steps (the reduced run's) against two: the scans double, give or take
+    # the sensors' staggered cycles (4 sensors, 73.5 ms +- 3 %, 0.1 s steps)
+    one = {r.name: r for r in calibration_rows(reduced=True, worlds=1)}
+    two = {r.name: r for r in calibration_rows(reduced=True, worlds=1, lots=2)}
+    for mode in ("standing", "moving"):
+        name = f"scene detections/scan, ego {mode}"
+        assert abs(two[name].n - 2 * one[name].n) <= 8
