@@ -8,13 +8,14 @@ their RCS (measured, dBsm) split at -15 / -5 / +5 dBsm, and the dB mean (the row
     PYTHONPATH=$PWD python docs/experiments/radar19_near.py --shares 0 0.9 0.99 [--seed 0]
 """
 
-from __future__ import annotations
+from __future__ import annotations  # noqa: I001  (scenarios before numpy, below)
 
 import argparse
 import dataclasses
 
-import scenarios  # noqa: F401  (before numpy: the project's numpy dispatch cap)
-import numpy as np  # noqa: I001
+import scenarios  # noqa: F401  (caps numpy's dispatch before numpy loads: the tests' results)
+
+import numpy as np
 
 import sim.calibration as cal
 from sim.actors import CAR
