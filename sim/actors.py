@@ -44,8 +44,11 @@ class TargetClass:
       dominant scattering centres — the two wheel houses of the flank facing the sensor and
       the bumper / lamp corner nearest it, or the specular point of a face whose normal slab
       holds the sensor (Bühren & Yang 2006; ``sim.radar.scatterers.centre_layout``); the
-      outline shares the rest as without it. 0 (every class's default): no centres
-      (radar19's experiment, docs/experiments/README.md).
+      outline shares the rest as without it. 0: no centres (every class but the large
+      vehicle, radar19, docs/experiments/README.md).
+    - ``wheelbase``, ``hub_height``: a box vehicle's axle spacing and wheel-hub height (its
+      tyre's radius), m: where the wheel houses of its dominant centres are; both > 0 when
+      ``centres`` > 0, the wheelbase shorter than the length (0: unknown).
     """
 
     name: str
@@ -62,6 +65,8 @@ class TargetClass:
     z_range: tuple[float, float] = (0.2, 1.0)
     aspect_db: float = 0.0
     centres: float = 0.0
+    wheelbase: float = 0.0
+    hub_height: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("length", "width", "height", "spacing"):
@@ -90,6 +95,17 @@ class TargetClass:
                                        and self.label in (Label.CAR, Label.TRUCK)):
             raise ValueError(f"centres > 0 needs a box vehicle (outline model, label CAR or "
                              f"TRUCK), got {self.name!r}")
+        for name in ("wheelbase", "hub_height"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise TypeError(f"{name} must be a number, got {v!r}")
+            if not v >= 0.0:
+                raise ValueError(f"{name} must be >= 0, got {v!r}")
+        if self.centres > 0.0 and not (0.0 < self.wheelbase < self.length
+                                       and 0.0 < self.hub_height < self.height):
+            raise ValueError(f"centres > 0 needs 0 < wheelbase < length and 0 < hub_height < "
+                             f"height, got {self.wheelbase!r}, {self.hub_height!r} for "
+                             f"{self.name!r}")
 
 
 #: Adult pedestrian: Euro NCAP EPTa box 0.60 (along the heading) x 0.50 x 1.80 m (Vector
@@ -116,11 +132,15 @@ CYCLIST = TargetClass("cyclist", Label.BICYCLE, 1.89, 0.5, 1.7, 2.0, 5.0, (-7.0,
 #: RadarScenes' detections of a car at 10 m (6.5 x +3.5 dBsm mean, ±7 dB spread) [K; above
 #: MathWorks' 10 dBsm point target], Swerling III scatterers every 0.3 m of visible outline
 #: at 0.2-1.0 m [K].
+#: Wheels (for dominant centres, off on cars: radar19): wheelbase 2.7 m [K, compact cars
+#: 2.6-2.8 m], hub at the radius of a 205/55 R16 tyre, 0.2032 + 0.55 x 0.205 = 0.316 m.
 CAR = TargetClass("car", Label.CAR, 4.5, 1.8, 1.5, 21.0, 5.0, (6.0, 34.0), 3,
-                  spacing=0.3, z_range=(0.2, 1.0), aspect_db=6.0)
+                  spacing=0.3, z_range=(0.2, 1.0), aspect_db=6.0, wheelbase=2.7,
+                  hub_height=0.316)
 #: Parked car: a car; labelled CAR in the simulator's labels, STATIC in RadarScenes'.
 PARKED_CAR = TargetClass("parked_car", Label.CAR, 4.5, 1.8, 1.5, 21.0, 5.0, (6.0, 34.0), 3,
-                         spacing=0.3, z_range=(0.2, 1.0), aspect_db=6.0)
+                         spacing=0.3, z_range=(0.2, 1.0), aspect_db=6.0, wheelbase=2.7,
+                         hub_height=0.316)
 
 
 def _panel_area(length: float, width: float, z_range: tuple[float, float]) -> float:
@@ -142,12 +162,13 @@ def _panels(height: float) -> tuple[float, float]:
 _BOX_DB_PER_M2 = 25.0 - 10.0 * math.log10(_panel_area(7.0, 2.4, (0.3, 2.5)))
 
 
-def _box_vehicle(name: str, label: int, length: float, width: float,
-                 height: float) -> TargetClass:
+def _box_vehicle(name: str, label: int, length: float, width: float, height: float,
+                 wheelbase: float, hub_height: float, centres: float = 0.0) -> TargetClass:
     z = _panels(height)
     db = _BOX_DB_PER_M2 + 10.0 * math.log10(_panel_area(length, width, z))
     return TargetClass(name, label, length, width, height, db, 5.0, (db - 10.0, db + 13.0), 3,
-                       spacing=0.15, z_range=z, aspect_db=6.0)
+                       spacing=0.15, z_range=z, aspect_db=6.0, centres=centres,
+                       wheelbase=wheelbase, hub_height=hub_height)
 
 
 #: Large vehicle, RadarScenes' class (raw labels LARGE_VEHICLE, TRUCK, BUS, TRAIN merged;
@@ -162,14 +183,28 @@ def _box_vehicle(name: str, label: int, length: float, width: float,
 #: known here, radar13]. Labelled TRUCK (a vehicle outline for the radar, like CAR).
 #: Panels 0.3-2.6 m (:func:`_panels`), scatterers every 0.15 m (ribs, panels, wheels) [K];
 #: whole RCS by panel area (``_BOX_DB_PER_M2``): 66.9 m², +27.1 +- 5 dBsm.
-LARGE_VEHICLE = _box_vehicle("large_vehicle", Label.TRUCK, 12.0, 2.55, 3.1)
+#: Dominant centres (radar19, 2026-12-24): 90 % of the RCS in the two wheel houses of the
+#: facing flank and the nearest bumper corner (or a face's specular point). A bus's or box
+#: truck's sides are flat panels: a flat plate's specular lobe is λ / L wide, 0.02° for a 12 m
+#: flank at 3.9 mm (Knott, Shaeffer & Tuley, Radar Cross Section, ch. 5-6), so away from
+#: broadside the panels return little and wheel houses, corners and edges dominate; a car's
+#: doubly curved body has a specular point at every aspect (no centres on cars: with them the
+#: near car rows collapse, radar19). The 0.9 share was one of three fixed before measuring
+#: (0.9 / 0.97 / 0.99); applying it to the large vehicle alone was chosen after seeing the
+#: runs and confirmed on five fresh object seeds (docs/experiments/README.md). Wheelbase
+#: 5,845 mm and 275/70 R 22.5 tyres of the Citaro (Daimler technical information): hub at
+#: 0.2858 + 0.70 x 0.275 = 0.478 m.
+LARGE_VEHICLE = _box_vehicle("large_vehicle", Label.TRUCK, 12.0, 2.55, 3.1, 5.845, 0.478,
+                             centres=0.9)
 #: Panel van, a parked vehicle of the lot (sim/lot.py): a mid-size van that fits a 5 m bay,
 #: the Mercedes-Benz Vito (447, 2014) compact length 4,895 mm, width 1,928 mm, height at
 #: most 1,910 mm (goauto.com.au review 2015, probuildermag.co.uk launch report). Labelled
 #: CAR: RadarScenes' vans are cars (its large-vehicle class is trucks, buses, trains).
 #: Panels 0.3-1.41 m, scatterers every 0.15 m, RCS by panel area as the large vehicle's:
 #: 15.2 m², +20.6 +- 5 dBsm.
-VAN = _box_vehicle("van", Label.CAR, 4.895, 1.928, 1.91)
+#: Wheels (no centres, see the large vehicle): the Vito compact's 3,200 mm wheelbase [K],
+#: hub at a 225/55 R17's radius 0.216 + 0.55 x 0.225 = 0.340 m [K, tyre size].
+VAN = _box_vehicle("van", Label.CAR, 4.895, 1.928, 1.91, 3.2, 0.340)
 #: Wall / facade segment (10 m, 0.3 m thick, 2.5 m): +15 +- 3 dBsm, structure (joints,
 #: windows, pipes) as scatterers every 0.25 m [K].
 WALL = TargetClass("wall", Label.STATIC, 10.0, 0.3, 2.5, 15.0, 3.0, (0.0, 25.0), 3,

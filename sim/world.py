@@ -197,6 +197,7 @@ class World:
             track_id=np.array(ids, dtype="S36"),
             mirror=np.array([k is WALL for k in kinds], dtype=bool),
             centres=np.array([k.centres for k in kinds], dtype=float),
+            wheels=np.array([(k.wheelbase, k.hub_height) for k in kinds], dtype=float),
         )
         self._target_tables = self.targets.tables()
 

@@ -62,7 +62,8 @@ class Targets:
     body scaling); ``phase`` gait phase offset in [0, 1); ``actor`` the VRU index or -1;
     ``track_id`` bytes; ``mirror`` walls that make multipath ghosts (parked vehicles,
     labelled CAR or TRUCK without an actor, are mirrors too); ``centres`` each class's
-    ``TargetClass.centres`` share (None: 0 for every target).
+    ``TargetClass.centres`` share and ``wheels`` its ``(wheelbase, hub_height)`` (m), shape
+    (M, 2) (None: no centres for any target).
     """
 
     rcs_db: np.ndarray
@@ -79,25 +80,33 @@ class Targets:
     track_id: np.ndarray
     mirror: np.ndarray
     centres: np.ndarray | None = None
+    wheels: np.ndarray | None = None
 
     def __len__(self) -> int:
         return self.rcs_db.shape[0]
 
     def constants(self) -> np.ndarray:
-        """The kernel's per-target table, shape (M, 11) (see ``kernel._scatter``): column 9
+        """The kernel's per-target table, shape (M, 13) (see ``kernel._scatter``): column 9
         flags the vehicles (outline targets labelled CAR or TRUCK), whose outline
         ``RadarParams.vehicle_cells`` samples per resolution cell and whose scatterers
         ``RadarParams.vehicle_extent`` spreads in height; column 10 a vehicle's share of
-        its RCS in its dominant centres (``TargetClass.centres``; 0 for other targets)."""
+        its RCS in its dominant centres (``TargetClass.centres``; 0 for other targets),
+        columns 11 and 12 its wheelbase and hub height (m; 0 without centres)."""
         if not len(self):
-            return np.zeros((0, 11))
+            return np.zeros((0, 13))
         vehicle = (np.asarray(self.model) == 0) & np.isin(self.label, _VEHICLE_LABELS)
-        centres = (np.zeros(len(self)) if self.centres is None
-                   else np.where(vehicle, np.asarray(self.centres, dtype=float), 0.0))
+        if self.centres is None:
+            centres, wheels = np.zeros(len(self)), np.zeros((len(self), 2))
+        else:
+            centres = np.where(vehicle, np.asarray(self.centres, dtype=float), 0.0)
+            wheels = np.asarray(self.wheels, dtype=float).reshape(len(self), 2)
+            if np.any((centres > 0) & ~(wheels > 0).all(axis=1)):
+                raise ValueError("targets with centres need wheels (wheelbase, hub height) > 0")
+            wheels = np.where((centres > 0)[:, None], wheels, 0.0)
         return np.column_stack([
             self.model.astype(float), self.spacing, self.z_lo, self.z_hi,
             10.0 ** (self.rcs_db / 10.0), self.aspect_db, self.swerling.astype(float),
-            self.height, self.phase, vehicle.astype(float), centres])
+            self.height, self.phase, vehicle.astype(float), centres, wheels])
 
     def tables(self) -> TargetTables:
         """What :func:`simulate_scans` derives from the targets, to build once per world."""

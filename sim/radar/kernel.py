@@ -69,7 +69,7 @@ def _seen(boxes, sx, sy, syaw, P):
 def _scatter(B, boxes, vel, arc, cand, sx, sy, tc, P, rng):
     """Scatterers of every candidate target into ``B``; ``tc`` per-target constants
     (model, spacing, z_lo, z_hi, sigma m², aspect dB, swerling, height, phase, vehicle,
-    centres share; :meth:`sim.radar.Targets.constants`)."""
+    centres share, wheelbase, hub height; :meth:`sim.radar.Targets.constants`)."""
     n = 0
     spread = P[I_SPREAD]
     fine = P[I_RANGE_RES] if P[I_VEH_CELLS] != 0.0 else 0.0
@@ -80,9 +80,10 @@ def _scatter(B, boxes, vel, arc, cand, sx, sy, tc, P, rng):
         zr = (tc[m, 2], tc[m, 3])
         if model == 0:
             sig = tc[m, 4]
-            if tc.shape[1] > 10 and tc[m, 10] > 0.0:  # a vehicle's dominant centres
+            if tc.shape[1] > 12 and tc[m, 10] > 0.0:  # a vehicle's dominant centres
                 n = vehicle_centres(B, n, sx, sy, bx, (vel[m, 0], vel[m, 1]),
-                                    sig * tc[m, 10], spread, float(m), tc[m, 6], rng)
+                                    sig * tc[m, 10], spread, float(m), tc[m, 6], rng,
+                                    tc[m, 11], tc[m, 12])
                 sig = sig * (1.0 - tc[m, 10])
             n = outline_scatterers(B, n, sx, sy, bx, (vel[m, 0], vel[m, 1]), tc[m, 1], zr,
                                    sig, tc[m, 5], spread, float(m), tc[m, 6], rng,
@@ -115,7 +116,7 @@ def scatterer_bound(tc, boxes, ground_rate, fine=0.0, pieces=1):
             sp = min(sp, fine)
         if model == 0:  # outline: every edge
             total += 2.0 * (np.rint(2.0 * a / sp) + np.rint(2.0 * b / sp)) + 4.0
-            if tc.shape[1] > 10 and tc[m, 10] > 0.0:  # dominant centres
+            if tc.shape[1] > 12 and tc[m, 10] > 0.0:  # dominant centres
                 total += 3.0
         elif model == 3:  # diffuse
             total += np.rint(4.0 * a * b / (sp * sp)) + 1.0

@@ -90,32 +90,29 @@ def outline_scatterers(B, n, sx, sy, box, vel, spacing, zr, sig, aspect_db, spre
     return n
 
 
-#: Dominant centres of a box vehicle (``TargetClass.centres``, radar19's experiment): the
-#: axles at ``± AXLE_FRACTION`` of the box's length from its centre (a car's 4.5 m: wheelbase
-#: 2.7 m [K]); the wheel houses at the wheel-hub height ``HUB_Z`` (a car's 205/55 R16 tyre,
-#: radius 0.316 m [K]; a bus's 0.478 m), the bumper / lamp corner and a face's specular point
+#: Dominant centres of a box vehicle (``TargetClass.centres``, radar19): the wheel houses
+#: at the class's axles (``TargetClass.wheelbase`` about the box's centre) and wheel-hub
+#: height (``TargetClass.hub_height``), the bumper / lamp corner and a face's specular point
 #: at ``BUMPER_Z`` [K] (m).
-AXLE_FRACTION = 0.3
-HUB_Z = 0.35
 BUMPER_Z = 0.5
 
 
 @nb.njit(cache=True)
-def centre_layout(ux, uy, a, b):
+def centre_layout(ux, uy, a, b, wheelbase, hub):
     """The dominant centres of a box of half sizes ``a`` (along its heading) and ``b`` seen
     from ``(ux, uy)`` in the box's frame: three rows ``(x, y, z, weight)`` (box frame, the
     weights of the share summing to 1; rows of weight 0 are unused, all three with the
-    sensor inside the box). A flank faces the
-    sensor (``|uy| > b``): its two wheel houses at ``x = ± AXLE_FRACTION 2a`` and the point
+    sensor inside the box). A flank faces the sensor (``|uy| > b``): its two wheel houses
+    at ``x = ± wheelbase / 2``, height ``hub``, and the point
     of that flank nearest the sensor (its specular point when ``|ux| <= a``, else the
     corner), a third each; otherwise the front or rear face's specular point ``(± a, uy)``,
     all of it."""
     out = np.zeros((3, 4))
     if abs(uy) > b:
         side = 1.0 if uy > 0.0 else -1.0
-        wx = AXLE_FRACTION * 2.0 * a
-        out[0, 0], out[0, 1], out[0, 2], out[0, 3] = -wx, side * b, HUB_Z, 1.0 / 3.0
-        out[1, 0], out[1, 1], out[1, 2], out[1, 3] = wx, side * b, HUB_Z, 1.0 / 3.0
+        wx = 0.5 * wheelbase
+        out[0, 0], out[0, 1], out[0, 2], out[0, 3] = -wx, side * b, hub, 1.0 / 3.0
+        out[1, 0], out[1, 1], out[1, 2], out[1, 3] = wx, side * b, hub, 1.0 / 3.0
         out[2, 0], out[2, 1] = min(max(ux, -a), a), side * b
         out[2, 2], out[2, 3] = BUMPER_Z, 1.0 / 3.0
         return out
@@ -126,8 +123,9 @@ def centre_layout(ux, uy, a, b):
 
 
 @nb.njit(cache=True)
-def vehicle_centres(B, n, sx, sy, box, vel, sig, spread, tgt, sw, rng):
-    """The :func:`centre_layout` centres of ``box = (cx, cy, h, a, b)`` seen from the
+def vehicle_centres(B, n, sx, sy, box, vel, sig, spread, tgt, sw, rng, wheelbase, hub):
+    """The :func:`centre_layout` centres (axles ``wheelbase`` apart, hubs at ``hub`` m) of
+    ``box = (cx, cy, h, a, b)`` seen from the
     sensor at ``(sx, sy)``: points moving with the body, each its weight of ``sig`` (m²)
     times a log-normal spread (as an outline scatterer's), Swerling ``sw``. Returns the new
     row count."""
@@ -135,7 +133,7 @@ def vehicle_centres(B, n, sx, sy, box, vel, sig, spread, tgt, sw, rng):
     c, s = math.cos(h), math.sin(h)
     ux, uy = c * (sx - cx) + s * (sy - cy), -s * (sx - cx) + c * (sy - cy)
     norm = math.exp(-0.5 * (spread * math.log(10.0) / 10.0) ** 2)
-    lay = centre_layout(ux, uy, a, b)
+    lay = centre_layout(ux, uy, a, b, wheelbase, hub)
     for i in range(lay.shape[0]):
         if lay[i, 3] == 0.0:
             continue

@@ -27,17 +27,18 @@ from sim.radar.scatterers import (
 )
 
 A, B_ = 2.25, 0.9  # a 4.5 x 1.8 m car's half sizes
+WB, HUB = 2.7, 0.35  # wheelbase, hub height (m)
 
 
-def _reference(ux, uy, a, b):
+def _reference(ux, uy, a, b, wb=WB, hub=HUB):
     """Plain numpy statement of the layout rule: a flank facing the sensor (|uy| > b): wheel
-    houses at +-0.6 a (wheelbase 0.6 of the length) and the flank point nearest the sensor,
-    a third each, at 0.35 / 0.35 / 0.5 m; else the front / rear face's point (+-a, uy) at
-    0.5 m, all of it; inside the box nothing."""
+    houses at +-wb / 2 at the hub height and the flank point nearest the sensor at 0.5 m, a
+    third each; else the front / rear face's point (+-a, uy) at 0.5 m, all of it; inside the
+    box nothing."""
     out = np.zeros((3, 4))
     if abs(uy) > b:
         sy = np.sign(uy)
-        out[:] = [[-0.6 * a, sy * b, 0.35, 1 / 3], [0.6 * a, sy * b, 0.35, 1 / 3],
+        out[:] = [[-wb / 2, sy * b, hub, 1 / 3], [wb / 2, sy * b, hub, 1 / 3],
                   [np.clip(ux, -a, a), sy * b, 0.5, 1 / 3]]
     elif abs(ux) > a:
         out[0] = [np.sign(ux) * a, uy, 0.5, 1.0]
@@ -47,25 +48,29 @@ def _reference(ux, uy, a, b):
 def test_centre_layout_by_hand():
     # broadside from 5 m: wheel houses 1.35 m either side of the middle of the left flank,
     # the specular point at the flank's middle
-    np.testing.assert_allclose(centre_layout(0.0, 5.9, A, B_),
+    np.testing.assert_allclose(centre_layout(0.0, 5.9, A, B_, WB, HUB),
                                [[-1.35, 0.9, 0.35, 1 / 3], [1.35, 0.9, 0.35, 1 / 3],
                                 [0.0, 0.9, 0.5, 1 / 3]])
     # front-right quarter: the right flank's wheel houses and the front-right corner
-    np.testing.assert_allclose(centre_layout(4.0, -3.0, A, B_),
+    np.testing.assert_allclose(centre_layout(4.0, -3.0, A, B_, WB, HUB),
                                [[-1.35, -0.9, 0.35, 1 / 3], [1.35, -0.9, 0.35, 1 / 3],
                                 [2.25, -0.9, 0.5, 1 / 3]])
     # ahead within the front face's slab: its specular point, the whole share
-    np.testing.assert_allclose(centre_layout(-7.0, 0.4, A, B_),
+    np.testing.assert_allclose(centre_layout(-7.0, 0.4, A, B_, WB, HUB),
                                [[-2.25, 0.4, 0.5, 1.0], [0, 0, 0, 0], [0, 0, 0, 0]])
-    assert not centre_layout(0.5, 0.2, A, B_).any()  # sensor inside
+    assert not centre_layout(0.5, 0.2, A, B_, WB, HUB).any()  # sensor inside
+    # the bus: Citaro wheelbase 5.845 m, hubs 0.478 m up, broadside
+    np.testing.assert_allclose(centre_layout(0.0, 8.0, 6.0, 1.275, 5.845, 0.478)[:2],
+                               [[-2.9225, 1.275, 0.478, 1 / 3], [2.9225, 1.275, 0.478, 1 / 3]])
 
 
 def test_centre_layout_matches_the_numpy_reference():
     rng = np.random.default_rng(7)
     for ux, uy, a, b in zip(rng.uniform(-12, 12, 400), rng.uniform(-12, 12, 400),
                             rng.uniform(1.5, 6.5, 400), rng.uniform(0.8, 1.4, 400), strict=True):
-        lay = centre_layout(ux, uy, a, b)
-        np.testing.assert_allclose(lay, _reference(ux, uy, a, b), atol=1e-12)
+        wb, hub = rng.uniform(0.5, 1.6) * a, rng.uniform(0.3, 0.5)
+        lay = centre_layout(ux, uy, a, b, wb, hub)
+        np.testing.assert_allclose(lay, _reference(ux, uy, a, b, wb, hub), atol=1e-12)
         assert lay[:, 3].sum() == pytest.approx(1.0 if abs(ux) > a or abs(uy) > b else 0.0)
 
 
@@ -75,7 +80,7 @@ def test_vehicle_centres_in_the_world_frame():
     box = (10.0, 5.0, math.pi / 2, A, B_)
     B = np.zeros((8, N_COLS))
     n = vehicle_centres(B, 0, 13.0, 5.0, box, (0.0, 4.0), 90.0, 0.0, 2.0, 3.0,
-                        np.random.default_rng(0))
+                        np.random.default_rng(0), WB, HUB)
     assert n == 3
     np.testing.assert_allclose(B[:3, C_X], 10.9, atol=1e-12)
     np.testing.assert_allclose(B[:3, C_Y], [3.65, 6.35, 5.0], atol=1e-12)
@@ -86,13 +91,13 @@ def test_vehicle_centres_in_the_world_frame():
     np.testing.assert_allclose(B[:3, C_SW], 3.0)
 
 
-def _car_tc(share, cols=11):
+def _car_tc(share, cols=13):
     """One car outline (vehicle flag set) of 126 m², 0.3 m spacing, no aspect loss."""
     tc = np.zeros((1, cols))
     tc[0, 0], tc[0, 1], tc[0, 2], tc[0, 3] = MODELS["outline"], 0.3, 0.2, 1.0
     tc[0, 4], tc[0, 6], tc[0, 7], tc[0, 9] = 126.0, 3.0, 1.5, 1.0
-    if cols > 10:
-        tc[0, 10] = share
+    if cols > 12:
+        tc[0, 10], tc[0, 11], tc[0, 12] = share, WB, HUB
     return tc
 
 
@@ -118,7 +123,7 @@ def test_share_moves_rcs_from_the_outline_to_the_centres():
 
 
 def test_off_is_the_table_without_the_column():
-    # share 0 and a 10-column table (no centres column) draw the same scatterers
+    # share 0 and a 10-column table (no centres columns) draw the same scatterers
     for spread in (0.0, 5.0):
         np.testing.assert_array_equal(_scatter_car(_car_tc(0.0), 3, spread),
                                       _scatter_car(_car_tc(0.0, cols=10), 3, spread))
@@ -141,8 +146,19 @@ def test_centres_validation():
     with pytest.raises(ValueError, match="box vehicle"):
         dataclasses.replace(PEDESTRIAN, centres=0.5)
     assert dataclasses.replace(LARGE_VEHICLE, centres=0.99).centres == 0.99
-    assert all(k.centres == 0.0 for k in vars(__import__("sim.actors").actors).values()
-               if isinstance(k, TargetClass))
+    # only the large vehicle has centres (radar19: 0.9, with the Citaro's wheels)
+    with_centres = {k.name: (k.centres, k.wheelbase, k.hub_height)
+                    for k in vars(__import__("sim.actors").actors).values()
+                    if isinstance(k, TargetClass) and k.centres}
+    assert with_centres == {"large_vehicle": (0.9, 5.845, 0.478)}
+    for kw in ({"wheelbase": 0.0}, {"wheelbase": 4.6}, {"hub_height": 0.0},
+               {"hub_height": 2.0}):
+        with pytest.raises(ValueError, match="wheelbase < length"):
+            dataclasses.replace(CAR, centres=0.5, **kw)
+    with pytest.raises(ValueError, match=">= 0"):
+        dataclasses.replace(CAR, wheelbase=-1.0)
+    with pytest.raises(TypeError, match="hub_height"):
+        dataclasses.replace(CAR, hub_height="0.3")
 
 
 def _car_world_detections(kind, seed):
