@@ -12,7 +12,10 @@ Protocol (RadarScenes' definition): one object alone in an empty lot (no walls, 
 parked cars), the ego standing; the object moves at its class's speed (pedestrians and
 groups walk 1.0-1.6 m/s, cyclists ride 3-5 m/s, cars drive 3-8 m/s, large vehicles 3-6 m/s)
 with a random heading, its centre at a random azimuth in ±45 deg of a front sensor's
-boresight. Per scan of any sensor in which the object has at least one detection: the
+boresight. Scans of a step at whose end the object's footprint overlaps the ego's are not
+measured (a random heading can drive a bus or a car through the ego; 56 % of the large
+vehicle's and 37 % of the car's 1 m scans did, until 2026-12-24, at 6.4 / 4.8 detections
+per scan). Per scan of any sensor in which the object has at least one detection: the
 number of its detections, the mean range of them (the radial distance that bins the scan:
 within ±10 % of 1, 3, 5, 10, 20, 40 m, at least ±0.5 m) and the RCS of each. Whole scene:
 the default lively lot (:func:`sim.lively_lot`, 20 parked cars; lot seeds 0-9, 40 steps
@@ -180,7 +183,10 @@ def object_scans(name: str, worlds: int, steps: int, seed: int = 0, radar=None,
         w = _bare([vru], seed=int(rng.integers(1 << 31)), radar=radar)
         for _ in range(steps):
             w.step(0.0, 0.0)
-            for s in w.step(0.0, 0.0).scans:
+            scans = w.step(0.0, 0.0).scans
+            if w.min_distance() <= 0.0:  # the object drives through the ego: not a scene
+                continue
+            for s in scans:
                 m = s.actor == 0
                 if m.any():
                     yield k, s, m
@@ -304,7 +310,7 @@ def calibration_rows(reduced: bool = False, radar: RadarParams | None = None, se
                      shared: list[Row] | None = None,
                      ego_speed: float | None = None, lots: int | None = None) -> list[Row]:
     """Every calibration row; ``reduced`` runs fewer worlds (for the test); object worlds
-    from the generators ``seed + class index``, ``worlds`` per class (None: 24 reduced, 360
+    from the generators ``seed + class index``, ``worlds`` per class (None: 60 reduced, 360
     full); ``road`` the vehicles' road-traffic headings (None: uniform, the protocol);
     ``shared``: the scene and Doppler rows of an earlier call with the same radar, reused
     (they do not depend on the object seed); ``ego_speed`` the moving scene's ego speed in
@@ -317,7 +323,7 @@ def calibration_rows(reduced: bool = False, radar: RadarParams | None = None, se
     if worlds is not None and (isinstance(worlds, bool) or not isinstance(worlds, int)
                                or worlds < 1):
         raise ValueError(f"worlds must be an int >= 1, got {worlds!r}")
-    w, st = (24, 4) if reduced else (360, 6)
+    w, st = (60, 4) if reduced else (360, 6)
     w = w if worlds is None else worlds
     if shared is None:
         shared = _shared_rows(reduced, radar, ego_speed, lots)
@@ -394,7 +400,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="run every seed K and print one column a seed, the rows passed per "
                          "seed and the rows that fail on every seed (e.g. 0 100 200 300 400)")
     ap.add_argument("--worlds", type=int, default=None,
-                    help="object worlds per class (default 360, reduced 24)")
+                    help="object worlds per class (default 360, reduced 60)")
     ap.add_argument("--radar", action="append", default=[], metavar="FIELD=VALUE",
                     help="a RadarParams field for this run (repeatable), e.g. "
                          "peak_merge=True")

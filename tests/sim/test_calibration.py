@@ -38,9 +38,12 @@ def test_every_target_row_is_reported():
     names = [r.name for r in _rows()]
     n_obj = sum(len(v) for v in COUNT_TARGET.values()) + sum(len(v) for v in RCS_TARGET.values())
     assert len(names) == len(set(names)) == n_obj + 3 + 2  # + scene rows + Doppler rows
-    # every row has samples, but the large vehicle's at 1 and 3 m: with the reduced run's
-    # four worlds per bin, a 12 m vehicle's detections seldom average within 0.5 m of them
+    # every row has samples, but the large vehicle's at 1 and 3 m and the two-wheeler's at
+    # 1 m: with the reduced run's ten worlds per bin, a 12 m vehicle's detections seldom
+    # average within 0.5 m of them, and a near two-wheeler or vehicle often passes through
+    # the ego, whose scans are not measured
     sparse = {f"large vehicle detections/scan at {b} m" for b in (1, 3)}
+    sparse.add("two-wheeler detections/scan at 1 m")
     assert all(r.n > 0 for r in _rows() if r.name not in sparse)
 
 
@@ -251,3 +254,20 @@ def test_scene_rows_count_every_scan_of_the_lots_asked_for():
     for mode in ("standing", "moving"):
         name = f"scene detections/scan, ego {mode}"
         assert abs(two[name].n - 2 * one[name].n) <= 8
+
+
+def test_scans_with_the_object_through_the_ego_are_not_measured(monkeypatch):
+    # a car standing with its rear 0.55 m into the ego's bonnet (ego box x <= 3.8 m, the car
+    # 3.25-7.75 m, its left flank in the front-left sensor's view: the radar sees it) is no
+    # scene RadarScenes can contain: no scan of it is measured; the same car 10 m ahead of
+    # the front-left sensor is
+    import sim.calibration as cal
+
+    def parked_at(x, y):
+        return lambda kind, speed, dist, rng, road=None: cal.VRU(
+            kind, ((x, y), (x + 1.0, y)), cal.SpeedProfile((0.0,), (0.0,)))
+
+    monkeypatch.setattr(cal, "_placed", parked_at(5.5, -0.5))
+    assert object_samples("car", 2, 2) == []
+    monkeypatch.setattr(cal, "_placed", parked_at(13.9, 5.0))
+    assert len(object_samples("car", 2, 2)) > 0
