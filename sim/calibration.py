@@ -242,7 +242,7 @@ def scene_world(seed: int, mode: str, radar: RadarParams | None = None,
     sc = lively_lot(np.random.default_rng(seed), n_parked=20)
     if radar is not None:
         sc = replace(sc, radar=radar)
-    x, y, yaw, v = sc.ego_start
+    x, y, yaw, _ = sc.ego_start
     if mode == "standing":
         sc = replace(sc, ego_start=(x + 15.0, y, yaw, 0.0))
     elif ego_speed is not None:
