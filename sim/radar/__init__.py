@@ -123,7 +123,7 @@ class Targets:
 
 @dataclass(frozen=True)
 class TargetTables:
-    """:meth:`Targets.tables`: the kernel's per-target ``constants`` (M, 11) and ``mirror``
+    """:meth:`Targets.tables`: the kernel's per-target ``constants`` (M, 13) and ``mirror``
     flags (M,; walls and parked vehicles), and the detections' ``label`` (uint8), ``actor``
     (int32) and ``track_id`` (S36) per target, shape (M + 1,): the last row is the one of
     ghosts, ground returns and noise (static, no actor, no track)."""
