@@ -2,13 +2,15 @@
 
 A diagnostic, not a test: the full run's large-vehicle rows alone (``sim.calibration``'s
 ``object_samples`` with its generator ``seed + class index``, 360 worlds of 6 steps: the
-figures of ``python -m sim.calibration --seeds ...``), with the default radar plus the
+figures of ``python -m sim.calibration --seeds ...``; ``--worlds N`` draws N, e.g. radar11's
+120, for which this script replaces its ``radar11_lv.py``), with the default radar plus the
 ``FIELD=VALUE`` settings given and ``LV.FIELD=VALUE`` replacing a field of
 :data:`sim.actors.LARGE_VEHICLE` for this run (e.g. ``LV.centres=0.0``); ``--seeds K ...``
 (default 0 100 200 300 400). Prints per seed the six bins' detections per scan (``+`` in
 band, ``-`` out, scans in brackets).
 
-    PYTHONPATH=$PWD python docs/experiments/radar21_lv.py [truck_rows=True] [LV.centres=0.0]
+    PYTHONPATH=$PWD python docs/experiments/radar21_lv.py [--seeds K ...] [--worlds N]
+        [truck_rows=True] [LV.centres=0.0]
 """
 
 from __future__ import annotations  # noqa: I001  (scenarios before numpy, below)
@@ -27,6 +29,10 @@ NAME = "large vehicle"
 
 def main(argv: list[str]) -> None:
     seeds = [0, 100, 200, 300, 400]
+    worlds = 360
+    if "--worlds" in argv:
+        i = argv.index("--worlds")
+        worlds, argv = int(argv[i + 1]), argv[:i] + argv[i + 2:]
     if "--seeds" in argv:
         i = argv.index("--seeds")
         rest = argv[i + 1:]
@@ -41,7 +47,7 @@ def main(argv: list[str]) -> None:
     ci = list(cal.COUNT_TARGET).index(NAME)
     passed = 0
     for seed in seeds:
-        samples = cal.object_samples(NAME, 360, 6, seed=seed + ci, radar=rp)
+        samples = cal.object_samples(NAME, worlds, 6, seed=seed + ci, radar=rp)
         out = []
         for b, t in zip(cal.BINS, targets, strict=True):
             sel = [x[1] for x in samples if cal._in_bin(x[0], b)]
