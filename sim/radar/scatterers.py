@@ -29,6 +29,19 @@ _NY = np.array([0.0, 0.0, 1.0, -1.0])
 
 
 @nb.njit(cache=True)
+def _spread_norm(spread):
+    """The mean-power normaliser of a log-normal spread of ``spread`` dB: the factor that
+    makes ``10^(spread N / 10)`` average to 1 over N ~ N(0, 1)."""
+    return math.exp(-0.5 * (spread * math.log(10.0) / 10.0) ** 2)
+
+
+@nb.njit(cache=True)
+def _spread_draw(spread, norm, rng):
+    """One scatterer's log-normal RCS factor (mean 1; ``norm`` from :func:`_spread_norm`)."""
+    return 10.0 ** (spread * rng.standard_normal() / 10.0) * norm
+
+
+@nb.njit(cache=True)
 def _put(B, n, x, y, z, sig, vx, vy, tgt, sw, dvx=0.0, dvy=0.0, dz=0.0):
     """Append one scatterer; ``dvx, dvy`` its velocity change within the CPI (m/s), ``dz``
     its vertical half extent (m)."""
@@ -56,7 +69,7 @@ def outline_scatterers(B, n, sx, sy, box, vel, spacing, zr, sig, aspect_db, spre
     cx, cy, h, a, b = box
     c, s = math.cos(h), math.sin(h)
     ux, uy = c * (sx - cx) + s * (sy - cy), -s * (sx - cx) + c * (sy - cy)
-    norm = math.exp(-0.5 * (spread * math.log(10.0) / 10.0) ** 2)
+    norm = _spread_norm(spread)
     for e in range(4):
         nx, ny = _NX[e], _NY[e]
         half = b if nx != 0.0 else a
@@ -80,7 +93,7 @@ def outline_scatterers(B, n, sx, sy, box, vel, spacing, zr, sig, aspect_db, spre
             along = -half + (j + rng.random()) * 2.0 * half / k
             lx = mx + (0.0 if nx != 0.0 else along)
             ly = my + (along if nx != 0.0 else 0.0)
-            f = 10.0 ** (spread * rng.standard_normal() / 10.0) * norm
+            f = _spread_draw(spread, norm, rng)
             px, py = cx + c * lx - s * ly, cy + s * lx + c * ly
             z = zr[0] + (zr[1] - zr[0]) * rng.random()  # drawn either way: one stream
             dz = 0.0
@@ -132,13 +145,13 @@ def vehicle_centres(B, n, sx, sy, box, vel, sig, spread, tgt, sw, rng, wheelbase
     cx, cy, h, a, b = box
     c, s = math.cos(h), math.sin(h)
     ux, uy = c * (sx - cx) + s * (sy - cy), -s * (sx - cx) + c * (sy - cy)
-    norm = math.exp(-0.5 * (spread * math.log(10.0) / 10.0) ** 2)
+    norm = _spread_norm(spread)
     lay = centre_layout(ux, uy, a, b, wheelbase, hub)
     for i in range(lay.shape[0]):
         if lay[i, 3] == 0.0:
             continue
         lx, ly = lay[i, 0], lay[i, 1]
-        f = 10.0 ** (spread * rng.standard_normal() / 10.0) * norm
+        f = _spread_draw(spread, norm, rng)
         n = _put(B, n, cx + c * lx - s * ly, cy + s * lx + c * ly, lay[i, 2],
                  sig * lay[i, 3] * f, vel[0], vel[1], tgt, sw)
     return n
@@ -151,10 +164,10 @@ def diffuse_scatterers(B, n, box, spacing, zr, sig, spread, tgt, rng):
     cx, cy, h, a, b = box
     c, s = math.cos(h), math.sin(h)
     k = max(1, int(round(4.0 * a * b / (spacing * spacing))))
-    norm = math.exp(-0.5 * (spread * math.log(10.0) / 10.0) ** 2)
+    norm = _spread_norm(spread)
     for _ in range(k):
         lx, ly = a * (2.0 * rng.random() - 1.0), b * (2.0 * rng.random() - 1.0)
-        f = 10.0 ** (spread * rng.standard_normal() / 10.0) * norm
+        f = _spread_draw(spread, norm, rng)
         z = zr[0] + (zr[1] - zr[0]) * rng.random()
         n = _put(B, n, cx + c * lx - s * ly, cy + s * lx + c * ly, z, sig / k * f, 0.0, 0.0,
                  tgt, 1.0)
@@ -204,7 +217,7 @@ def body_scatterers(B, n, model, box, speed, s_arc, phase, height, sig, spread, 
     later = _segments(model, speed, s_arc + speed * cpi, phase, height, box[3], box[4])
     cx, cy, h = box[0], box[1], box[2]
     c, s = math.cos(h), math.sin(h)
-    norm = math.exp(-0.5 * (spread * math.log(10.0) / 10.0) ** 2)
+    norm = _spread_norm(spread)
     for i in range(seg.shape[0]):
         along, lat, z, share, v_along = seg[i, 0], seg[i, 1], seg[i, 2], seg[i, 3], seg[i, 4]
         dv = 0.0
@@ -218,7 +231,7 @@ def body_scatterers(B, n, model, box, speed, s_arc, phase, height, sig, spread, 
         k = segment_pieces(px, py, half, sx, sy, range_res, beam)
         for j in range(k):
             off = 0.0 if k == 1 else half * (-1.0 + (2.0 * j + 1.0) / k)
-            f = 10.0 ** (spread * rng.standard_normal() / 10.0) * norm
+            f = _spread_draw(spread, norm, rng)
             n = _put(B, n, px + off * ax, py + off * ay, z, sig * share * f / k,
                      v_along * c, v_along * s, tgt, sw, dv * c, dv * s, extent * seg[i, 5])
     return n
