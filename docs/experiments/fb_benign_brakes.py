@@ -15,17 +15,55 @@ Usage (one process)::
         # every false brake of the six closed-loop stacks on benign seeds 0-99
     PYTHONPATH=$PWD python docs/experiments/fb_benign_brakes.py rcs@-10:91 saferad@-10:91
         # trace of given (stack, seed) pairs; --variation protocol for varied trials
+    PYTHONPATH=$PWD python docs/experiments/fb_benign_brakes.py --sweep 0 300 --stacks none \
+        --van spacing=0.3       # counterfactual lots: --van / --car FIELD=VALUE (repeatable)
+                                # replace fields of sim.actors.VAN / PARKED_CAR in sim.lot;
+                                # --van-as-car: the vans' boxes with the parked car's class
 
-Figures (main at 272a6ca, 2026-12-24; see the fb report for the table): nominal trials,
-benign seeds 0-99, planner ``track`` -- see the report.
+Figures (main at 272a6ca, 2026-12-24, one process; planner ``track``). Benign seeds 0-99,
+nominal trials (as README's "12 against 5"): 12 false brakes, as README says -- ``rcs@-10``
+and ``saferad@-10`` once each (seed 91, the same track), ``saferad-velocity@-10`` 3 (10, 11,
+91), ``none`` 7 (15, 47 x2, 50, 63 x2, 74), ``oracle`` and ``blind`` 0. Protocol trials
+(``--variation protocol``): 3 -- ``saferad-velocity@-10`` seed 39, ``none`` 24 and 37.
+Every one is ``source = track`` (none from the grid), TTC 1.15-1.65 s (partial stage) for
+the first brake of an episode. What they braked for (``python ... rcs@-10:91 ...``):
+
+stack, seed, t (s): braked for (the track's VRUs over its life); track age; TTC (s); verdict
+
+* rcs@-10 and saferad@-10 (the same track), 91, 5.81: the oncoming cyclist, on a track born on
+  the kerb walker that took the crosser's cluster (c74) and then the cyclist's (c76); track
+  velocity (0.97, -1.64) against the cyclist's (-3.33, 0); age 9; 1.30; tracker artefact.
+* saferad-velocity@-10, 10 / 11 / 91, 5.88 / 5.66 / 5.81: walker -> crosser (after 2 / 4 / 0
+  coasted cycles) -> cyclist, v_y -2.1 / -1.7 / -1.8; age 11 / 12 / 9; 1.15 / 1.45 / 1.30;
+  tracker artefact.
+* none, 15 47 50 63 74, 5.15-5.37: the walker's track, coasting 3-4 cycles, takes the
+  crosser's cluster (15 and 47 then the cyclist's), v_y -1.9 to -2.4 against the crosser's
+  +1.4; age 10-12; 1.60-1.65; tracker artefact.
+* none, 47 and 63 (second brakes), 7.06 / 7.13: an old walker track (4 / 5 misses) takes the
+  cyclist's points, v_y -3.1 / -1.9; age 27 / 26; 0.35 / 0.85 (63: 1.4 m from the cyclist,
+  attributed "clutter"); tracker artefact.
+
+Vans: no point within 1 m of any of these tracks belongs to a parked vehicle (only the
+VRUs' and, now and then, one ghost/ground/noise point); the nearest parked vehicle is
+3.0-6.3 m from each trigger (a van for seed 91 and none's 47). Seeds with a van in the far
+row near the meeting point (x 8-22 m) brake no more often than the others (6 of 63 vs 22 of
+237, seeds 0-299, the four radar stacks). ``none``'s false brakes over seeds 0-299 (from
+``--sweep 0 300 --stacks none`` with the options given): VAN 17; ``--van height=1.5``
+14 (12 on VAN's seeds) and ``--van z_range=0.2,1.0`` 8 (5 on VAN's seeds: the radar stream
+is unchanged when the scatterer count is); realisations that change the scatterer count
+reshuffle the radar stream and give other seeds: ``--van-as-car`` 4, ``--van spacing=0.3``
+1, ``spacing=0.14`` 5, ``length=4.8`` 12, ``--car spacing=0.15`` 4 (vans unchanged). The
+four radar stacks over seeds 0-299: VAN 36 (rcs 4, saferad 4, saferad-velocity 11, none
+17), ``--van-as-car`` 17. The count follows the realisation, not the van's geometry or
+density (17 against 1-12 is more spread than chance alone would give; not explained).
 """
 
-from __future__ import annotations
-
-import scenarios  # noqa: F401  (caps numpy's dispatch before numpy is imported)
+from __future__ import annotations  # noqa: I001  (scenarios before numpy, below)
 
 import argparse
 import math
+
+import scenarios  # noqa: F401  (caps numpy's dispatch before numpy loads: the tests' results)
 
 import numpy as np
 
@@ -103,6 +141,49 @@ def _nearest_static(world, x, y):
     return world.statics.kinds[i].name, float(d[i])
 
 
+def _owners(world):
+    """Per radar track id (bytes): what the target is ("pedestrian#0", "van", ...)."""
+    a = len(world.actors)
+    out = {}
+    for i, tid in enumerate(world.targets.track_id):
+        if tid:
+            out[bytes(tid)] = (f"{world.scenario.vrus[i].kind.name}#{i}" if i < a
+                               else world.statics.kinds[i - a].name)
+    return out
+
+
+def _points_near(world, records, cycles, track_id, last, radius=1.0, n=6):
+    """For the track's last ``n`` cycles: the cloud's points within ``radius`` of the track
+    (world), counted by what they belong to ("-": ghost, ground or noise), with how many
+    move by Doppler (|vr_comp| >= 0.4 m/s)."""
+    owners = _owners(world)
+    by_t = {round(rec.t, 6): rec for rec in records}
+    out = []
+    for cc in cycles:
+        if cc["cycle"] > last or cc["cycle"] <= last - n:
+            continue
+        k = np.flatnonzero(cc["ids"] == track_id)
+        rec = by_t.get(round(cc["t"], 6))
+        if not k.size or rec is None:
+            continue
+        k = int(k[0])
+        ex, ey, eyaw = rec.ego_pose
+        cl = rec.cloud
+        c, s = math.cos(eyaw), math.sin(eyaw)
+        wx = ex + c * cl.x - s * cl.y
+        wy = ey + s * cl.x + c * cl.y
+        near = np.hypot(wx - cc["x"][k], wy - cc["y"][k]) <= radius
+        tids = cl.track_id if cl.track_id is not None else [b""] * len(cl.x)
+        counts: dict[str, list[int]] = {}
+        for i in np.flatnonzero(near):
+            o = owners.get(bytes(tids[i]), "-")
+            m = counts.setdefault(o, [0, 0])
+            m[0] += 1
+            m[1] += int(abs(cl.vr_comp[i]) >= 0.4)
+        out.append((cc["cycle"], {o: tuple(v) for o, v in sorted(counts.items())}))
+    return out
+
+
 def _kind(world, i):
     return world.scenario.vrus[i].kind.name if i >= 0 else "-"
 
@@ -149,8 +230,19 @@ def trace(stack: str, seed: int, variation: str = "none", verbose: bool = True) 
                              round(sd, 2), round(float(cc["vx"][k]), 2),
                              round(float(cc["vy"][k]), 2), int(cc["misses"][k])))
             row["life"] = life
+            row["points"] = _points_near(world, r.trace, spy.cycles, ev.track_id, ev.cycle)
             matched = [x[2] for x in life if x[3] <= 1.0]
             row["vrus_on_track"] = sorted({_kind(world, m) + f"#{m}" for m in matched})
+            # re-associations to another VRU: (cycle, from, to, misses coasted before)
+            jumps, prev, miss = [], None, 0
+            for step in life:
+                if step[3] <= 1.0 and prev is not None and step[2] != prev:
+                    jumps.append(f"c{step[0]} {_kind(world, prev)}#{prev}->"
+                                 f"{_kind(world, step[2])}#{step[2]} after {miss} misses")
+                if step[3] <= 1.0:
+                    prev = step[2]
+                miss = step[8]
+            row["jumps"] = jumps
         rows.append(row)
         if verbose:
             _print(row)
@@ -160,23 +252,53 @@ def trace(stack: str, seed: int, variation: str = "none", verbose: bool = True) 
 def _print(row):
     keys = ("stack", "seed", "t", "source", "cause", "false", "ttc", "stage", "ego_v", "ego_x",
             "vru", "vru_d", "vru_in_conflict_ever", "static", "static_d", "age", "misses",
-            "moving", "tvx", "tvy", "true_vx", "true_vy", "hl", "hw", "vrus_on_track")
+            "moving", "tvx", "tvy", "true_vx", "true_vy", "hl", "hw", "vrus_on_track", "jumps")
     print("  ".join(f"{k}={_fmt(row[k])}" for k in keys if k in row))
     for step in row.get("life", ()):
-        print("    cyc %3d t %5.2f vru#%d d %.2f  static %s d %.2f  v (%.2f, %.2f) miss %d" % step)
+        c, t, a, d, sn, sd, vx, vy, miss = step
+        print(f"    cyc {c:3d} t {t:5.2f} vru#{a} d {d:.2f}  static {sn} d {sd:.2f}  "
+              f"v ({vx:.2f}, {vy:.2f}) miss {miss}")
+    for cyc, counts in row.get("points", ()):
+        print(f"    cyc {cyc:3d} points within 1 m (all, moving): {counts}")
 
 
 def _fmt(v):
     return f"{v:.2f}" if isinstance(v, float) else str(v)
 
 
+def _patch_lot(van: list[str], car: list[str], van_as_car: bool) -> None:
+    """Counterfactual lots: fields of the lot's van and parked-car classes replaced."""
+    import dataclasses
+
+    import sim.lot as lot
+
+    def fields(items):
+        out = {}
+        for item in items:
+            k, v = item.split("=", 1)
+            out[k] = tuple(float(x) for x in v.split(",")) if "," in v else float(v)
+        return out
+
+    if van_as_car:
+        lot.VAN = dataclasses.replace(lot.PARKED_CAR, name="van_as_car", length=lot.VAN.length,
+                                      width=lot.VAN.width)
+    if van:
+        lot.VAN = dataclasses.replace(lot.VAN, **fields(van))
+    if car:
+        lot.PARKED_CAR = dataclasses.replace(lot.PARKED_CAR, **fields(car))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--van", action="append", default=[], metavar="FIELD=VALUE")
+    ap.add_argument("--car", action="append", default=[], metavar="FIELD=VALUE")
+    ap.add_argument("--van-as-car", action="store_true")
     ap.add_argument("pairs", nargs="*", help="stack:seed")
     ap.add_argument("--sweep", nargs=2, type=int, metavar=("FIRST", "STOP"))
     ap.add_argument("--stacks", default=",".join(STACKS))
     ap.add_argument("--variation", default="none")
     a = ap.parse_args()
+    _patch_lot(a.van, a.car, a.van_as_car)
     if a.sweep:
         for stack in a.stacks.split(","):
             n = 0
