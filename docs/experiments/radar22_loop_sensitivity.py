@@ -37,7 +37,9 @@ seeds only ``saferad@-10`` avoided, n10: only ``rcs@-10``) and the exact McNemar
 
     PYTHONPATH=$PWD NUMBA_CACHE_DIR=$PWD/.numba_cache \\
         python docs/experiments/radar22_loop_sensitivity.py [--variants NAME ...] \\
-        [--seeds N] [--jobs 2] [--out results.json] [--load results.json] [--check K]
+        [--seeds N] [--first-seed S] [--jobs 2] [--out rows.json] [--check K]
+    python docs/experiments/radar22_loop_sensitivity.py --load rows.json [more.json] \\
+        [--variants NAME ...]   # the tables of stored rows (files merged)
 
 Measured 2026-12-24 on main 272a6ca (see docs/experiments/README.md, radar22), seeds 0-9:
 FIGURES
@@ -49,7 +51,6 @@ import argparse
 import dataclasses
 import hashlib
 import json
-import math
 import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, wait
@@ -90,6 +91,11 @@ VARIANTS: dict[str, tuple[dict[str, Any], dict[str, TargetClass]]] = {
                               for c in (CAR, PARKED_CAR, VAN)}),
     "vru_rcs-2.5": ({}, {c.name: _rcs_shift(c, -RCS_HALF_WIDTH) for c in VRU_CLASSES.values()}),
     "vru_rcs+2.5": ({}, {c.name: _rcs_shift(c, +RCS_HALF_WIDTH) for c in VRU_CLASSES.values()}),
+    # half the shift each way (cheap, added after the first run: is the VRU effect graded?)
+    "vru_rcs-1.25": ({}, {c.name: _rcs_shift(c, -RCS_HALF_WIDTH / 2)
+                          for c in VRU_CLASSES.values()}),
+    "vru_rcs+1.25": ({}, {c.name: _rcs_shift(c, +RCS_HALF_WIDTH / 2)
+                          for c in VRU_CLASSES.values()}),
 }
 
 
@@ -169,9 +175,13 @@ def run_pool(todo: list[tuple], jobs: int, label: str) -> list[dict[str, Any]]:
 
 
 def check(variants: list[str], k: int, jobs: int) -> bool:
-    """The first k episodes of every variant twice (in reverse order the second time), and
-    the default's through the campaign's path: whole summaries must agree."""
-    todo = [t for v in variants for t in tasks([v], [0, 1])[:k]]
+    """k episodes of every variant spread over its grid (seeds 0 and 1), twice (in reverse
+    order the second time), and the default's also through the campaign's path: whole
+    summaries must agree."""
+    todo = []
+    for v in variants:
+        every = tasks([v], [0, 1])
+        todo += every[::max(1, len(every) // k)][:k]
     a = run_pool(todo, jobs, "check 1")
     b = run_pool(todo[::-1], jobs, "check 2")
     c = run_pool([(*t, True) for t in todo if t[0] == "default"], jobs, "check campaign")
@@ -283,31 +293,29 @@ def analyse(rows: list[dict[str, Any]], variants: list[str]) -> None:
             cyc = sum(r["cycles"] for r in rs)
             cells.append(f"{R / cyc:.1f} / {B / cyc:.2f}" if cyc else "-")
         print(f"| {_label(*g) if g else 'all grid points'} | " + " | ".join(cells) + " |")
-    cpu = {v: sum(r["wall_time_s"] for gg in grid for s in STACKS
-                  for r in res[v][gg][s].values()) for v in variants}
-    print("\nepisode CPU time per variant (s): "
-          + ", ".join(f"{v} {t:.0f}" for v, t in cpu.items()))
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="radar22_loop_sensitivity.py",
                                  description=__doc__.split("\n")[0])
     ap.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
-    ap.add_argument("--seeds", type=int, default=10, help="seeds 0 .. N-1 (default 10)")
+    ap.add_argument("--seeds", type=int, default=10, help="N seeds (default 10)")
+    ap.add_argument("--first-seed", type=int, default=0, help="the first seed (default 0)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", type=FsPath, help="write the episode rows (JSON) here")
-    ap.add_argument("--load", type=FsPath, help="print the tables of rows written by --out")
+    ap.add_argument("--load", type=FsPath, nargs="+",
+                    help="print the tables of rows written by --out (files merged)")
     ap.add_argument("--check", type=int, default=0, metavar="K",
                     help="only the determinism check on K episodes a variant")
     args = ap.parse_args(argv)
-    if args.seeds < 1 or args.jobs < 1:
-        ap.error("--seeds and --jobs must be >= 1")
+    if args.seeds < 1 or args.jobs < 1 or args.first_seed < 0:
+        ap.error("--seeds and --jobs must be >= 1, --first-seed >= 0")
     if args.check:
         return 0 if check(args.variants, args.check, args.jobs) else 1
     if args.load:
-        rows = json.loads(args.load.read_text())
+        rows = [r for path in args.load for r in json.loads(path.read_text())]
     else:
-        todo = tasks(args.variants, list(range(args.seeds)))
+        todo = tasks(args.variants, list(range(args.first_seed, args.first_seed + args.seeds)))
         t0 = time.perf_counter()
         rows = run_pool(todo, args.jobs, "run")
         print(f"{len(rows)} episodes in {time.perf_counter() - t0:.0f} s wall with "
