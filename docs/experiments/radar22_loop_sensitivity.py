@@ -41,8 +41,29 @@ seeds only ``saferad@-10`` avoided, n10: only ``rcs@-10``) and the exact McNemar
     python docs/experiments/radar22_loop_sensitivity.py --load rows.json [more.json] \\
         [--variants NAME ...]   # the tables of stored rows (files merged)
 
-Measured 2026-12-24 on main 272a6ca (see docs/experiments/README.md, radar22), seeds 0-9:
-FIGURES
+Measured 2026-12-24 on main 272a6ca (docs/experiments/README.md, radar22): 2520 episodes
+(seeds 0-9, seven variants) in 377 s wall on 2 workers, the same for seeds 10-19
+(``--first-seed 10``, 457 s, the other jobs on the machine running), ``--check 6`` 42
+episodes twice identical and the default's six also identical through the campaign's path.
+``default`` on seeds 0-9 is the README's "What the closed loop shows so far" exactly
+(``rcs@-10 / track`` 75.0 % (135 of 180), ``saferad@-10 / track`` 72.8 % (131), every grid
+point's contacts as its table). Pooled over seeds 0-19 (360 episodes a stack; contact rate
+rcs / saferad, pooled discordant pairs n01 / n10, exact McNemar p):
+
+    default            73.6 / 70.8 %  10 / 0  p 0.002
+    peak_lobe_db=6     68.1 / 62.5 %  20 / 0  p 2e-6
+    car_centres=0.99   73.6 / 69.2 %  16 / 0  p 3e-5
+    vru_rcs-2.5        76.1 / 73.1 %  11 / 0  p 0.001
+    vru_rcs-1.25       75.3 / 71.7 %  13 / 0  p 2e-4
+    vru_rcs+1.25       71.4 / 66.1 %  19 / 0  p 4e-6
+    vru_rcs+2.5        68.9 / 62.2 %  24 / 0  p 1e-7
+
+No seed of any variant or grid point has the cascade avoiding where SAFERad hits (n10 = 0
+throughout): the sign of the comparison never flips; its size does (2.8 to 6.7 points).
+Per grid point (20 seeds) only CPLA (default 20 / 14, p 0.031) and CBLA (3 / 0, p 0.25)
+move across p = 0.05: CPLA's SAFERad contacts 18 / 16 / 14 / 7 / 4 at VRU RCS -2.5 /
+-1.25 / 0 / +1.25 / +2.5 dB (the cascade 20 in each), CBLA's cascade 7 / 6 / 3 / 1 / 1
+(SAFERad 0 in each).
 """
 
 from __future__ import annotations  # noqa: I001  (scenarios before numpy, below)
