@@ -1,6 +1,7 @@
 """Radar calibration against RadarScenes:
 ``python -m sim.calibration [--reduced] [--seed K | --seeds K ...] [--worlds N] [--radar
-FIELD=VALUE ...] [--headings road [--parallel P]] [--ego-speed V] [--lots N]``.
+FIELD=VALUE ...] [--headings road [--parallel P]] [--ego-speed V] [--lots N] [--markdown]``
+(``--markdown``: the rows as the README's tables).
 
 Prints every row of the target table of ``research/radar-calibration.md`` (detections per
 object per scan and RCS per detection by class and radial distance; whole-scene detections
@@ -204,6 +205,16 @@ def _in_bin(r: float, b: float) -> bool:
     return abs(r - b) <= max(0.1 * b, 0.5)
 
 
+def count_row(name: str, b: float) -> str:
+    """The name of class ``name``'s detections-per-scan row at range bin ``b`` m."""
+    return f"{name} detections/scan at {b:g} m"
+
+
+def rcs_row(name: str, b: float) -> str:
+    """The name of class ``name``'s RCS-mean row at range bin ``b`` m."""
+    return f"{name} RCS mean at {b:g} m (dBsm)"
+
+
 def object_rows(worlds: int, steps: int, radar=None, seed: int = 0,
                 road: RoadHeadings | None = None) -> list[Row]:
     rows = []
@@ -212,14 +223,13 @@ def object_rows(worlds: int, steps: int, radar=None, seed: int = 0,
         for b, target in zip(BINS, COUNT_TARGET[name], strict=True):
             sel = [s for s in samples if _in_bin(s[0], b)]
             n = float(np.mean([s[1] for s in sel])) if sel else float("nan")
-            rows.append(Row(f"{name} detections/scan at {b:g} m", n, target, 0.75 * target,
-                            1.25 * target, len(sel)))
+            rows.append(Row(count_row(name, b), n, target, 0.75 * target, 1.25 * target,
+                            len(sel)))
             if name in RCS_TARGET:
                 t = RCS_TARGET[name][BINS.index(b)]
                 vals = np.concatenate([s[2] for s in sel]) if sel else np.empty(0)
                 m = float(vals.mean()) if vals.size else float("nan")
-                rows.append(Row(f"{name} RCS mean at {b:g} m (dBsm)", m, t, t - 2.5, t + 2.5,
-                                int(vals.size)))
+                rows.append(Row(rcs_row(name, b), m, t, t - 2.5, t + 2.5, int(vals.size)))
     return rows
 
 
@@ -388,6 +398,48 @@ def _fmt(v) -> str:
     return f"{v:.3g}" if abs(v) < 1 else f"{v:.1f}"
 
 
+def _md_num(v: float, signed: bool) -> str:
+    """One decimal, a typographic minus; ``signed``: a plus sign too (RCS in dBsm)."""
+    if not math.isfinite(v):
+        return "–"
+    t = f"{v:+.1f}" if signed else f"{v:.1f}"
+    return t.replace("-", "\u2212")
+
+
+def markdown(rows: list[Row]) -> str:
+    """The rows as the README's two Markdown tables: class and quantity by range bin (cells
+    ``simulated / RadarScenes``, ``✗`` after a figure outside its band), then every other
+    row (scene, false alarms, Doppler) with its band. ValueError if an object row is
+    missing."""
+    by_name = {r.name: r for r in rows}
+    lines = ["| class, quantity \\ r (m) | " + " | ".join(f"{b:g}" for b in BINS) + " |",
+             "|---" * (len(BINS) + 1) + "|"]
+    used = set()
+    for name in COUNT_TARGET:
+        for label, row_of, signed in (("detections per scan", count_row, False),
+                                      ("RCS mean per detection (dBsm)", rcs_row, True)):
+            if row_of is rcs_row and name not in RCS_TARGET:
+                continue
+            cells = []
+            for b in BINS:
+                r = by_name.get(row_of(name, b))
+                if r is None:
+                    raise ValueError(f"markdown: no row {row_of(name, b)!r}")
+                used.add(r.name)
+                mark = "" if r.passed else " ✗"
+                cells.append(f"{_md_num(r.simulated, signed)}{mark} / "
+                             f"{_md_num(float(r.target), signed)}")
+            lines.append(f"| {name}, {label} | " + " | ".join(cells) + " |")
+    lines += ["", "| row | simulated | RadarScenes | band |", "|---|---|---|---|"]
+    for r in rows:
+        if r.name in used:
+            continue
+        mark = "" if r.passed else " ✗"
+        lines.append(f"| {r.name} | {_fmt(r.simulated)}{mark} | {_fmt(r.target)} | "
+                     f"[{_fmt(r.lo)}, {_fmt(r.hi)}] |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     import argparse
 
@@ -414,7 +466,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--lots", type=int, default=None, metavar="N",
                     help=f"the scene rows over lively lots 0 .. N-1 (default {SCENE_LOTS}, "
                          "reduced 1)")
+    ap.add_argument("--markdown", action="store_true",
+                    help="print the rows as the README's Markdown tables instead")
     args = ap.parse_args(sys.argv[1:] if argv is None else argv)
+    if args.markdown and args.seeds is not None:
+        ap.error("--markdown prints one run's rows; it excludes --seeds")
     if args.parallel is not None and args.headings != "road":
         ap.error("--parallel needs --headings road")
     if args.seeds is not None and args.seed is not None:
@@ -436,12 +492,16 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(str(e))
     if args.seeds is not None:
         return _print_seeds(args.seeds, table)
+    n_pass = sum(r.passed for r in rows)
+    if args.markdown:
+        print(markdown(rows), end="")
+        print(f"\n{n_pass} of {len(rows)} rows PASS")
+        return 0 if n_pass == len(rows) else 1
     print(f"{'row':52s} {'simulated':>10s} {'target':>10s} {'band':>14s} {'n':>6s}  result")
     for r in rows:
         band = f"[{_fmt(r.lo)}, {_fmt(r.hi)}]"
         print(f"{r.name:52s} {_fmt(r.simulated):>10s} {_fmt(r.target):>10s} {band:>14s} "
               f"{r.n:6d}  {'PASS' if r.passed else 'FAIL'}")
-    n_pass = sum(r.passed for r in rows)
     print(f"{n_pass} of {len(rows)} rows PASS")
     return 0 if n_pass == len(rows) else 1
 

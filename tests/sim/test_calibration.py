@@ -18,6 +18,7 @@ from sim.calibration import (
     _placed,
     calibration_rows,
     main,
+    markdown,
     object_rows,
     object_samples,
     radar_params,
@@ -93,6 +94,65 @@ def test_seeds_print_each_seed_as_its_own_run(capsys):
         with pytest.raises(SystemExit):
             main(["--reduced", *argv])
         assert msg in capsys.readouterr().err
+
+
+def _hand_rows() -> list[Row]:
+    """Every object row at its target (in band), in object_rows' order, but the car at 40 m
+    (4.8 against 2.8: above 3.5) and the pedestrian's RCS at 1 m (-17.06 against -16, in
+    band); then a scene row outside its band and the false-alarm share inside."""
+    rows = []
+    for name, counts in COUNT_TARGET.items():
+        for i, b in enumerate((1, 3, 5, 10, 20, 40)):
+            n = 4.8 if (name, b) == ("car", 40) else counts[i]
+            rows.append(Row(f"{name} detections/scan at {b} m", n, counts[i],
+                            0.75 * counts[i], 1.25 * counts[i], 10))
+            if name in RCS_TARGET:
+                t = RCS_TARGET[name][i]
+                m = -17.06 if (name, b) == ("pedestrian", 1) else t
+                rows.append(Row(f"{name} RCS mean at {b} m (dBsm)", m, t, t - 2.5, t + 2.5, 10))
+    rows.append(Row("scene detections/scan, ego standing", 70.9, 95.0, 71.25, 118.75, 100))
+    rows.append(Row("noise false-alarm share of a scan", 0.0309, (0.015, 0.035), 0.015, 0.035, 1))
+    return rows
+
+
+def test_markdown_tables_read_by_hand():
+    lines = markdown(_hand_rows()).splitlines()
+    assert lines[0] == "| class, quantity \\ r (m) | 1 | 3 | 5 | 10 | 20 | 40 |"
+    assert lines[1] == "|---|---|---|---|---|---|---|"
+    assert lines[2] == ("| pedestrian, detections per scan | 2.2 / 2.2 | 2.7 / 2.7 | 2.6 / 2.6 | "
+                        "2.2 / 2.2 | 1.9 / 1.9 | 1.6 / 1.6 |")
+    assert lines[3] == ("| pedestrian, RCS mean per detection (dBsm) | \u221217.1 / \u221216.0 | "
+                        "\u221212.0 / \u221212.0 | \u221210.0 / \u221210.0 | "
+                        "\u22124.5 / \u22124.5 | \u22123.5 / \u22123.5 | "
+                        "\u22121.5 / \u22121.5 |")
+    car = [x for x in lines if x.startswith("| car, detections")]
+    assert car == ["| car, detections per scan | 12.7 / 12.7 | 10.5 / 10.5 | 9.7 / 9.7 | "
+                   "6.5 / 6.5 | 4.3 / 4.3 | 4.8 \u2717 / 2.8 |"]
+    rcs = [x for x in lines if x.startswith("| car, RCS")][0]
+    assert rcs.endswith("| +7.0 / +7.0 | +12.0 / +12.0 |")
+    # 5 classes' counts + 2 RCS rows, then the other rows with their bands
+    assert len([x for x in lines[2:] if x.startswith("| ") and " / " in x]) == 7
+    assert lines[-2:] == ["| scene detections/scan, ego standing | 70.9 \u2717 | 95.0 | "
+                          "[71.2, 118.8] |",
+                          "| noise false-alarm share of a scan | 0.0309 | 0.015-0.035 | "
+                          "[0.015, 0.035] |"]
+
+
+def test_markdown_needs_every_object_row():
+    rows = [r for r in _hand_rows() if r.name != "car RCS mean at 20 m (dBsm)"]
+    with pytest.raises(ValueError, match="^markdown: no row 'car RCS mean at 20 m \\(dBsm\\)'$"):
+        markdown(rows)
+
+
+def test_cli_markdown_prints_the_tables(capsys):
+    assert main(["--reduced", "--markdown"]) == 1  # rows fail (issue 10)
+    out = capsys.readouterr().out
+    assert out.startswith("| class, quantity \\ r (m) | 1 | 3 | 5 | 10 | 20 | 40 |\n")
+    assert out.count("| scene detections/scan") == 2
+    assert out.splitlines()[-1] == f"{sum(r.passed for r in _rows())} of {len(_rows())} rows PASS"
+    with pytest.raises(SystemExit):
+        main(["--reduced", "--markdown", "--seeds", "0", "1"])
+    assert "excludes --seeds" in capsys.readouterr().err
 
 
 def test_object_rows_draw_from_seed_plus_class_index():
