@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from sim.actors import PARKED_CAR, VAN
+from saferad.radarscenes import Label
 from sim.scenario import LotLayout
 
 
@@ -93,8 +93,9 @@ def lot_priors(layout: LotLayout, cars: tuple[np.ndarray, ...],
 
 def world_priors(world: Any, params: PriorParams | None = None) -> np.ndarray:
     """:func:`lot_priors` of a running ``sim.World``: its layout and its parked vehicles
-    (cars and vans, in bays or placed as statics)."""
-    cars = np.array([k is PARKED_CAR or k is VAN for k in world.statics.kinds],
-                    dtype=bool)
+    (the statics labelled CAR: cars and vans, in bays or placed as statics, whichever
+    class object they use — a copy of ``sim.actors.PARKED_CAR`` with other radar
+    properties counts as well)."""
+    cars = np.array([k.label == Label.CAR for k in world.statics.kinds], dtype=bool)
     box = tuple(np.asarray(v)[cars] for v in world.statics.box)
     return lot_priors(world.scenario.layout, box, params)

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
 from sim import World
+from sim.actors import CAR, PARKED_CAR, VAN, WALL
 from sim.priors import PriorParams, lot_priors, world_priors
-from sim.scenario import LotLayout, Scenario
+from sim.scenario import LotLayout, Scenario, StaticObject
 
 LAYOUT = LotLayout(aisle_length=10.0, rows_per_side=1, walls=False)  # 4 bays per side
 
@@ -59,6 +61,24 @@ def test_world_priors_use_the_parked_cars_of_the_world():
     d = world_priors(w)
     assert np.sum(d[:, 2] < 1.25) == 1  # one gap, between the two parked cars
     assert d.shape[1] == 3 and np.isfinite(d).all()
+
+
+def test_world_priors_find_parked_vehicles_by_label_not_class_object():
+    # a copy of the parked-car class with other radar properties, the moving car's class and
+    # the van placed as statics all count as parked vehicles; a wall segment does not
+    placed = (StaticObject(dataclasses.replace(PARKED_CAR, centres=0.99), -3.75, -6.0,
+                           math.pi / 2),
+              StaticObject(CAR, -1.25, -6.0, math.pi / 2))
+    sc = Scenario(layout=LAYOUT, parked_spots=(), statics=placed,
+                  ego_start=(-4.0, -1.5, 0.0, 0.0))
+    d = world_priors(World(sc, seed=0))
+    assert np.sum(d[:, 2] < 1.25) == 1  # the gap between the two: 2.5 - 1.8 = 0.7 m
+    van = (StaticObject(VAN, -3.75, -6.0, math.pi / 2), StaticObject(WALL, -1.25, -6.0))
+    d = world_priors(World(Scenario(layout=LAYOUT, parked_spots=(), statics=van,
+                                    ego_start=(-4.0, -1.5, 0.0, 0.0)), seed=0))
+    right = d[d[:, 1] == -3.5]
+    # the van's bay is taken, the wall's is not: three free bays' exits on the right
+    assert sorted(right[:, 0]) == pytest.approx([-1.25, 1.25, 3.75])
 
 
 def test_bad_params():
