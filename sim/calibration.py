@@ -243,13 +243,14 @@ def _check_ego_speed(ego_speed) -> None:
 
 
 def scene_world(seed: int, mode: str, radar: RadarParams | None = None,
-                ego_speed: float | None = None) -> World:
-    """The whole-scene protocol's world: the default lively lot of ``seed`` (20 parked
-    cars), the ego driving its aisle (``mode`` "moving") or standing 15 m further in
-    ("standing"); ``radar`` replaces the scenario's radar parameters; ``ego_speed`` (m/s,
-    moving only) replaces the lot's aisle speed (None: the lot's 2 m/s)."""
+                ego_speed: float | None = None, n_parked: int = 20) -> World:
+    """The whole-scene protocol's world: the default lively lot of ``seed`` (``n_parked``
+    parked cars and vans, the protocol's 20), the ego driving its aisle (``mode`` "moving")
+    or standing 15 m further in ("standing"); ``radar`` replaces the scenario's radar
+    parameters; ``ego_speed`` (m/s, moving only) replaces the lot's aisle speed (None: the
+    lot's 2 m/s)."""
     _check_ego_speed(ego_speed)
-    sc = lively_lot(np.random.default_rng(seed), n_parked=20)
+    sc = lively_lot(np.random.default_rng(seed), n_parked=n_parked)
     if radar is not None:
         sc = replace(sc, radar=radar)
     x, y, yaw, _ = sc.ego_start

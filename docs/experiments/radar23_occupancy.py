@@ -3,11 +3,12 @@
 ``PYTHONPATH=$PWD python docs/experiments/radar23_occupancy.py [--parked N ...] [--lots K]
 [--steps S] [--ego-speed V]``
 
-Runs the calibration's whole-scene protocol (``sim.calibration.scene_world``: the lively lot
-of lot seeds ``0 .. K-1``, the ego standing 15 m into the aisle or driving it, ``S`` steps
-each, detections per scan of every sensor) with ``N`` parked cars and vans instead of the
-protocol's 20. Measured 2026-12-24 at ``272a6ca`` (ten lots, 40 steps; the last column with
-``--ego-speed 7``; the row for 20 reproduces ``python -m sim.calibration``):
+Runs the calibration's whole-scene protocol (``sim.calibration.scene_world`` with its
+``n_parked``: the lively lot of lot seeds ``0 .. K-1``, the ego standing 15 m into the
+aisle or driving it, ``S`` steps each, detections per scan of every sensor) with ``N``
+parked cars and vans instead of the protocol's 20. Measured 2026-12-24 at ``272a6ca`` (ten
+lots, 40 steps; the last column with ``--ego-speed 7``; the row for 20 reproduces
+``python -m sim.calibration``):
 
 | parked | standing | driving 2 m/s | driving 7 m/s |
 |---|---|---|---|
@@ -23,7 +24,6 @@ sources). More parked content does not bring the scene rows into band.
 from __future__ import annotations
 
 import argparse
-from dataclasses import replace
 
 import scenarios  # noqa: F401  (before numpy: the project's numpy dispatch cap)
 from sim.calibration import scene_world
@@ -32,8 +32,8 @@ from sim.calibration import scene_world
 def per_scan(parked: int, mode: str, lots: int, steps: int, ego_speed: float | None) -> float:
     counts: list[int] = []
     for seed in range(lots):
-        w0 = scene_world(seed, mode, ego_speed=ego_speed if mode == "moving" else None)
-        w = type(w0)(replace(w0.scenario, n_parked=parked), seed=seed)
+        w = scene_world(seed, mode, ego_speed=ego_speed if mode == "moving" else None,
+                        n_parked=parked)
         for _ in range(steps):
             counts += [len(s) for s in w.step(0.0, 0.0).scans]
     return sum(counts) / len(counts)
